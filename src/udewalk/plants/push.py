@@ -78,7 +78,9 @@ class Push:
             start = float(values["t"])
             duration = float(values.get("duration", 0.1))
         except ValueError:
-            raise InvalidParameterError("push", text, "t, fx, fy, fz, duration are numbers") from None
+            raise InvalidParameterError(
+                "push", text, "t, fx, fy, fz, duration are numbers"
+            ) from None
         return cls(np.array(force), start, duration, values.get("body", "trunk"))
 
 

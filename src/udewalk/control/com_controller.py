@@ -1,0 +1,153 @@
+"""Two-axis CoM controller: an SFC or a UDE+SFC per horizontal axis."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite_array
+from udewalk.control.axis_controller import AxisController, Feedforward
+from udewalk.control.gains import FeedbackGains
+from udewalk.control.sfc import SfcAxis
+from udewalk.control.ude_sfc import UdeSfcAxis
+from udewalk.errors import InvalidParameterError
+from udewalk.model.lipm import Lipm
+from udewalk.model.lipm_parameters import LipmParameters
+
+ControllerKind = Literal["sfc", "ude-sfc"]
+#: The controller kinds :meth:`ComController.create` accepts.
+CONTROLLER_KINDS: tuple[str, ...] = ("sfc", "ude-sfc")
+
+
+@dataclass(frozen=True)
+class ComCommand:
+    """Output of :meth:`ComController.step` (world x-y, shape (2,) each).
+
+    Attributes:
+        nu: Outer-loop control of eq. (8) [m/s^2].
+        acceleration: Commanded CoM acceleration ``nu - d_hat`` [m/s^2].
+        zmp: Equivalent ZMP ``c - acceleration / omega^2`` [m].
+        ankle_torque: Equivalent ankle torques ``(u_x, u_y)`` of eqs. (2)-(3)
+            about the pivot passed to :meth:`ComController.step` [N m].
+        d_hat: Disturbance estimate [m/s^2] (zeros for the SFC).
+    """
+
+    nu: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    zmp: NDArray[np.float64]
+    ankle_torque: NDArray[np.float64]
+    d_hat: NDArray[np.float64]
+
+
+class ComController:
+    """Tracks a horizontal CoM reference on the 3D-LIPM, one controller per axis.
+
+    The paper designs the x axis and states the y axis is the same; the only
+    difference is the sign of ``u_y`` in eq. (3), which the torque output
+    carries. In acceleration form both axes close the same loop.
+
+    Args:
+        params: LIPM parameters (for the ZMP and torque outputs).
+        axes: Controllers for x and y.
+    """
+
+    def __init__(self, params: LipmParameters, axes: tuple[AxisController, AxisController]) -> None:
+        if len(axes) != 2:
+            raise InvalidParameterError("axes", axes, "needs one controller for x and one for y")
+        self.params = params
+        self.lipm = Lipm(params)
+        self.axes = axes
+
+    @classmethod
+    def create(
+        cls,
+        kind: str,
+        params: LipmParameters | None = None,
+        *,
+        settling_time: float = 0.05,
+        damping_ratio: float = 1.0,
+        filter_time_constant: float = 0.005,
+        dt: float = 1e-3,
+        feedforward: Feedforward = "acceleration",
+    ) -> ComController:
+        """Build an SFC or UDE+SFC with gains from a settling time.
+
+        Args:
+            kind: ``"sfc"`` or ``"ude-sfc"``.
+            params: LIPM parameters (Table 1 by default).
+            settling_time: 2 % settling time of the tracking error [s].
+            damping_ratio: Damping ratio of the tracking error.
+            filter_time_constant: UDE filter time constant ``tau`` [s].
+            dt: Control period [s].
+            feedforward: Reading of the feed-forward term of eq. (8).
+        """
+        params = params if params is not None else LipmParameters()
+        gains = FeedbackGains.from_settling_time(settling_time, damping_ratio)
+        axes: tuple[AxisController, AxisController]
+        if kind == "sfc":
+            axes = (SfcAxis(gains, dt, feedforward), SfcAxis(gains, dt, feedforward))
+        elif kind == "ude-sfc":
+            axes = (
+                UdeSfcAxis(gains, filter_time_constant, dt, feedforward),
+                UdeSfcAxis(gains, filter_time_constant, dt, feedforward),
+            )
+        else:
+            raise InvalidParameterError("kind", kind, f"must be one of {list(CONTROLLER_KINDS)}")
+        return cls(params, axes)
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return self.axes[0].dt
+
+    def step(
+        self,
+        p_com: ArrayLike,
+        v_com: ArrayLike,
+        p_ref: ArrayLike,
+        v_ref: ArrayLike,
+        a_ref: ArrayLike,
+        pivot: ArrayLike = (0.0, 0.0),
+    ) -> ComCommand:
+        """One control tick.
+
+        Args:
+            p_com: Measured CoM position [m], shape (2,).
+            v_com: Measured CoM velocity [m/s], shape (2,).
+            p_ref: Reference CoM position [m], shape (2,).
+            v_ref: Reference CoM velocity [m/s], shape (2,).
+            a_ref: Reference CoM acceleration [m/s^2], shape (2,).
+            pivot: Ankle (pivot) position the torque output refers to [m], shape (2,).
+        """
+        c = finite_array("p_com", p_com, (2,))
+        v = finite_array("v_com", v_com, (2,))
+        c_ref = finite_array("p_ref", p_ref, (2,))
+        cv_ref = finite_array("v_ref", v_ref, (2,))
+        ca_ref = finite_array("a_ref", a_ref, (2,))
+        o = finite_array("pivot", pivot, (2,))
+        out = [
+            axis.step(c[i], v[i], c_ref[i], cv_ref[i], ca_ref[i])
+            for i, axis in enumerate(self.axes)
+        ]
+        acceleration = np.array([o_.acceleration for o_ in out])
+        return ComCommand(
+            nu=np.array([o_.nu for o_ in out]),
+            acceleration=acceleration,
+            zmp=c - acceleration / self.params.a,
+            ankle_torque=self.lipm.torque_from_acceleration(c - o, acceleration),
+            d_hat=np.array([o_.d_hat for o_ in out]),
+        )
+
+    def report_applied(self, acceleration: ArrayLike) -> None:
+        """Report the CoM model acceleration [m/s^2] actually applied this tick, shape (2,)."""
+        acc = finite_array("acceleration", acceleration, (2,))
+        for axis, a in zip(self.axes, acc, strict=True):
+            axis.report_applied(float(a))
+
+    def reset(self) -> None:
+        """Reset both axes."""
+        for axis in self.axes:
+            axis.reset()
