@@ -76,3 +76,12 @@ def test_bad_reading_exits_2(capsys):
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bogus" in err
+
+
+def test_overrides_and_bad_override(capsys):
+    assert main(["paper", "--no-figures", "--settling-time", "0.01", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["gains"] == {"k1": 160000.0, "k2": 800.0}
+    assert main(["paper", "--no-figures", "--settling-time", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err == "udewalk paper: error: settling_time=-1.0: must be > 0\n"

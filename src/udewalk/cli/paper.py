@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -29,6 +30,17 @@ def register(sub: Any) -> None:
         default=DEFAULT_READING,
         help="how the open parts of the paper are read (default: %(default)s)",
     )
+    p.add_argument("--settling-time", type=float, help="override the reading's settling time [s]")
+    p.add_argument(
+        "--feedforward",
+        choices=("acceleration", "velocity"),
+        help="override the reading's feed-forward term of eq. (8)",
+    )
+    p.add_argument(
+        "--estimator-start",
+        choices=("at-rest", "eq20"),
+        help="override the reading's initial UDE estimate",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG files")
     p.set_defaults(func=run)
@@ -36,9 +48,22 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the reproduction and print it."""
-    from udewalk.experiments.paper import AXES, DESIGNS, PAPER_TABLE2, reproduce
+    from udewalk.experiments.paper import AXES, DESIGNS, PAPER_TABLE2, READINGS, reproduce
 
-    result = reproduce(args.reading)
+    reading = READINGS[args.reading]
+    overrides = {
+        "settling_time": args.settling_time,
+        "feedforward": args.feedforward,
+        "estimator_start": args.estimator_start,
+    }
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if overrides:
+        changed = ", ".join(f"{k}={v}" for k, v in overrides.items())
+        reading = dataclasses.replace(
+            reading, name=f"{reading.name}+custom", description=f"{reading.name} with {changed}"
+        )
+        reading = dataclasses.replace(reading, **overrides)
+    result = reproduce(reading)
     figures = [] if args.no_figures else _figures(result, args.out)
     if args.json:
         out = result.to_json()

@@ -63,6 +63,17 @@ class PaperReading:
     estimator_start: EstimatorStart
     description: str
 
+    def __post_init__(self) -> None:
+        positive("settling_time", self.settling_time)
+        if self.feedforward not in ("acceleration", "velocity"):
+            raise InvalidParameterError(
+                "feedforward", self.feedforward, "must be 'acceleration' or 'velocity'"
+            )
+        if self.estimator_start not in ("at-rest", "eq20"):
+            raise InvalidParameterError(
+                "estimator_start", self.estimator_start, "must be 'at-rest' or 'eq20'"
+            )
+
 
 READINGS: dict[str, PaperReading] = {
     "table2": PaperReading(

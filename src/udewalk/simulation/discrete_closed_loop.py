@@ -72,7 +72,7 @@ class DiscreteClosedLoop:
             out[j] = (x, v, xr, vr, s[4:7] @ c_d, cmd.d_hat, cmd.acceleration)
             s = Phi @ s
         return AxisTrajectory(
-            t=np.arange(n_samples) * dt,
+            t=np.asarray(np.arange(n_samples) * dt, dtype=np.float64),
             x=out[:, 0],
             v=out[:, 1],
             x_ref=out[:, 2],
