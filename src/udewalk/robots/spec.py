@@ -1,0 +1,373 @@
+"""Robot specifications: what a TOML file in ``robots/`` says about one humanoid.
+
+A spec names the URDF, the sole and trunk frames PlaCo needs, the foot rectangle
+the balance controllers use, the foot collision shape a simulator should use, the
+nominal CoM height, the step-length limit and the initial posture. It is pure
+data: :func:`udewalk.robots.load_spec` reads and validates it, and
+:func:`udewalk.robots.load_robot` turns it into models.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from udewalk.errors import RobotSpecError
+
+Vec3 = tuple[float, float, float]
+
+#: Names of the frames every spec defines (and PlaCo's ``HumanoidRobot`` needs).
+FRAME_NAMES = ("left_foot", "right_foot", "trunk")
+
+
+@dataclass(frozen=True)
+class UrdfSource:
+    """Where the URDF comes from: exactly one of the two fields is set.
+
+    Attributes:
+        example_robot_data: Path relative to example-robot-data's ``robots/``
+            folder (resolved with ``example_robot_data.getModelPath``), e.g.
+            ``"talos_data/robots/talos_reduced.urdf"``.
+        file: Absolute path of a URDF file (a spec gives it relative to its folder).
+    """
+
+    example_robot_data: str | None = None
+    file: Path | None = None
+
+    def __post_init__(self) -> None:
+        if (self.example_robot_data is None) == (self.file is None):
+            raise RobotSpecError(
+                "urdf: give exactly one of `example_robot_data` or `file`, "
+                f"got example_robot_data={self.example_robot_data!r}, file={self.file!r}"
+            )
+
+
+@dataclass(frozen=True)
+class FrameSpec:
+    """A frame fixed to a link of the URDF.
+
+    Attributes:
+        parent: Name of the URDF link the frame is attached to.
+        xyz: Position of the frame in the parent link [m].
+        rpy: Roll, pitch, yaw of the frame in the parent link [rad].
+    """
+
+    parent: str
+    xyz: Vec3
+    rpy: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not self.parent:
+            raise RobotSpecError("parent: must be a non-empty link name")
+        object.__setattr__(self, "xyz", _vec("xyz", self.xyz, 3))
+        object.__setattr__(self, "rpy", _vec("rpy", self.rpy, 3))
+
+
+@dataclass(frozen=True)
+class BoxCollision:
+    """A box foot collision shape for simulators.
+
+    Attributes:
+        size: Box edge lengths along the sole frame's x, y, z [m].
+        offset: Box centre in the sole frame [m] (``size[2] / 2`` up puts its
+            bottom face on the sole).
+    """
+
+    size: Vec3
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        size = _vec("size", self.size, 3)
+        if min(size) <= 0.0:
+            raise RobotSpecError(f"size: edges must be > 0, got {list(size)}")
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "offset", _vec("offset", self.offset, 3))
+
+
+@dataclass(frozen=True)
+class SpheresCollision:
+    """Foot collision spheres (typically one per sole corner) for simulators.
+
+    Attributes:
+        radius: Sphere radius [m].
+        centers: Sphere centres in the sole frame [m] (``z = radius`` puts their
+            lowest points on the sole).
+    """
+
+    radius: float
+    centers: tuple[Vec3, ...]
+
+    def __post_init__(self) -> None:
+        radius = _positive("radius", self.radius)
+        if len(self.centers) < 3:
+            raise RobotSpecError(
+                f"centers: need at least 3 spheres for a flat foot, got {len(self.centers)}"
+            )
+        centers = tuple(_vec(f"centers[{i}]", c, 3) for i, c in enumerate(self.centers))
+        object.__setattr__(self, "radius", radius)
+        object.__setattr__(self, "centers", centers)
+
+
+FootCollision = BoxCollision | SpheresCollision
+
+
+@dataclass(frozen=True)
+class FootSpec:
+    """The foot's support rectangle and its simulator collision shape.
+
+    Attributes:
+        length: Rectangle length along the sole frame's x [m].
+        width: Rectangle width along the sole frame's y [m].
+        offset: Rectangle centre in the sole frame (x, y) [m].
+        collision: Collision shape replacing the foot link's collision geometry
+            in the simulator's URDF.
+    """
+
+    length: float
+    width: float
+    collision: FootCollision
+    offset: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", _positive("length", self.length))
+        object.__setattr__(self, "width", _positive("width", self.width))
+        object.__setattr__(self, "offset", _vec("offset", self.offset, 2))
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Everything udewalk needs to know about one humanoid besides its URDF.
+
+    Attributes:
+        name: Short name (the spec file's stem for specs in ``robots/``).
+        urdf: Where the URDF comes from.
+        left_foot: Left sole frame (sole centre, z up, x forward).
+        right_foot: Right sole frame.
+        trunk: Trunk frame (x forward, z up).
+        foot: Foot rectangle and collision shape (the same for both feet).
+        com_height: Nominal CoM height above the soles [m], the LIPM's ``z_c``.
+        max_step_length: Longest step a user may ask for [m].
+        initial_posture: ``(joint name, angle [rad])`` pairs; joints not listed
+            start at 0 (or at the middle of their range if 0 is outside it).
+        description: One line for humans.
+        source: The spec file, or None for a spec built in code.
+    """
+
+    name: str
+    urdf: UrdfSource
+    left_foot: FrameSpec
+    right_foot: FrameSpec
+    trunk: FrameSpec
+    foot: FootSpec
+    com_height: float
+    max_step_length: float
+    initial_posture: tuple[tuple[str, float], ...] = ()
+    description: str = ""
+    source: Path | None = None
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise RobotSpecError("name: must be a non-empty string")
+        object.__setattr__(self, "com_height", _positive("walking.com_height", self.com_height))
+        object.__setattr__(
+            self, "max_step_length", _positive("walking.max_step_length", self.max_step_length)
+        )
+        names = [joint for joint, _ in self.initial_posture]
+        if len(set(names)) != len(names):
+            raise RobotSpecError(f"initial_posture: repeated joint names in {names}")
+        posture = tuple(
+            (joint, _finite(f"initial_posture.{joint}", angle))
+            for joint, angle in self.initial_posture
+        )
+        object.__setattr__(self, "initial_posture", posture)
+
+    @property
+    def frames(self) -> dict[str, FrameSpec]:
+        """The three frames by the name they get in the generated URDF."""
+        return {"left_foot": self.left_foot, "right_foot": self.right_foot, "trunk": self.trunk}
+
+    @property
+    def posture(self) -> dict[str, float]:
+        """The initial posture as a ``{joint name: angle [rad]}`` dict (a copy)."""
+        return dict(self.initial_posture)
+
+    @classmethod
+    def from_toml(cls, path: Path | str) -> RobotSpec:
+        """Read and validate a spec file.
+
+        Raises:
+            RobotSpecError: The file is missing, is not TOML, or a field is missing
+                or bad; the message names the file and the field.
+        """
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise RobotSpecError(f"{path}: spec file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise RobotSpecError(f"{path}: cannot read spec file: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise RobotSpecError(f"{path}: not valid TOML: {exc}") from None
+        try:
+            return cls.from_dict(data, base_dir=path.parent, source=path)
+        except RobotSpecError as exc:
+            raise RobotSpecError(f"{path}: {exc}") from None
+
+    @classmethod
+    def from_dict(
+        cls, data: Mapping[str, Any], base_dir: Path | None = None, source: Path | None = None
+    ) -> RobotSpec:
+        """Build a spec from the parsed TOML tables (``file`` paths relative to ``base_dir``).
+
+        Raises:
+            RobotSpecError: A field is missing or bad; the message names the field.
+        """
+        fields = _Table(data, "")
+        urdf = fields.table("urdf")
+        erd = urdf.optional("example_robot_data", str)
+        file = urdf.optional("file", str)
+        if file is not None:
+            file_path = Path(file)
+            if not file_path.is_absolute():
+                file_path = (base_dir or Path.cwd()) / file_path
+            source_urdf = UrdfSource(file=file_path)
+        else:
+            source_urdf = UrdfSource(example_robot_data=erd)
+        frames = fields.table("frames")
+        frame_specs = {}
+        for frame in FRAME_NAMES:
+            table = frames.table(frame)
+            frame_specs[frame] = _build(
+                FrameSpec,
+                table.path,
+                parent=table.required("parent", str),
+                xyz=table.required("xyz", list),
+                rpy=table.optional("rpy", list) or (0.0, 0.0, 0.0),
+            )
+        extra = set(frames.data) - set(FRAME_NAMES)
+        if extra:
+            raise RobotSpecError(
+                f"frames: unknown frame(s) {sorted(extra)}, expected {FRAME_NAMES}"
+            )
+        foot = fields.table("foot")
+        walking = fields.table("walking")
+        posture = fields.optional("initial_posture", dict) or {}
+        return _build(
+            cls,
+            "",
+            name=fields.required("name", str),
+            description=fields.optional("description", str) or "",
+            urdf=source_urdf,
+            left_foot=frame_specs["left_foot"],
+            right_foot=frame_specs["right_foot"],
+            trunk=frame_specs["trunk"],
+            foot=_build(
+                FootSpec,
+                "foot",
+                length=foot.required("length", (int, float)),
+                width=foot.required("width", (int, float)),
+                offset=foot.optional("offset", list) or (0.0, 0.0),
+                collision=_collision(foot.table("collision")),
+            ),
+            com_height=walking.required("com_height", (int, float)),
+            max_step_length=walking.required("max_step_length", (int, float)),
+            initial_posture=tuple(
+                (joint, _number(f"initial_posture.{joint}", angle))
+                for joint, angle in posture.items()
+            ),
+            source=source,
+        )
+
+
+def _collision(table: _Table) -> FootCollision:
+    shape = table.required("shape", str)
+    if shape == "box":
+        return _build(
+            BoxCollision,
+            table.path,
+            size=table.required("size", list),
+            offset=table.optional("offset", list) or (0.0, 0.0, 0.0),
+        )
+    if shape == "spheres":
+        centers = table.required("centers", list)
+        return _build(
+            SpheresCollision,
+            table.path,
+            radius=table.required("radius", (int, float)),
+            centers=tuple(centers),
+        )
+    raise RobotSpecError(f"{table.path}.shape: must be 'box' or 'spheres', got {shape!r}")
+
+
+class _Table:
+    """A TOML table that names its fields in errors (``foot.collision.size``)."""
+
+    def __init__(self, data: Mapping[str, Any], path: str) -> None:
+        self.data = data
+        self.path = path
+
+    def _name(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def required(self, key: str, kind: type | tuple[type, ...]) -> Any:
+        if key not in self.data:
+            raise RobotSpecError(f"{self._name(key)}: missing field")
+        return self._check(key, kind)
+
+    def optional(self, key: str, kind: type | tuple[type, ...]) -> Any:
+        return self._check(key, kind) if key in self.data else None
+
+    def table(self, key: str) -> _Table:
+        if key not in self.data:
+            raise RobotSpecError(f"{self._name(key)}: missing table [{self._name(key)}]")
+        return _Table(self._check(key, dict), self._name(key))
+
+    def _check(self, key: str, kind: type | tuple[type, ...]) -> Any:
+        value = self.data[key]
+        if isinstance(value, bool) or not isinstance(value, kind):
+            names = (
+                kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+            )
+            raise RobotSpecError(f"{self._name(key)}: expected {names}, got {value!r}")
+        return value
+
+
+def _build(cls: Any, path: str, **kwargs: Any) -> Any:
+    """``cls(**kwargs)``, prefixing a field error with the table it came from."""
+    try:
+        return cls(**kwargs)
+    except RobotSpecError as exc:
+        message = str(exc)
+        if path and not message.startswith(path):
+            message = f"{path}.{message}"
+        raise RobotSpecError(message) from None
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise RobotSpecError(f"{name}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _finite(name: str, value: Any) -> float:
+    x = _number(name, value)
+    if not math.isfinite(x):
+        raise RobotSpecError(f"{name}: must be finite, got {value!r}")
+    return x
+
+
+def _positive(name: str, value: Any) -> float:
+    x = _finite(name, value)
+    if x <= 0.0:
+        raise RobotSpecError(f"{name}: must be > 0, got {value!r}")
+    return x
+
+
+def _vec(name: str, value: Any, n: int) -> Any:
+    if not isinstance(value, list | tuple) or len(value) != n:
+        raise RobotSpecError(f"{name}: expected a list of {n} numbers, got {value!r}")
+    return tuple(_finite(name, x) for x in value)
