@@ -1,0 +1,25 @@
+"""Viewers: a self-contained meshcat replay file and a live meshcat view.
+
+meshcat is imported only when a viewer is built or a replay is written, so importing
+this package costs nothing for runs without ``--meshcat``.
+"""
+
+from udewalk.viewers.base import Viewer
+from udewalk.viewers.live import LiveViewer
+from udewalk.viewers.replay import (
+    DEFAULT_FPS,
+    PushMarker,
+    ReplayFile,
+    ReplayRecorder,
+    write_replay_html,
+)
+
+__all__ = [
+    "DEFAULT_FPS",
+    "LiveViewer",
+    "PushMarker",
+    "ReplayFile",
+    "ReplayRecorder",
+    "Viewer",
+    "write_replay_html",
+]

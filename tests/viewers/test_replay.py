@@ -1,0 +1,213 @@
+"""replay.html written without a browser: content checked against forward kinematics."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from html.parser import HTMLParser
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from udewalk.errors import InvalidParameterError, ShapeError
+from udewalk.plants.push import Push
+from udewalk.viewers import PushMarker, ReplayRecorder, write_replay_html
+from udewalk.viewers._offline import commands_from_html
+from udewalk.viewers._transforms import Decomposition, compose
+
+
+def _trajectory(toy: Any, duration: float = 2.0, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    times = np.arange(round(duration / dt) + 1) * dt
+    qs = np.empty((toy.model.nq, times.size))
+    for k, t in enumerate(times):
+        q = pin.neutral(toy.model)
+        q[:3] = [0.3 * t, 0.05 * np.sin(2 * t), 1.0]
+        q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.1 * t, 0.0, 0.4 * t)).coeffs()
+        q[7] = np.sin(3 * t)
+        qs[:, k] = q
+    return times, qs
+
+
+def _floats(ext: Any) -> np.ndarray:
+    assert ext.type == 0x17  # Float32Array
+    return np.frombuffer(ext.data, dtype=np.float32).astype(float)
+
+
+def _tracks(commands: list[dict[str, Any]]) -> tuple[float, dict[str, dict[str, Any]]]:
+    """fps and ``{node path: {track name: track}}`` of the page's animation."""
+    (animation,) = [c for c in commands if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    fps = {clip["fps"] for clip in clips.values()}
+    assert len(fps) == 1
+    return fps.pop(), {p: {t["name"]: t for t in c["tracks"]} for p, c in clips.items()}
+
+
+class _Tags(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict[str, str | None]]] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        self.tags.append((tag, dict(attrs)))
+
+
+@pytest.fixture(scope="module")
+def replay(toy: Any, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    times, qs = _trajectory(toy)
+    path = tmp_path_factory.mktemp("replay") / "replay.html"
+    feet = [np.eye(4), pin.SE3(np.eye(3), np.array([0.3, -0.2, 0.0])).homogeneous]
+    pushes = [
+        PushMarker(0.5, 0.3, np.array([0.0, 50.0, 0.0]), frame="base"),
+        PushMarker.from_push(Push(np.array([-20.0, 0.0, 0.0]), 1.2, 0.01, body="arm_link")),
+    ]
+    result = write_replay_html(
+        path, toy.model, toy.visual_model, times, qs, footsteps=feet, pushes=pushes, fps=25.0
+    )
+    text = path.read_text(encoding="utf-8")
+    return {"result": result, "text": text, "commands": commands_from_html(text), "qs": qs}
+
+
+def test_file_is_self_contained_html(replay: dict[str, Any]) -> None:
+    text = replay["text"]
+    assert text.startswith("<!DOCTYPE html>")
+    parser = _Tags()
+    parser.feed(text)
+    tags = parser.tags
+    assert [t for t, _ in tags][:2] == ["html", "head"]
+    scripts = [attrs for tag, attrs in tags if tag == "script"]
+    assert scripts and all("src" not in attrs for attrs in scripts)
+    assert not [t for t, attrs in tags if t in ("link", "img", "iframe") or "href" in attrs]
+    for server_reference in ("127.0.0.1", "localhost", "viewer.connect(", 'fetch("data:'):
+        assert server_reference not in text
+    assert replay["result"].size_bytes == len(text.encode("utf-8"))
+
+
+def test_result_reports_frames_and_duration(replay: dict[str, Any]) -> None:
+    result = replay["result"]
+    assert (result.n_frames, result.fps, result.duration) == (51, 25.0, pytest.approx(2.0))
+
+
+def test_no_collision_group_and_one_animated_node_per_visual(
+    replay: dict[str, Any], toy: Any
+) -> None:
+    paths = {c.get("path", "") for c in replay["commands"]}
+    assert not [p for p in paths if "collision" in p]
+    _, tracks = _tracks(replay["commands"])
+    visuals = {p for p in tracks if p.startswith("/meshcat/robot/visuals/")}
+    assert visuals == {f"/meshcat/robot/visuals/{g.name}" for g in toy.visual_model.geometryObjects}
+
+
+def test_animated_poses_match_forward_kinematics(replay: dict[str, Any], toy: Any) -> None:
+    """Each keyframe, composed as three.js does, equals oMg @ diag(meshScale)."""
+    fps, tracks = _tracks(replay["commands"])
+    qs = replay["qs"]
+    data, geom_data = toy.model.createData(), toy.visual_model.createData()
+    for gid, g in enumerate(toy.visual_model.geometryObjects):
+        track = tracks[f"/meshcat/robot/visuals/{g.name}"]
+        times = _floats(track[".position"]["times"]) / fps
+        positions = _floats(track[".position"]["values"]).reshape(-1, 3)
+        quaternions = _floats(track[".quaternion"]["values"]).reshape(-1, 4)
+        scale = _floats(track[".scale"]["values"]).reshape(-1, 3)[0]
+        np.testing.assert_allclose(times, np.arange(51) * 0.04, atol=1e-6)
+        np.testing.assert_allclose(np.abs(scale), np.abs(g.meshScale))
+        for k, t in enumerate(times):
+            i = round(t * 1000)
+            pin.forwardKinematics(toy.model, data, qs[:, i])
+            pin.updateGeometryPlacements(toy.model, data, toy.visual_model, geom_data)
+            expected = geom_data.oMg[gid].homogeneous @ np.diag([*g.meshScale, 1.0])
+            shown = compose(Decomposition(positions[k], quaternions[k], scale))
+            np.testing.assert_allclose(shown, expected, atol=2e-6)
+
+
+def test_pushes_follow_their_frame_and_show_only_while_acting(
+    replay: dict[str, Any], toy: Any
+) -> None:
+    fps, tracks = _tracks(replay["commands"])
+    base = tracks["/meshcat/pushes/0"]
+    keys = list(
+        zip(_floats(base[".visible"]["times"]) / fps, base[".visible"]["values"], strict=True)
+    )
+    np.testing.assert_allclose([k[0] for k in keys], [0.0, 0.5, 0.8, 2.0], atol=1e-6)
+    assert [k[1] for k in keys] == [False, True, False, False]
+    # The root frame's origin is q[:3]: the arrow tip follows it.
+    positions = _floats(base[".position"]["values"]).reshape(-1, 3)
+    np.testing.assert_allclose(positions, replay["qs"][:3, ::40].T, atol=1e-6)
+    # A 10 ms push is still shown for one frame (1 / fps).
+    arm = tracks["/meshcat/pushes/1"]
+    np.testing.assert_allclose(
+        _floats(arm[".visible"]["times"]) / fps, [0, 1.2, 1.24, 2], atol=1e-6
+    )
+
+
+def test_arrow_points_along_the_force(replay: dict[str, Any]) -> None:
+    by_path = {c["path"]: c for c in replay["commands"] if c["type"] == "set_transform"}
+    T = np.array(by_path["/meshcat/pushes/0"]["matrix"]).reshape(4, 4).T  # column-major
+    np.testing.assert_allclose(T[:3, :3] @ [0.0, 1.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)
+    T = np.array(by_path["/meshcat/pushes/1"]["matrix"]).reshape(4, 4).T
+    np.testing.assert_allclose(T[:3, :3] @ [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_com_sphere_follows_the_computed_com(replay: dict[str, Any], toy: Any) -> None:
+    fps, tracks = _tracks(replay["commands"])
+    positions = _floats(tracks["/meshcat/com/current"][".position"]["values"]).reshape(-1, 3)
+    data = toy.model.createData()
+    for k, i in enumerate(range(0, 2001, 40)):
+        expected = pin.centerOfMass(toy.model, data, replay["qs"][:, i])
+        np.testing.assert_allclose(positions[k], expected, atol=1e-6)
+
+
+def test_mesh_files_used_twice_are_written_once(talos: Any, tmp_path: Path) -> None:
+    """Talos' right limbs reuse the left limbs' STL files; the page stores each once."""
+    mesh_paths = [
+        g.meshPath for g in talos.visual_model.geometryObjects if Path(g.meshPath).is_file()
+    ]
+    every = sum(Path(p).stat().st_size for p in mesh_paths)
+    unique = sum(Path(p).stat().st_size for p in set(mesh_paths))
+    assert unique < 0.8 * every  # the premise: many files are shared
+    times = np.arange(6) * 0.04
+    qs = np.repeat(talos.q0[:, None], times.size, axis=1)
+    result = write_replay_html(tmp_path / "talos.html", talos.model, talos.visual_model, times, qs)
+    viewer_js = 0.9e6  # meshcat's main.min.js [bytes]
+    base64 = 4 / 3
+    assert unique * base64 < result.size_bytes < unique * base64 + viewer_js + 0.3e6
+
+
+def test_bad_inputs_raise_the_package_errors(toy: Any, tmp_path: Path) -> None:
+    times, qs = _trajectory(toy, duration=0.1)
+    out = tmp_path / "r.html"
+    with pytest.raises(ShapeError, match=r"expected shape \(8, 101\)"):
+        write_replay_html(out, toy.model, toy.visual_model, times, qs[:, :-1])
+    with pytest.raises(ShapeError, match="com"):
+        write_replay_html(out, toy.model, toy.visual_model, times, qs, com=np.zeros((3, 5)))
+    with pytest.raises(InvalidParameterError, match="not a frame of the model"):
+        write_replay_html(
+            out, toy.model, toy.visual_model, times, qs, pushes=[Push(np.ones(3), 0.0, 0.1)]
+        )
+    with pytest.raises(InvalidParameterError, match="exactly one of frame and p_world_point"):
+        PushMarker(0.0, 0.1, np.ones(3))
+    with pytest.raises(InvalidParameterError, match="strictly increasing"):
+        write_replay_html(out, toy.model, toy.visual_model, times[::-1], qs)
+    assert not out.exists()
+
+
+def test_recorder_keeps_samples_at_the_frame_rate(toy: Any, tmp_path: Path) -> None:
+    times, qs = _trajectory(toy, duration=1.0)
+    recorder = ReplayRecorder(toy.model, toy.visual_model, fps=20.0)
+    for k, t in enumerate(times):
+        recorder.show(float(t), qs[:, k], p_world_com=qs[:3, k])
+    assert recorder.n_samples == 21
+    result = recorder.write(tmp_path / "rec.html")
+    assert result.n_frames == 21
+    fps, tracks = _tracks(commands_from_html(result.path.read_text(encoding="utf-8")))
+    positions = _floats(tracks["/meshcat/com/current"][".position"]["values"]).reshape(-1, 3)
+    np.testing.assert_allclose(positions, qs[:3, ::50].T, atol=1e-6)
+
+
+def test_importing_the_viewers_does_not_import_meshcat() -> None:
+    code = "import sys, udewalk.viewers; print('meshcat' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
