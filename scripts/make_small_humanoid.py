@@ -276,10 +276,10 @@ def standing(robot: Robot, spec: dict) -> Standing:
     """CoM height above the soles with the posture and sole frames of ``spec``."""
     T = link_poses(robot, spec["initial_posture"])
     mass = sum(link.mass for link in robot.links.values())
-    p_com = sum(
+    moments = [
         link.mass * (T[n][:3, :3] @ link.com + T[n][:3, 3]) for n, link in robot.links.items()
-    )
-    p_com = p_com / mass
+    ]
+    p_com = np.sum(moments, axis=0) / mass
     soles = []
     for side in ("left_foot", "right_foot"):
         frame = spec["frames"][side]

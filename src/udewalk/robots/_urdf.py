@@ -79,7 +79,7 @@ def generate(spec: RobotSpec, source_urdf: Path, package_dirs: list[str]) -> Gen
     _absolute_meshes(robot, source_urdf.parent, package_dirs)
     _add_frames(robot, spec, source_urdf)
     main_text = _to_text(robot)
-    _make_mujoco(robot, spec)
+    _make_mujoco(robot, spec, source_urdf)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         _write_atomic(paths.urdf_path, main_text)
@@ -150,12 +150,12 @@ def _add_frames(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
         ET.SubElement(joint, "origin", xyz=_vec(frame.xyz), rpy=_vec(frame.rpy))
 
 
-def _make_mujoco(robot: ET.Element, spec: RobotSpec) -> None:
+def _make_mujoco(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
     """Turn the frames-added URDF into MuJoCo's variant, in place."""
     children = {j.find("child").get("link") for j in robot.findall("joint")}  # type: ignore[union-attr]
     roots = [name for name in _links(robot) if name not in children]
     if len(roots) != 1:
-        raise RobotSpecError(f"urdf: expected one root link, found {roots}")
+        raise RobotSpecError(f"urdf: {path} has {len(roots)} root links {roots}, expected one")
     # MuJoCo welds the URDF's root link to the world: give it a free joint instead.
     ET.SubElement(robot, "link", name=MUJOCO_WORLD_LINK)
     joint = ET.SubElement(robot, "joint", name=MUJOCO_FREE_JOINT, type="floating")

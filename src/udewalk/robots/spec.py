@@ -230,13 +230,12 @@ class RobotSpec:
         urdf = fields.table("urdf")
         erd = urdf.optional("example_robot_data", str)
         file = urdf.optional("file", str)
+        file_path = None
         if file is not None:
             file_path = Path(file)
             if not file_path.is_absolute():
                 file_path = (base_dir or Path.cwd()) / file_path
-            source_urdf = UrdfSource(file=file_path)
-        else:
-            source_urdf = UrdfSource(example_robot_data=erd)
+        source_urdf = UrdfSource(example_robot_data=erd, file=file_path)
         frames = fields.table("frames")
         frame_specs = {}
         for frame in FRAME_NAMES:
