@@ -50,6 +50,10 @@ def test_soles_flat_on_the_floor_at_q0(robot: Robot) -> None:
         assert abs(T_world_sole.translation[2]) < 1e-9
 
 
+def test_trunk_upright_facing_x_at_q0(robot: Robot) -> None:
+    np.testing.assert_allclose(robot.frame_placement("trunk").rotation, np.eye(3), atol=1e-9)
+
+
 def test_feet_symmetric_about_the_base_sagittal_plane(robot: Robot) -> None:
     T_base_world = robot.T_world_base.inverse()
     p_left = (T_base_world * robot.frame_placement("left_foot")).translation
