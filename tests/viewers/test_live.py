@@ -1,0 +1,92 @@
+"""LiveViewer against a real meshcat server subprocess (no browser needed)."""
+
+from __future__ import annotations
+
+import base64
+import re
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+from udewalk.errors import InvalidParameterError
+from udewalk.viewers import LiveViewer
+
+
+def _server_transforms(viewer: LiveViewer) -> dict[str, np.ndarray]:
+    """The ``set_transform`` matrices the server holds, by path (its static page)."""
+    html = viewer._vis.window.get_scene()
+    out = {}
+    for blob in re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html):
+        cmd = umsgpack.unpackb(base64.b64decode(blob))
+        if cmd["type"] == "set_transform":
+            out[cmd["path"]] = np.array(cmd["matrix"]).reshape(4, 4).T  # column-major
+    return out
+
+
+def _q(toy: Any, x: float, arm: float) -> np.ndarray:
+    q = pin.neutral(toy.model)
+    q[0], q[7] = x, arm
+    return q
+
+
+def _expected(toy: Any, q: np.ndarray, name: str) -> np.ndarray:
+    data, geom_data = toy.model.createData(), toy.visual_model.createData()
+    pin.forwardKinematics(toy.model, data, q)
+    pin.updateGeometryPlacements(toy.model, data, toy.visual_model, geom_data)
+    gid = toy.visual_model.getGeometryId(name)
+    scale = toy.visual_model.geometryObjects[gid].meshScale
+    return geom_data.oMg[gid].homogeneous @ np.diag([*scale, 1.0])
+
+
+@pytest.fixture
+def live(toy: Any) -> Any:
+    viewer = LiveViewer(toy.model, toy.visual_model, rate=25.0)
+    yield viewer
+    viewer.close()
+
+
+def test_url_and_server_lifetime(toy: Any, capsys: Any) -> None:
+    with LiveViewer(toy.model, toy.visual_model) as first:
+        assert re.fullmatch(r"http://127\.0\.0\.1:\d+/static/", first.url)
+        assert first.url in capsys.readouterr().out  # meshcat prints it
+        server = first.server_process
+        assert server is not None and server.poll() is None
+        # A second viewer at the same time gets its own server on other ports.
+        with LiveViewer(toy.model, toy.visual_model) as second:
+            assert second.url != first.url
+            second_server = second.server_process
+        assert second_server.poll() is not None  # ended by close()
+        assert server.poll() is None
+    assert server.poll() is not None
+
+
+def test_show_sends_poses_at_most_at_the_rate(toy: Any, live: LiveViewer) -> None:
+    q_a, q_b = _q(toy, 0.1, 0.3), _q(toy, 0.5, -0.7)
+    mirrored = "/meshcat/robot/visuals/arm_0"
+    live.show(0.0, q_a, p_world_com=np.array([0.1, 0.0, 0.9]))
+    live.show(0.02, q_b)  # < 1/25 s after the last drawing: skipped
+    sent = _server_transforms(live)
+    np.testing.assert_allclose(sent[mirrored], _expected(toy, q_a, "arm_0"), atol=1e-12)
+    np.testing.assert_allclose(sent["/meshcat/com/current"][:3, 3], [0.1, 0.0, 0.9])
+    live.show(0.04, q_b)
+    sent = _server_transforms(live)
+    np.testing.assert_allclose(sent[mirrored], _expected(toy, q_b, "arm_0"), atol=1e-12)
+    # The hidden collision group is gone from the server's scene as well.
+    assert not [p for p in sent if "collision" in p]
+
+
+def test_play_ends_on_the_last_sample(toy: Any, live: LiveViewer) -> None:
+    times = np.linspace(0.0, 0.2, 21)
+    qs = np.stack([_q(toy, 0.0, a) for a in np.linspace(0.0, 1.0, 21)], axis=1)
+    live.play(times, qs, speed=4.0)
+    sent = _server_transforms(live)
+    expected = _expected(toy, qs[:, -1], "ball_0")
+    np.testing.assert_allclose(sent["/meshcat/robot/visuals/ball_0"], expected, atol=1e-12)
+
+
+def test_show_rejects_a_wrong_configuration(toy: Any, live: LiveViewer) -> None:
+    with pytest.raises(InvalidParameterError, match="q"):
+        live.show(0.0, np.zeros(3))
