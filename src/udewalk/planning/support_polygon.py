@@ -1,0 +1,179 @@
+"""Convex support polygons of the feet in the ground plane."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite_array, positive
+from udewalk.errors import InvalidParameterError
+
+
+def foot_rectangle(
+    T_world_sole: ArrayLike, length: float, width: float, offset: ArrayLike = (0.0, 0.0)
+) -> NDArray[np.float64]:
+    """Ground-plane corners of a rectangular sole, counter-clockwise.
+
+    Args:
+        T_world_sole: Sole frame (x forward, z up) [m], shape (4, 4).
+        length: Sole length along the sole's x axis [m].
+        width: Sole width along the sole's y axis [m].
+        offset: Centre of the rectangle in the sole frame [m], shape (2,).
+
+    Returns:
+        The corners ``(x, y)`` in world [m], shape (4, 2).
+    """
+    T = finite_array("T_world_sole", T_world_sole, (4, 4))
+    half_l = positive("length", length) / 2.0
+    half_w = positive("width", width) / 2.0
+    o = finite_array("offset", offset, (2,))
+    corners_in_sole = (
+        np.array([[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]]) + o
+    )
+    return corners_in_sole @ T[:2, :2].T + T[:2, 3]
+
+
+def _cross(o: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+
+def convex_hull(points: ArrayLike) -> NDArray[np.float64]:
+    """Counter-clockwise convex hull of 2D points (Andrew's monotone chain).
+
+    Collinear points on the hull are dropped.
+
+    Args:
+        points: Points [m], shape (N, 2) with N >= 3.
+
+    Returns:
+        Hull vertices [m], shape (M, 2), counter-clockwise.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
+        raise InvalidParameterError(
+            "points", f"array of shape {pts.shape}", "needs shape (N>=3, 2)"
+        )
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+    sorted_pts = pts[order]
+    lower: list[NDArray[np.float64]] = []
+    for p in sorted_pts:
+        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list[NDArray[np.float64]] = []
+    for p in sorted_pts[::-1]:
+        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    hull = np.array(lower[:-1] + upper[:-1])
+    if len(hull) < 3:
+        raise InvalidParameterError("points", pts.tolist(), "are collinear: no polygon")
+    return hull
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPolygon:
+    """A convex polygon in the ground plane (the region the ZMP may occupy).
+
+    Attributes:
+        vertices: Counter-clockwise vertices ``(x, y)`` [m], shape (M, 2), M >= 3.
+    """
+
+    vertices: NDArray[np.float64]
+    # Inward unit normals n_i (M, 2) and offsets b_i (M,): inside iff n_i . p >= b_i.
+    _normals: NDArray[np.float64] = field(init=False, repr=False)
+    _offsets: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
+            raise InvalidParameterError(
+                "vertices", f"array of shape {v.shape}", "needs shape (M>=3, 2)"
+            )
+        if not np.all(np.isfinite(v)):
+            raise InvalidParameterError("vertices", v.tolist(), "must be finite")
+        edges = np.roll(v, -1, axis=0) - v
+        turns = (
+            edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+            - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        )
+        if np.any(turns <= 0.0):
+            raise InvalidParameterError(
+                "vertices", v.tolist(), "must be a strictly convex counter-clockwise polygon"
+            )
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        object.__setattr__(self, "_normals", normals)
+        object.__setattr__(self, "_offsets", np.einsum("ij,ij->i", normals, v))
+
+    @classmethod
+    def of_feet(
+        cls,
+        T_world_soles: Sequence[ArrayLike],
+        length: float,
+        width: float,
+        offset: ArrayLike = (0.0, 0.0),
+    ) -> SupportPolygon:
+        """The convex hull of one or more rectangular soles.
+
+        Args:
+            T_world_soles: Sole frames, each shape (4, 4).
+            length: Sole length [m].
+            width: Sole width [m].
+            offset: Centre of the rectangle in each sole frame [m], shape (2,).
+        """
+        if len(T_world_soles) == 0:
+            raise InvalidParameterError("T_world_soles", [], "needs at least one sole")
+        corners = np.concatenate(
+            [foot_rectangle(T, length, width, offset) for T in T_world_soles], axis=0
+        )
+        return cls(convex_hull(corners))
+
+    def margin(self, point: ArrayLike) -> float:
+        """Signed distance [m] from ``point`` to the boundary: > 0 inside, < 0 outside.
+
+        Outside, this is minus the distance to the polygon only near an edge; near a
+        vertex it is the largest violated half-plane distance (a lower bound of the
+        true distance). Use :meth:`distance_outside` for the Euclidean distance.
+        """
+        p = np.asarray(point, dtype=float)
+        return float(np.min(self._normals @ p - self._offsets))
+
+    def margins(self, points: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`margin` of each point [m], points of shape (T, 2) -> (T,)."""
+        p = np.asarray(points, dtype=float)
+        return np.min(p @ self._normals.T - self._offsets, axis=1)
+
+    def contains(self, point: ArrayLike, tolerance: float = 1e-9) -> bool:
+        """Whether ``point`` [m] is inside, allowing ``tolerance`` [m] outside."""
+        return self.margin(point) >= -tolerance
+
+    def clamp(self, point: ArrayLike) -> NDArray[np.float64]:
+        """The point of the polygon nearest to ``point`` [m] (itself when inside)."""
+        p = np.asarray(point, dtype=float)
+        if self.margin(p) >= 0.0:
+            return p.copy()
+        a = self.vertices
+        ab = np.roll(a, -1, axis=0) - a
+        s = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+        candidates = a + s[:, None] * ab
+        return np.asarray(candidates[np.argmin(np.linalg.norm(candidates - p, axis=1))])
+
+    def distance_outside(self, point: ArrayLike) -> float:
+        """Euclidean distance [m] from ``point`` to the polygon (0 inside)."""
+        p = np.asarray(point, dtype=float)
+        return float(np.linalg.norm(self.clamp(p) - p))
+
+    @property
+    def centroid(self) -> NDArray[np.float64]:
+        """Area centroid [m], shape (2,)."""
+        v = self.vertices
+        w = np.roll(v, -1, axis=0)
+        cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+        area = cross.sum() / 2.0
+        return np.asarray(((v + w) * cross[:, None]).sum(axis=0) / (6.0 * area))

@@ -1,0 +1,111 @@
+"""Dense check that a planned ZMP stays in the support polygon at every instant.
+
+PlaCo's generator constrains the ZMP only at its samples (every
+``single_support_duration / single_support_timesteps``); between samples the
+CoM is a cubic and the ZMP ``c - c'' / omega^2`` a cubic too, free to leave the
+foot, and the lift-off instant is constrained only by the preceding double
+support. So the check samples every phase densely on its closed interval, with
+that phase's polygon.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from udewalk._validation import non_negative, positive
+from udewalk.errors import PlanningError
+from udewalk.planning.base import WalkReference
+
+#: Default period of the dense check [s] (the control period).
+DEFAULT_CHECK_DT = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class ZmpSupportCheck:
+    """Result of :func:`check_zmp_in_support`.
+
+    Attributes:
+        min_margin: Smallest signed distance of the ZMP to its polygon's edges
+            [m]; negative when it leaves the polygon.
+        t_worst: Time of ``min_margin`` [s].
+        p_worst: ZMP at ``t_worst`` [m], shape (2,).
+        time_outside: Total time the ZMP spends outside [s] (to the check's resolution).
+        check_dt: Largest spacing between checked instants [s].
+        samples: Number of instants checked.
+        tolerance: How far outside still counts as inside [m].
+    """
+
+    min_margin: float
+    t_worst: float
+    p_worst: NDArray[np.float64]
+    time_outside: float
+    check_dt: float
+    samples: int
+    tolerance: float
+
+    @property
+    def ok(self) -> bool:
+        """Whether the ZMP is inside at every checked instant."""
+        return self.min_margin >= -self.tolerance
+
+
+def check_zmp_in_support(
+    reference: WalkReference,
+    check_dt: float = DEFAULT_CHECK_DT,
+    tolerance: float = 1e-9,
+) -> ZmpSupportCheck:
+    """Sample the reference ZMP every ``check_dt`` and measure its support margin.
+
+    Each phase is sampled on its closed interval ``[t_start, t_end]`` (both ends
+    included) so the instant a foot lifts off is checked against the stance foot.
+
+    Args:
+        reference: The planned walk.
+        check_dt: Largest spacing between checked instants [s].
+        tolerance: How far outside [m] still counts as inside.
+    """
+    dt = positive("check_dt", check_dt)
+    tol = non_negative("tolerance", tolerance)
+    min_margin = math.inf
+    t_worst = reference.t_start
+    p_worst = np.zeros(2)
+    time_outside = 0.0
+    samples = 0
+    for phase in reference.phases:
+        n = max(1, math.ceil(phase.duration / dt - 1e-9))
+        times = np.linspace(phase.t_start, phase.t_end, n + 1)
+        # Evaluate the end just inside the phase: PlaCo's part lookup is ambiguous there.
+        times[-1] -= 1e-9
+        zmps = np.array([reference.zmp(float(t)) for t in times])
+        margins = phase.polygon.margins(zmps)
+        i = int(np.argmin(margins))
+        if margins[i] < min_margin:
+            min_margin = float(margins[i])
+            t_worst = float(times[i])
+            p_worst = zmps[i]
+        time_outside += float(np.count_nonzero(margins < -tol)) * phase.duration / n
+        samples += len(times)
+    return ZmpSupportCheck(min_margin, t_worst, p_worst, time_outside, dt, samples, tol)
+
+
+def require_zmp_in_support(
+    reference: WalkReference,
+    check_dt: float = DEFAULT_CHECK_DT,
+    tolerance: float = 1e-9,
+) -> ZmpSupportCheck:
+    """:func:`check_zmp_in_support`, raising :class:`PlanningError` on a violation."""
+    check = check_zmp_in_support(reference, check_dt, tolerance)
+    if not check.ok:
+        phase = reference.phase_at(check.t_worst)
+        raise PlanningError(
+            f"planned ZMP leaves the support polygon ({phase.stance} support "
+            f"[{phase.t_start:.3f}, {phase.t_end:.3f}] s): {-check.min_margin * 1e3:.2f} mm "
+            f"outside at t={check.t_worst:.4f} s, {check.time_outside * 1e3:.0f} ms outside "
+            f"in total (dense check every {check.check_dt * 1e3:g} ms; the generator "
+            f"constrains it only every {reference.sample_dt * 1e3:g} ms)"
+        )
+    return check
