@@ -128,7 +128,18 @@ def _set(value: object, *keys: str) -> Callable[[dict], None]:
         (("walking", "com_height"), 0, "walking.com_height", "> 0"),
         (("walking", "max_step_length"), True, "walking.max_step_length", "got True"),
         (("initial_posture", "left_knee_joint"), "bent", "initial_posture.left_knee_joint", ""),
-        (("frames", "head"), {"parent": "head", "xyz": [0, 0, 0]}, "frames", "unknown frame"),
+        (
+            ("frames", "head"),
+            {"parent": "head", "xyz": [0, 0, 0]},
+            "frames.head",
+            "only the frames",
+        ),
+        (("foot", "lenght"), 0.2, "foot.lenght", "unknown field in foot"),
+        (("frames", "trunk", "rpy_deg"), [0, 0, 0], "frames.trunk.rpy_deg", "unknown field"),
+        (("foot", "collision", "radius"), 0.01, "foot.collision.radius", "shape = 'box'"),
+        (("walking", "step_length"), 0.2, "walking.step_length", "unknown field"),
+        (("urdf", "path"), "x.urdf", "urdf.path", "unknown field"),
+        (("robot_name",), "x", "robot_name", "unknown field in top level"),
     ],
 )
 def test_bad_field_is_named(

@@ -230,6 +230,7 @@ class RobotSpec:
         urdf = fields.table("urdf")
         erd = urdf.optional("example_robot_data", str)
         file = urdf.optional("file", str)
+        urdf.reject_unknown()
         file_path = None
         if file is not None:
             file_path = Path(file)
@@ -247,33 +248,38 @@ class RobotSpec:
                 xyz=table.required("xyz", list),
                 rpy=table.optional("rpy", list) or (0.0, 0.0, 0.0),
             )
-        extra = set(frames.data) - set(FRAME_NAMES)
-        if extra:
-            raise RobotSpecError(
-                f"frames: unknown frame(s) {sorted(extra)}, expected {FRAME_NAMES}"
-            )
-        foot = fields.table("foot")
+            table.reject_unknown()
+        frames.reject_unknown(f"expected only the frames {', '.join(FRAME_NAMES)}")
+        foot_table = fields.table("foot")
+        foot = _build(
+            FootSpec,
+            "foot",
+            length=foot_table.required("length", (int, float)),
+            width=foot_table.required("width", (int, float)),
+            offset=foot_table.optional("offset", list) or (0.0, 0.0),
+            collision=_collision(foot_table.table("collision")),
+        )
+        foot_table.reject_unknown()
         walking = fields.table("walking")
+        com_height = walking.required("com_height", (int, float))
+        max_step_length = walking.required("max_step_length", (int, float))
+        walking.reject_unknown()
         posture = fields.optional("initial_posture", dict) or {}
+        name = fields.required("name", str)
+        description = fields.optional("description", str) or ""
+        fields.reject_unknown()
         return _build(
             cls,
             "",
-            name=fields.required("name", str),
-            description=fields.optional("description", str) or "",
+            name=name,
+            description=description,
             urdf=source_urdf,
             left_foot=frame_specs["left_foot"],
             right_foot=frame_specs["right_foot"],
             trunk=frame_specs["trunk"],
-            foot=_build(
-                FootSpec,
-                "foot",
-                length=foot.required("length", (int, float)),
-                width=foot.required("width", (int, float)),
-                offset=foot.optional("offset", list) or (0.0, 0.0),
-                collision=_collision(foot.table("collision")),
-            ),
-            com_height=walking.required("com_height", (int, float)),
-            max_step_length=walking.required("max_step_length", (int, float)),
+            foot=foot,
+            com_height=com_height,
+            max_step_length=max_step_length,
             initial_posture=tuple(
                 (joint, _number(f"initial_posture.{joint}", angle))
                 for joint, angle in posture.items()
@@ -284,22 +290,25 @@ class RobotSpec:
 
 def _collision(table: _Table) -> FootCollision:
     shape = table.required("shape", str)
+    collision: FootCollision
     if shape == "box":
-        return _build(
+        collision = _build(
             BoxCollision,
             table.path,
             size=table.required("size", list),
             offset=table.optional("offset", list) or (0.0, 0.0, 0.0),
         )
-    if shape == "spheres":
-        centers = table.required("centers", list)
-        return _build(
+    elif shape == "spheres":
+        collision = _build(
             SpheresCollision,
             table.path,
             radius=table.required("radius", (int, float)),
-            centers=tuple(centers),
+            centers=tuple(table.required("centers", list)),
         )
-    raise RobotSpecError(f"{table.path}.shape: must be 'box' or 'spheres', got {shape!r}")
+    else:
+        raise RobotSpecError(f"{table.path}.shape: must be 'box' or 'spheres', got {shape!r}")
+    table.reject_unknown(f"not used by shape = {shape!r}")
+    return collision
 
 
 class _Table:
@@ -308,6 +317,17 @@ class _Table:
     def __init__(self, data: Mapping[str, Any], path: str) -> None:
         self.data = data
         self.path = path
+        self.read: set[str] = set()
+
+    def reject_unknown(self, hint: str = "") -> None:
+        """Raise on a key nothing has read (a typo would otherwise be ignored)."""
+        unknown = sorted(set(self.data) - self.read)
+        if unknown:
+            where = self.path or "top level"
+            raise RobotSpecError(
+                f"{self._name(unknown[0])}: unknown field in {where}"
+                + (f" ({hint})" if hint else "")
+            )
 
     def _name(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
@@ -326,6 +346,7 @@ class _Table:
         return _Table(self._check(key, dict), self._name(key))
 
     def _check(self, key: str, kind: type | tuple[type, ...]) -> Any:
+        self.read.add(key)
         value = self.data[key]
         if isinstance(value, bool) or not isinstance(value, kind):
             names = (
