@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -159,20 +160,31 @@ def test_com_sphere_follows_the_computed_com(replay: dict[str, Any], toy: Any) -
         np.testing.assert_allclose(positions[k], expected, atol=1e-6)
 
 
-def test_mesh_files_used_twice_are_written_once(talos: Any, tmp_path: Path) -> None:
+def test_mesh_files_are_written_once_and_gzipped(talos: Any, tmp_path: Path) -> None:
     """Talos' right limbs reuse the left limbs' STL files; the page stores each once."""
     mesh_paths = [
-        g.meshPath for g in talos.visual_model.geometryObjects if Path(g.meshPath).is_file()
+        Path(g.meshPath) for g in talos.visual_model.geometryObjects if Path(g.meshPath).is_file()
     ]
-    every = sum(Path(p).stat().st_size for p in mesh_paths)
-    unique = sum(Path(p).stat().st_size for p in set(mesh_paths))
-    assert unique < 0.8 * every  # the premise: many files are shared
+    every = sum(p.stat().st_size for p in mesh_paths)
+    unique = set(mesh_paths)
+    assert sum(p.stat().st_size for p in unique) < 0.8 * every  # many files are shared
+    gzipped = sum(len(gzip.compress(p.read_bytes(), compresslevel=6, mtime=0)) for p in unique)
     times = np.arange(6) * 0.04
     qs = np.repeat(talos.q0[:, None], times.size, axis=1)
     result = write_replay_html(tmp_path / "talos.html", talos.model, talos.visual_model, times, qs)
     viewer_js = 0.9e6  # meshcat's main.min.js [bytes]
     base64 = 4 / 3
-    assert unique * base64 < result.size_bytes < unique * base64 + viewer_js + 0.3e6
+    assert gzipped * base64 < result.size_bytes < gzipped * base64 + viewer_js + 0.3e6
+    # Read back, every node has its own file's bytes.
+    commands = commands_from_html(result.path.read_text(encoding="utf-8"))
+    meshes = {
+        c["path"]: c["object"]["geometries"][0]["data"]
+        for c in commands
+        if c["type"] == "set_object" and c["object"]["geometries"][0].get("format") == "stl"
+    }
+    for g in talos.visual_model.geometryObjects:
+        if Path(g.meshPath).is_file():
+            assert meshes[f"/meshcat/robot/visuals/{g.name}"] == Path(g.meshPath).read_bytes()
 
 
 def test_bad_inputs_raise_the_package_errors(toy: Any, tmp_path: Path) -> None:
@@ -211,3 +223,23 @@ def test_importing_the_viewers_does_not_import_meshcat() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_replay_of_a_robot_from_the_loader(tmp_path: Path) -> None:
+    """``load_robot``'s models go straight in; a plant push on "trunk" finds its frame."""
+    from udewalk.robots import load_robot
+
+    robot = load_robot("talos")
+    times = np.arange(26) * 0.04
+    qs = np.repeat(np.asarray(robot.q0)[:, None], times.size, axis=1)
+    push = Push(np.array([0.0, 50.0, 0.0]), 0.2, 0.4, body="trunk")
+    result = write_replay_html(
+        tmp_path / "r.html", robot.model, robot.visual_model, times, qs, pushes=[push]
+    )
+    _, tracks = _tracks(commands_from_html(result.path.read_text(encoding="utf-8")))
+    tip = _floats(tracks["/meshcat/pushes/0"][".position"]["values"]).reshape(-1, 3)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, qs[:, 0])
+    np.testing.assert_allclose(
+        tip[0], data.oMf[robot.model.getFrameId("trunk")].translation, atol=1e-6
+    )

@@ -11,6 +11,7 @@ call on a window: ``send(command)`` and ``get_scene()``.
 from __future__ import annotations
 
 import base64
+import gzip
 import hashlib
 import json
 from collections.abc import Iterable
@@ -18,8 +19,9 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
-# Mesh files (STL bytes) of at least this size are stored once in the page and shared
-# by every node that uses them: Talos' right limbs reuse the left limbs' files.
+# Mesh files (STL bytes) of at least this size are stored once in the page, gzipped
+# (STL halves), and shared by every node that uses them: Talos' right limbs reuse the
+# left limbs' files. The page inflates them with the browsers' DecompressionStream.
 _MIN_SHARED_BLOB_BYTES = 1024
 _BLOB_KEY = "__udewalk_blob__"
 # meshcat packs STL files as a msgpack extension the viewer decodes to a Uint8Array.
@@ -122,8 +124,9 @@ def static_html(
     """Inline ``commands`` and meshcat's viewer script into one HTML page.
 
     The page needs no server and no network: the viewer script, meshes and animation
-    are all in the file. Large byte strings (mesh files) are stored once and shared.
-    The page's ``viewer`` global is the ``MeshCat.Viewer``; its
+    are all in the file. Large byte strings (mesh files) are stored once, gzipped, and
+    shared. The page's ``viewer`` global is the ``MeshCat.Viewer``;
+    ``udewalk_loaded`` is a promise resolved once the scene is built;
     ``udewalk_set_camera(target, position)`` (world frame, z up [m]) aims the camera.
 
     Args:
@@ -143,7 +146,8 @@ def static_html(
             digest = hashlib.sha256(raw).digest()
             if digest not in blob_index:
                 blob_index[digest] = len(blobs)
-                blobs.append(base64.b64encode(raw).decode("ascii"))
+                packed_blob = gzip.compress(raw, compresslevel=6, mtime=0)
+                blobs.append(base64.b64encode(packed_blob).decode("ascii"))
             return {_BLOB_KEY: blob_index[digest]}
         if isinstance(x, dict):
             return {k: share_blobs(v) for k, v in x.items()}
@@ -173,7 +177,9 @@ def commands_from_html(text: str) -> list[dict[str, Any]]:
     """
     import umsgpack
 
-    blobs = [base64.b64decode(b) for b in json.loads(_json_block(text, "udewalk-blobs"))]
+    blobs = [
+        gzip.decompress(base64.b64decode(b)) for b in json.loads(_json_block(text, "udewalk-blobs"))
+    ]
 
     def resolve(x: Any) -> Any:
         if isinstance(x, dict):
@@ -195,8 +201,8 @@ def _json_block(text: str, element_id: str) -> str:
 
 
 # The data sit in JSON script elements (base64 has no "<", so no "</script>" inside).
-# Commands are decoded synchronously: meshcat's own static page uses fetch() on data
-# URLs, which resolves later and in no guaranteed order.
+# Commands are applied in order once the meshes are inflated: meshcat's own static page
+# fetch()es one data URL per command, which resolve in no guaranteed order.
 _PAGE = """<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>{title}</title>
@@ -211,27 +217,6 @@ _PAGE = """<!DOCTYPE html>
 </script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-(function () {{
-  function bytes(b64) {{
-    var s = atob(b64), a = new Uint8Array(s.length);
-    for (var i = 0; i < s.length; i++) a[i] = s.charCodeAt(i);
-    return a;
-  }}
-  function data(id) {{ return JSON.parse(document.getElementById(id).textContent); }}
-  var BLOB_KEY = {blob_key};
-  var blobs = data("udewalk-blobs").map(bytes);
-  function resolve(x) {{
-    if (x === null || typeof x !== "object" || ArrayBuffer.isView(x)) return x;
-    if (Array.isArray(x)) {{ for (var i = 0; i < x.length; i++) x[i] = resolve(x[i]); return x; }}
-    if (BLOB_KEY in x) return blobs[x[BLOB_KEY]];
-    for (var k in x) x[k] = resolve(x[k]);
-    return x;
-  }}
-  var handle = viewer.handle_command.bind(viewer);
-  viewer.handle_command = function (cmd) {{ handle(resolve(cmd)); }};
-  data("udewalk-commands").forEach(function (c) {{ viewer.handle_command_bytearray(bytes(c)); }});
-  viewer.handle_command = handle;
-}})();
 // meshcat 0.3.2 rotates its three.js scene to z-up and the camera's parent back, so the
 // camera position and OrbitControls' target are both in three.js' y-up world: (x, z, -y).
 function udewalk_set_camera(target, position) {{
@@ -240,8 +225,34 @@ function udewalk_set_camera(target, position) {{
   viewer.controls.update();
   viewer.set_dirty();
 }}
-var udewalk_camera = {camera};
-if (udewalk_camera !== null) udewalk_set_camera(udewalk_camera[0], udewalk_camera[1]);
+var udewalk_loaded = (function () {{
+  function bytes(b64) {{
+    var s = atob(b64), a = new Uint8Array(s.length);
+    for (var i = 0; i < s.length; i++) a[i] = s.charCodeAt(i);
+    return a;
+  }}
+  function inflate(b64) {{
+    var stream = new Blob([bytes(b64)]).stream().pipeThrough(new DecompressionStream("gzip"));
+    return new Response(stream).arrayBuffer().then(function (b) {{ return new Uint8Array(b); }});
+  }}
+  function data(id) {{ return JSON.parse(document.getElementById(id).textContent); }}
+  var BLOB_KEY = {blob_key};
+  return Promise.all(data("udewalk-blobs").map(inflate)).then(function (blobs) {{
+    function resolve(x) {{
+      if (x === null || typeof x !== "object" || ArrayBuffer.isView(x)) return x;
+      if (Array.isArray(x)) {{ for (var i = 0; i < x.length; i++) x[i] = resolve(x[i]); return x; }}
+      if (BLOB_KEY in x) return blobs[x[BLOB_KEY]];
+      for (var k in x) x[k] = resolve(x[k]);
+      return x;
+    }}
+    var handle = viewer.handle_command.bind(viewer);
+    viewer.handle_command = function (cmd) {{ handle(resolve(cmd)); }};
+    data("udewalk-commands").forEach(function (c) {{ viewer.handle_command_bytearray(bytes(c)); }});
+    viewer.handle_command = handle;
+    var camera = {camera};
+    if (camera !== null) udewalk_set_camera(camera[0], camera[1]);
+  }}).catch(function (e) {{ console.error("udewalk replay: " + e); throw e; }});
+}})();
 </script>
 </body>
 </html>

@@ -133,8 +133,8 @@ def write_replay_html(
     The page holds meshcat's viewer script, the robot's meshes and the animation, so it
     opens offline in any browser, with no server. No meshcat server is started to
     write it either. The trajectory is subsampled to about ``fps`` frames per second
-    (Talos: ~7.8 MB of meshes and viewer script, plus ~65 kB per second at 25 fps;
-    5 s make 8.1 MB, 30 s 9.7 MB).
+    (Talos: ~4 MB of gzipped meshes and viewer script, plus ~63 kB per second at
+    25 fps; 5 s make 4.3 MB, 30 s 5.8 MB).
 
     Args:
         path: Output file.
