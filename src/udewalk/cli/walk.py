@@ -1,0 +1,143 @@
+"""``udewalk walk``: walk a humanoid with SFC or UDE+SFC CoM control, pushes optional."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from udewalk.control import CONTROLLER_KINDS
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``walk`` subcommand."""
+    from udewalk.experiments.walk import known_plants
+
+    p = subparsers.add_parser(
+        "walk",
+        help="walk a humanoid along a PlaCo plan, CoM tracked by SFC or UDE+SFC",
+        description=(
+            "Plan footsteps and the CoM/ZMP with PlaCo, track the CoM with SFC or UDE+SFC "
+            "on a plant (the LIPM, pushes optional), map it to joints with whole-body IK. "
+            "Writes summary.json, trajectory.npz, plots and replay.html. Exit status: 0 "
+            "when the walk completes, 1 when the robot fails (QP failure, IK divergence; "
+            "recorded in the summary), 2 on bad input."
+        ),
+    )
+    p.add_argument("--robot", required=True, help="robot name (see `udewalk robots`)")
+    p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
+    p.add_argument("--steps", type=int, default=10, help="number of steps (default: 10)")
+    p.add_argument(
+        "--step-length",
+        type=float,
+        default=None,
+        help="forward offset between footsteps [m] (default: 2/3 of the robot's limit)",
+    )
+    p.add_argument(
+        "--push",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help='push, e.g. "t=2.0,fx=0,fy=30,duration=0.2" [s, N]; repeatable',
+    )
+    p.add_argument("--plant", choices=known_plants(), default="lipm")
+    p.add_argument("--settling-time", type=float, default=None, help="CoM error settling time [s]")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: out/walk-...)")
+    p.add_argument("--meshcat", action="store_true", help="show the walk live in meshcat")
+    p.add_argument("--no-replay", action="store_true", help="do not write replay.html")
+    p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.set_defaults(func=run)
+
+
+#: Keys printed by the human-readable report, with their format.
+_REPORT = (
+    ("outcome", "{}"),
+    ("distance_m", "{:.3f} m"),
+    ("com_tracking_rms_m", "{:.3e} m"),
+    ("com_tracking_max_m", "{:.3e} m"),
+    ("ik_com_error_max_m", "{:.3e} m"),
+    ("zmp_outside_support_s", "{:.3f} s"),
+    ("zmp_clamped_s", "{:.3f} s"),
+    ("joint_position_violations", "{}"),
+    ("joint_velocity_violations", "{}"),
+    ("d_hat_rms_error", "{:.4f} m/s^2"),
+    ("wall_s", "{:.1f} s"),
+    ("ik_ms_median", "{:.3f} ms"),
+)
+
+
+class _ProgressLine:
+    """One progress line on ``stream``, rewritten in place at most every ``period`` s."""
+
+    def __init__(self, label: str, stream: TextIO, period: float = 0.25) -> None:
+        self.label = label
+        self.stream = stream
+        self.period = period
+        self._last = -float("inf")
+        self._shown = False
+
+    def __call__(self, progress: Any) -> None:
+        now = time.monotonic()
+        if now - self._last < self.period and progress.fraction < 1.0:
+            return
+        self._last = now
+        self.stream.write(
+            f"\r{self.label}: t={progress.t:6.2f}/{progress.t_end:.2f} s "
+            f"({100 * progress.fraction:3.0f}%), wall {progress.wall:5.1f} s"
+        )
+        self.stream.flush()
+        self._shown = True
+
+    def close(self) -> None:
+        if self._shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the walk; exit 0 when it completes, 1 when the robot fails."""
+    from udewalk.experiments.walk import WalkConfig, load_walk_robot, run_walk
+    from udewalk.plants.push import Push
+
+    config = WalkConfig(
+        robot=args.robot,
+        controller=args.controller,
+        steps=args.steps,
+        step_length=args.step_length,
+        pushes=tuple(Push.parse(text) for text in args.push),
+        plant=args.plant,
+        settling_time=args.settling_time,
+        write_plots=not args.no_plots,
+        write_replay=not args.no_replay,
+    )
+    out = args.out if args.out is not None else Path("out") / f"walk-{args.robot}-{args.controller}"
+    viewer = None
+    if args.meshcat:
+        from udewalk.viewers import LiveViewer
+
+        robot = load_walk_robot(config.robot)
+        viewer = LiveViewer(robot.model, robot.visual_model)
+        sys.stderr.write(f"meshcat: {viewer.url}\n")
+    progress = _ProgressLine(f"walk {args.robot} {args.controller}", sys.stderr)
+    try:
+        result = run_walk(config, out, progress=progress, viewer=viewer)
+    finally:
+        progress.close()
+        if viewer is not None:
+            viewer.close()
+    summary = result.summary
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"udewalk walk: {summary['robot']}, {summary['controller']}, {summary['plant']}")
+        for key, fmt in _REPORT:
+            value = summary.get(key)
+            print(f"  {key:28s} {'-' if value is None else fmt.format(value)}")
+        if summary.get("failure"):
+            print(f"  failure: {summary['failure']['message']}")
+        print(f"  written to {out}")
+    return 0 if result.outcome == "completed" else 1

@@ -1,0 +1,134 @@
+"""Figures of a walk (matplotlib, Agg backend): CoM, ZMP in time and from above, d and d_hat."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from udewalk.planning.base import WalkReference
+from udewalk.plants.push import Push
+
+_AXES = ("x", "y")
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _shade_pushes(ax: Any, pushes: Sequence[Push]) -> None:
+    for i, push in enumerate(pushes):
+        ax.axvspan(
+            push.start, push.end, color="tab:red", alpha=0.15, label="push" if i == 0 else None
+        )
+
+
+def write_walk_plots(
+    out_dir: Path,
+    data: dict[str, NDArray[Any]],
+    reference: WalkReference,
+    pushes: Sequence[Push],
+    title: str,
+) -> list[Path]:
+    """Write ``com.png``, ``zmp.png``, ``zmp_top.png`` and ``disturbance.png``.
+
+    Args:
+        out_dir: Output folder.
+        data: The recorded arrays (:meth:`WalkRecorder.arrays`).
+        reference: The planned walk (support polygons, footsteps).
+        pushes: The pushes of the run (shaded in time plots).
+        title: Figure title prefix.
+
+    Returns:
+        The files written.
+    """
+    plt = _pyplot()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = data["t"]
+    paths: list[Path] = []
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, data["com_ref"][:, i], "k--", lw=1.2, label="reference")
+        ax.plot(t, data["com"][:, i], "tab:blue", lw=1.0, label="LIPM CoM")
+        if np.any(np.isfinite(data["com_wholebody"][:, i])):
+            ax.plot(t, data["com_wholebody"][:, i], "tab:green", lw=0.8, ls=":", label="IK CoM")
+        _shade_pushes(ax, pushes)
+        ax.set_ylabel(f"CoM {_AXES[i]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}: CoM against the reference")
+    paths.append(_save(fig, out_dir / "com.png", plt))
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        for k, phase in enumerate(reference.phases):
+            lo = float(phase.polygon.vertices[:, i].min())
+            hi = float(phase.polygon.vertices[:, i].max())
+            ax.fill_between(
+                [phase.t_start, phase.t_end],
+                lo,
+                hi,
+                color="tab:gray",
+                alpha=0.35 if phase.is_double else 0.2,
+                lw=0,
+                label="support polygon" if k == 0 else None,
+            )
+        ax.plot(t, data["zmp_ref"][:, i], "k--", lw=1.0, label="planned ZMP")
+        ax.plot(t, data["zmp_cmd"][:, i], "tab:orange", lw=0.6, alpha=0.7, label="commanded ZMP")
+        ax.plot(t, data["zmp"][:, i], "tab:blue", lw=1.0, label="applied ZMP")
+        _shade_pushes(ax, pushes)
+        ax.set_ylabel(f"ZMP {_AXES[i]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}: ZMP against the support polygon (extent per axis)")
+    paths.append(_save(fig, out_dir / "zmp.png", plt))
+
+    fig, ax = plt.subplots(figsize=(10, 5))
+    for k, footstep in enumerate(reference.footstep_plan.footsteps):
+        corners = reference.footstep_polygon(footstep).vertices
+        closed = np.vstack([corners, corners[:1]])
+        color = "tab:blue" if footstep.side == "left" else "tab:red"
+        ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15)
+        ax.plot(closed[:, 0], closed[:, 1], color=color, lw=0.8)
+        ax.text(*footstep.p_world_sole[:2], str(k), fontsize=7, ha="center", va="center")
+    ax.plot(data["zmp_ref"][:, 0], data["zmp_ref"][:, 1], "k--", lw=0.8, label="planned ZMP")
+    ax.plot(data["zmp"][:, 0], data["zmp"][:, 1], "tab:orange", lw=1.0, label="applied ZMP")
+    ax.plot(data["com_ref"][:, 0], data["com_ref"][:, 1], "k:", lw=1.0, label="CoM reference")
+    ax.plot(data["com"][:, 0], data["com"][:, 1], "tab:green", lw=1.2, label="CoM")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{title}: top view (footsteps: blue left, red right)")
+    paths.append(_save(fig, out_dir / "zmp_top.png", plt))
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, data["d"][:, i], "k", lw=1.2, label="d (true push F/m)")
+        ax.plot(t, data["d_hat"][:, i], "tab:blue", lw=1.0, label="d_hat (UDE)")
+        ax.set_ylabel(f"d {_AXES[i]} [m/s^2]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}: disturbance and its estimate")
+    paths.append(_save(fig, out_dir / "disturbance.png", plt))
+    return paths
+
+
+def _save(fig: Any, path: Path, plt: Any) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
