@@ -182,3 +182,25 @@ def test_bad_input_names_the_parameter(changes, name, message):
     with pytest.raises(InvalidParameterError, match=message) as info:
         run_walk(WalkConfig(**{"robot": "small_humanoid", **changes}))
     assert info.value.name == name
+
+
+def test_qp_failure_is_recorded(tmp_path, monkeypatch):
+    from udewalk.errors import SolverError
+    from udewalk.wholebody.ik import WalkIk
+
+    step = WalkIk.step
+    calls = {"n": 0}
+
+    def failing_step(self, targets):
+        calls["n"] += 1
+        if calls["n"] > 1500:
+            raise SolverError("IK QP failed: infeasible")
+        return step(self, targets)
+
+    monkeypatch.setattr(WalkIk, "step", failing_step)
+    config = WalkConfig(robot="small_humanoid", steps=2, write_replay=False, write_plots=False)
+    result = run_walk(config, tmp_path)
+    assert result.outcome == "qp_failed"
+    assert result.summary["ticks"] == 1500
+    assert result.summary["failure"]["t"] == pytest.approx(1.5)
+    assert np.load(tmp_path / "trajectory.npz")["q"].shape[0] == 1500

@@ -5,7 +5,7 @@ import pinocchio as pin
 import placo
 import pytest
 
-from udewalk.errors import InvalidParameterError
+from udewalk.errors import InvalidParameterError, SolverError
 from udewalk.robots import load_robot
 from udewalk.wholebody.base import WholeBodyTargets
 from udewalk.wholebody.ik import IkSettings, WalkIk
@@ -97,3 +97,18 @@ def test_targets_are_validated():
         WholeBodyTargets(np.zeros(3), np.eye(4), np.eye(4), np.eye(3), "both")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameterError, match="p_world_com"):
         WholeBodyTargets(np.zeros(2), np.eye(4), np.eye(4), np.eye(3), "double")
+
+
+def test_qp_failure_becomes_a_solver_error(start, monkeypatch):
+    _, placo_robot, ik, T_left = start
+
+    class Failing:
+        def solve(self, integrate):
+            raise RuntimeError("QPError: infeasible")
+
+    monkeypatch.setattr(ik, "solver", Failing())
+    targets = _targets(
+        placo_robot, placo_robot.com_world(), T_left, placo_robot.get_T_world_right()
+    )
+    with pytest.raises(SolverError, match="IK QP failed: QPError: infeasible"):
+        ik.step(targets)

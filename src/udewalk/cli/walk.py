@@ -4,12 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from types import FrameType
+from typing import TYPE_CHECKING, Any, TextIO
 
 from udewalk.control import CONTROLLER_KINDS
+from udewalk.viewers.base import Viewer
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from udewalk.viewers import LiveViewer
 
 
 def register(subparsers: Any) -> None:
@@ -98,6 +107,40 @@ class _ProgressLine:
             self.stream.flush()
 
 
+class _RealTime(Viewer):
+    """Wraps a live viewer so the run advances no faster than real time."""
+
+    def __init__(self, viewer: LiveViewer) -> None:
+        self.viewer = viewer
+        self._start: float | None = None
+
+    def show_footsteps(self, *args: Any) -> None:
+        self.viewer.show_footsteps(*args)
+
+    def show(
+        self,
+        t: float,
+        q: NDArray[np.float64],
+        *,
+        p_world_com: NDArray[np.float64] | None = None,
+        p_world_com_ref: NDArray[np.float64] | None = None,
+    ) -> None:
+        now = time.monotonic()
+        if self._start is None:
+            self._start = now - t
+        delay = self._start + t - now
+        if delay > 0.0:
+            time.sleep(delay)
+        self.viewer.show(t, q, p_world_com=p_world_com, p_world_com_ref=p_world_com_ref)
+
+    def close(self) -> None:
+        self.viewer.close()
+
+
+def _interrupt_on_sigterm(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt  # so the run writes what it recorded, as on Ctrl-C
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the walk; exit 0 when it completes, 1 when the robot fails."""
     from udewalk.experiments.walk import WalkConfig, load_walk_robot, run_walk
@@ -115,17 +158,19 @@ def run(args: argparse.Namespace) -> int:
         write_replay=not args.no_replay,
     )
     out = args.out if args.out is not None else Path("out") / f"walk-{args.robot}-{args.controller}"
-    viewer = None
+    viewer: _RealTime | None = None
     if args.meshcat:
         from udewalk.viewers import LiveViewer
 
         robot = load_walk_robot(config.robot)
-        viewer = LiveViewer(robot.model, robot.visual_model)
-        sys.stderr.write(f"meshcat: {viewer.url}\n")
+        viewer = _RealTime(LiveViewer(robot.model, robot.visual_model))
+        sys.stderr.write(f"meshcat: {viewer.viewer.url} (the walk runs in real time)\n")
     progress = _ProgressLine(f"walk {args.robot} {args.controller}", sys.stderr)
+    previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
     try:
         result = run_walk(config, out, progress=progress, viewer=viewer)
     finally:
+        signal.signal(signal.SIGTERM, previous)
         progress.close()
         if viewer is not None:
             viewer.close()

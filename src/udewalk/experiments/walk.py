@@ -301,6 +301,11 @@ def run_walk(
     reference = setup.reference
     controller = prepared.controller
     plant = make_walk_plant(config.plant, setup)
+    show_footsteps = getattr(viewer, "show_footsteps", None)
+    if show_footsteps is not None:
+        show_footsteps(
+            list(reference.footstep_plan.T_world_soles), reference.foot_length, reference.foot_width
+        )
     dt = config.dt
     n_ticks = int(round((reference.t_end - reference.t_start) / dt)) + 1
     nq = prepared.robot.nq if config.whole_body else 0

@@ -60,7 +60,7 @@ class WalkTick:
         acceleration_applied: Model acceleration applied over the tick [m/s^2], shape (2,).
         disturbance: True disturbance acceleration ``F / m`` over the tick [m/s^2], shape (2,).
         wholebody_com_error: Distance of the CoM of ``q`` from its target [m].
-        wholebody_solve_time: Wall time of the whole-body QP [s] (NaN without one).
+        wholebody_solve_time: Wall time of the whole-body tick [s] (NaN without one).
     """
 
     q: NDArray[np.float64] | None

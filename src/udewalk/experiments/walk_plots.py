@@ -55,8 +55,15 @@ def write_walk_plots(
     t = data["t"]
     paths: list[Path] = []
 
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for i, ax in enumerate(axes):
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    error_mm = 1e3 * (data["com"][:, :2] - data["com_ref"][:, :2])
+    for i in range(2):
+        axes[2].plot(t, error_mm[:, i], lw=1.0, label=f"{_AXES[i]}")
+    _shade_pushes(axes[2], pushes)
+    axes[2].set_ylabel("CoM - reference [mm]")
+    axes[2].grid(alpha=0.3)
+    axes[2].legend(loc="best", fontsize=8)
+    for i, ax in enumerate(axes[:2]):
         ax.plot(t, data["com_ref"][:, i], "k--", lw=1.2, label="reference")
         ax.plot(t, data["com"][:, i], "tab:blue", lw=1.0, label="LIPM CoM")
         if np.any(np.isfinite(data["com_wholebody"][:, i])):

@@ -54,7 +54,8 @@ class WholeBodySolution:
         p_world_com: CoM of ``q`` [m], shape (3,).
         com_error: Distance from the CoM of ``q`` to its target [m].
         foot_error: Largest sole position error of both feet [m].
-        solve_time: Wall time of the QP [s].
+        solve_time: Wall time of the tick: task update, QP, integration,
+            kinematics [s].
     """
 
     q: NDArray[np.float64]

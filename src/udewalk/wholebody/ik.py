@@ -166,16 +166,15 @@ class WalkIk(WholeBodySolver):
             SolverError: The QP failed (infeasible or numerically broken).
         """
         robot = self.robot
+        start = time.perf_counter()
         q_before = self.q
         self.tasks.update_tasks(
             targets.T_world_left, targets.T_world_right, targets.p_world_com, targets.R_world_trunk
         )
-        start = time.perf_counter()
         try:
             self.solver.solve(True)
         except RuntimeError as exc:
             raise SolverError(f"IK QP failed: {exc}") from exc
-        solve_time = time.perf_counter() - start
         if targets.stance != "double":
             if targets.stance != self._stance:
                 robot.update_support_side(targets.stance)
@@ -184,6 +183,7 @@ class WalkIk(WholeBodySolver):
         robot.update_kinematics()
         q = self.q
         p_com = np.asarray(robot.com_world())
+        solve_time = time.perf_counter() - start
         foot_error = max(
             float(np.linalg.norm(robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3])),
             float(np.linalg.norm(robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3])),

@@ -1,0 +1,138 @@
+"""Whole-body inverse dynamics on the MuJoCo plant: standing, commanded vs achieved, anti-windup."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from udewalk.control import ComController
+from udewalk.errors import InvalidParameterError, ShapeError
+from udewalk.model import LipmParameters
+from udewalk.plants.mujoco_plant import MujocoPlant
+from udewalk.plants.push import Push, PushSchedule
+from udewalk.robots import load_robot
+from udewalk.wholebody.id import (
+    InverseDynamicsController,
+    InverseDynamicsGains,
+    SoleRectangle,
+    WholeBodyReference,
+)
+
+GRAVITY = 9.81
+
+
+@pytest.fixture(scope="module")
+def small():
+    return load_robot("small_humanoid")
+
+
+def _standing_reference(robot):
+    import pinocchio as pin
+
+    com = pin.centerOfMass(robot.model, robot.model.createData(), np.asarray(robot.q0))
+    return WholeBodyReference(
+        p_world_com=np.array(com),
+        T_world_left_foot=robot.frame_placement("left_foot").homogeneous,
+        T_world_right_foot=robot.frame_placement("right_foot").homogeneous,
+        R_world_trunk=robot.frame_placement("trunk").rotation,
+    )
+
+
+def _controller(robot, kind="ude-sfc", report_achieved=True):
+    com = ComController.create(
+        kind,
+        LipmParameters(mass=robot.mass, com_height=robot.com_height),
+        settling_time=0.5,
+        filter_time_constant=0.005,
+        dt=1e-3,
+    )
+    return InverseDynamicsController(
+        robot.make_placo_robot(),
+        robot.model,
+        com,
+        SoleRectangle(robot.foot_length, robot.foot_width),
+        robot.q0,
+        report_achieved=report_achieved,
+    )
+
+
+def _run(robot, controller, pushes, duration):
+    plant = MujocoPlant(robot, pushes)
+    reference = _standing_reference(robot)
+    log = []
+    for _ in range(int(round(duration / plant.dt))):
+        state = plant.measure()
+        cmd = controller.step(state.q, state.v, reference)
+        assert cmd.success
+        plant.step(cmd.tau)
+        log.append((state.t, cmd))
+        if plant.fall.fallen:
+            break
+    return plant, log
+
+
+def test_quiet_standing(small):
+    """No push: the CoM stays put, the feet carry m g, the QP realizes its command."""
+    plant, log = _run(small, _controller(small), PushSchedule(), 1.0)
+    assert not plant.fall.fallen
+    reference = _standing_reference(small)
+    com = np.array([c.p_world_com for _, c in log])
+    assert np.max(np.linalg.norm(com[:, :2] - reference.p_world_com[:2], axis=1)) < 1e-3
+    gt = plant.ground_truth()
+    assert set(gt.bodies_touching_floor) == {"left_foot_link", "right_foot_link"}
+    weight = sum(f.force_in_world[2] for f in gt.feet.values())
+    np.testing.assert_allclose(weight, small.mass * GRAVITY, rtol=0.01)
+    late = [c for t, c in log if t > 0.5]
+    for cmd in late:
+        np.testing.assert_allclose(
+            cmd.a_world_com_achieved[:2], cmd.a_world_com_commanded[:2], atol=1e-3
+        )
+        assert abs(small.mass * cmd.com.d_hat).max() < 0.05  # [N], vs m g = 43 N
+
+
+def test_sustained_push_is_estimated_and_rejected(small):
+    """1.5 N lateral for 1 s (30 N on Talos, scaled by mass): m d_hat -> F, no CoM offset."""
+    force = np.array([0.0, 1.5, 0.0])
+    pushes = PushSchedule.of([Push(force, 0.2, 1.0)])
+    _, log = _run(small, _controller(small), pushes, 1.2)
+    steady = [c for t, c in log if 0.9 < t < 1.2]
+    estimate = small.mass * np.mean([c.com.d_hat for c in steady], axis=0)
+    np.testing.assert_allclose(estimate, force[:2], atol=0.1 * np.linalg.norm(force))
+    offset = np.mean([c.p_world_com[1] for c in steady]) - _standing_reference(small).p_world_com[1]
+    assert abs(offset) < 1e-4
+
+
+def test_anti_windup_keeps_the_estimate_near_the_push(small):
+    """A push that drives the CoP to the sole edge: the UDE stays near F when told the
+    achieved acceleration, and winds up when told the (unrealized) command."""
+    force = 10.0  # [N] for 0.1 s forward: the ZMP of the command leaves the support
+    pushes = PushSchedule.of([Push(np.array([force, 0.0, 0.0]), 0.2, 0.1)])
+    peaks = {}
+    for report in (True, False):
+        _, log = _run(small, _controller(small, report_achieved=report), pushes, 0.5)
+        during = [c for t, c in log if 0.2 <= t < 0.3]
+        if report:
+            clipped = [
+                not np.allclose(c.a_world_com_commanded[:2], c.com.acceleration) for c in during
+            ]
+            assert np.mean(clipped) > 0.5  # the command was saturated most of the push
+            end = small.mass * during[-1].com.d_hat[0]
+            np.testing.assert_allclose(end, force, rtol=0.1)
+        peaks[report] = max(abs(small.mass * c.com.d_hat[0]) for t, c in log)
+    assert peaks[True] < 1.2 * force
+    assert peaks[False] > 3.0 * force
+
+
+def test_reference_and_gains_validation(small):
+    T = np.eye(4)
+    with pytest.raises(InvalidParameterError, match="support"):
+        WholeBodyReference(np.zeros(3), T, T, support="both")  # type: ignore[arg-type]
+    with pytest.raises(ShapeError, match="p_world_com"):
+        WholeBodyReference(np.zeros(2), T, T)
+    with pytest.raises(InvalidParameterError, match="cop_scale"):
+        InverseDynamicsGains(cop_scale=1.5)
+    with pytest.raises(InvalidParameterError, match="length"):
+        SoleRectangle.inside(0.1, 0.05, offset=(0.06, 0.0))
+    np.testing.assert_allclose(
+        [SoleRectangle.inside(0.2, 0.1, (0.01, -0.02)).length], [0.18], rtol=1e-12
+    )
