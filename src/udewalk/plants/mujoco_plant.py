@@ -1,0 +1,550 @@
+"""The full rigid-body plant: MuJoCo, built from the robot's own URDF.
+
+Measurements and commands follow Pinocchio's conventions (the robot's
+``model``), so a controller never sees MuJoCo's:
+
+- configuration ``q``: base position, base quaternion ``(x, y, z, w)``, then the
+  joints in Pinocchio's order (MuJoCo stores ``(w, x, y, z)`` and orders joints
+  its own way; joints are mapped by name);
+- velocity ``v``: base linear and angular velocity both in the *base* frame,
+  then the joint velocities (MuJoCo's free joint has its linear velocity in the
+  world frame and its angular velocity in the base frame);
+- torques ``tau``: one per actuated joint, in the order of ``v[6:]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite_array, positive
+from udewalk.errors import InvalidParameterError, RobotSpecError
+from udewalk.plants.base import ComMeasurement, Plant
+from udewalk.plants.push import PushSchedule
+
+#: Names of the sole frames every robot's URDF carries (PlaCo's convention).
+FOOT_FRAMES: Mapping[str, str] = {"left": "left_foot", "right": "right_foot"}
+#: Name of the trunk frame (PlaCo's convention); a push on ``"trunk"`` acts on it.
+TRUNK_FRAME = "trunk"
+
+# Collision bits: robot geoms touch the floor, not each other.
+_ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
+_FLOOR_CONTYPE, _FLOOR_CONAFFINITY = 1, 2
+
+
+class MujocoRobot(Protocol):
+    """What :class:`MujocoPlant` needs from a robot (``udewalk.robots.Robot``).
+
+    Attributes:
+        mujoco_urdf_path: URDF for MuJoCo (absolute mesh paths, a floating joint
+            above the root link, the spec's foot collision geometry).
+        model: Pinocchio model with a free-flyer root and the ``left_foot``,
+            ``right_foot`` and ``trunk`` frames.
+        q0: Initial configuration (Pinocchio convention), feet flat at z = 0.
+    """
+
+    @property
+    def mujoco_urdf_path(self) -> Path: ...
+
+    @property
+    def model(self) -> pin.Model: ...
+
+    @property
+    def q0(self) -> NDArray[np.float64]: ...
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """When the plant declares the robot fallen.
+
+    Attributes:
+        base_height_ratio: The robot has fallen when its base is below this
+            fraction of its initial height.
+        allowed_bodies: Bodies besides the feet that may touch the floor.
+    """
+
+    base_height_ratio: float = 0.6
+    allowed_bodies: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        ratio = positive("base_height_ratio", self.base_height_ratio)
+        if ratio >= 1.0:
+            raise InvalidParameterError("base_height_ratio", ratio, "must be < 1")
+        object.__setattr__(self, "base_height_ratio", ratio)
+        object.__setattr__(self, "allowed_bodies", tuple(self.allowed_bodies))
+
+
+@dataclass(frozen=True)
+class FallStatus:
+    """Whether, when and why the robot fell.
+
+    Attributes:
+        fallen: True once a criterion of :class:`FallCriteria` was met.
+        t: Time of the fall [s] (NaN when not fallen).
+        reason: What was detected (empty when not fallen).
+    """
+
+    fallen: bool = False
+    t: float = math.nan
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class JointState:
+    """Configuration and velocity in Pinocchio's convention.
+
+    Attributes:
+        t: Time [s].
+        q: Configuration, shape (nq,), base quaternion ``(x, y, z, w)``.
+        v: Velocity, shape (nv,), base velocities in the base frame.
+    """
+
+    t: float
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """Ground-truth contact of one foot with the floor.
+
+    Attributes:
+        force_in_world: Total contact force on the foot [N], world frame.
+        cop_in_world: Centre of pressure on the floor [m] (NaN when unloaded).
+        n_points: Number of MuJoCo contact points.
+    """
+
+    force_in_world: NDArray[np.float64]
+    cop_in_world: NDArray[np.float64]
+    n_points: int
+
+    @property
+    def in_contact(self) -> bool:
+        """Whether the foot carries load."""
+        return self.n_points > 0 and float(self.force_in_world[2]) > 0.0
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What the simulator knows and a controller does not (for logging).
+
+    Attributes:
+        t: Time [s].
+        push_force_in_world: Total push force applied over the last step [N].
+        feet: Contact of each foot, keyed ``"left"`` / ``"right"``.
+        bodies_touching_floor: Names of the bodies in contact with the floor.
+    """
+
+    t: float
+    push_force_in_world: NDArray[np.float64]
+    feet: Mapping[str, FootContact]
+    bodies_touching_floor: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class MujocoPlantOptions:
+    """Simulation settings.
+
+    Attributes:
+        dt: Integration period [s].
+        friction: Sliding friction coefficient of the floor.
+        self_collisions: Whether robot bodies collide with each other.
+        noslip_iterations: Iterations of MuJoCo's no-slip solver. MuJoCo's soft
+            friction lets a loaded foot creep (~2 mm/s on Talos under a 30 N
+            lateral push); the no-slip pass removes the creep, as a real sole
+            in static friction has none. 0 turns it off.
+        fall: Fall-detection criteria.
+    """
+
+    dt: float = 1e-3
+    friction: float = 1.0
+    self_collisions: bool = False
+    noslip_iterations: int = 5
+    fall: FallCriteria = field(default_factory=FallCriteria)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", positive("dt", self.dt))
+        object.__setattr__(self, "friction", positive("friction", self.friction))
+        if isinstance(self.noslip_iterations, bool) or not isinstance(self.noslip_iterations, int):
+            raise InvalidParameterError(
+                "noslip_iterations", self.noslip_iterations, "must be an integer"
+            )
+        if self.noslip_iterations < 0:
+            raise InvalidParameterError("noslip_iterations", self.noslip_iterations, "must be >= 0")
+
+
+@dataclass(frozen=True)
+class _PushTarget:
+    body_id: int  # MuJoCo body the force acts on
+    joint_id: int  # Pinocchio joint of that body
+    T_joint_frame: pin.SE3  # pushed frame in the joint frame
+
+
+def _import_mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - mujoco is a dependency
+        from udewalk.errors import MissingOptionalDependencyError
+
+        raise MissingOptionalDependencyError("mujoco", "the MuJoCo plant") from exc
+    return mujoco
+
+
+class MujocoPlant(Plant):
+    """A humanoid simulated by MuJoCo, driven by joint torques.
+
+    Built from ``robot.mujoco_urdf_path`` with a floor, one motor per joint
+    whose control range is the URDF effort limit, the ``implicitfast``
+    integrator and ``dt`` = 1 ms. Pushes act through ``data.xfrc_applied``.
+
+    Args:
+        robot: The robot (see :class:`MujocoRobot`).
+        pushes: Push schedule.
+        options: Simulation settings.
+        q0: Initial configuration (Pinocchio convention); ``robot.q0`` by default.
+        v0: Initial velocity (Pinocchio convention); zero by default.
+    """
+
+    def __init__(
+        self,
+        robot: MujocoRobot,
+        pushes: PushSchedule | None = None,
+        *,
+        options: MujocoPlantOptions | None = None,
+        q0: ArrayLike | None = None,
+        v0: ArrayLike | None = None,
+    ) -> None:
+        super().__init__(pushes)
+        mujoco = _import_mujoco()
+        self._mj = mujoco
+        self.robot = robot
+        self.options = options if options is not None else MujocoPlantOptions()
+        self.pin_model: pin.Model = robot.model
+        self.pin_data = self.pin_model.createData()
+        self.model, self.spec = self._build(Path(robot.mujoco_urdf_path))
+        self.data = mujoco.MjData(self.model)
+        self._map_joints()
+        self._foot_bodies = {side: self._body_of_frame(name) for side, name in FOOT_FRAMES.items()}
+        self._floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._push_targets: dict[str, _PushTarget] = {}
+        for push in self.pushes.pushes:
+            self._push_target(push.body)
+        self._last_push = np.zeros(3)
+        self._fall = FallStatus()
+        self.reset(q0, v0)
+
+    # ------------------------------------------------------------------ build
+    def _build(self, urdf: Path) -> tuple[Any, Any]:
+        mujoco = self._mj
+        if not urdf.is_file():
+            raise RobotSpecError(f"MuJoCo URDF not found: {urdf}")
+        try:
+            spec = mujoco.MjSpec.from_file(str(urdf))
+        except Exception as exc:  # mujoco raises ValueError with the parser's message
+            raise RobotSpecError(f"MuJoCo cannot load {urdf}: {exc}") from exc
+        spec.option.timestep = self.options.dt
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.option.noslip_iterations = self.options.noslip_iterations
+        for geom in spec.geoms:
+            geom.contype = 1 if self.options.self_collisions else _ROBOT_CONTYPE
+            geom.conaffinity = 1 if self.options.self_collisions else _ROBOT_CONAFFINITY
+        floor = spec.worldbody.add_geom()
+        floor.name = "floor"
+        floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+        floor.size = [0.0, 0.0, 1.0]  # infinite plane
+        floor.friction = [self.options.friction, 0.005, 0.0001]
+        floor.contype = 1 if self.options.self_collisions else _FLOOR_CONTYPE
+        floor.conaffinity = 1 if self.options.self_collisions else _FLOOR_CONAFFINITY
+        effort = {
+            self.pin_model.names[j]: self.pin_model.effortLimit[self.pin_model.joints[j].idx_v]
+            for j in range(2, self.pin_model.njoints)
+            if self.pin_model.joints[j].nv == 1
+        }
+        for joint in spec.joints:
+            if joint.type == mujoco.mjtJoint.mjJNT_FREE:
+                continue
+            if joint.name not in effort:
+                raise RobotSpecError(f"MuJoCo joint {joint.name!r} is not in the Pinocchio model")
+            limit = float(effort[joint.name])
+            if not (math.isfinite(limit) and limit > 0.0):
+                raise RobotSpecError(f"joint {joint.name!r} has no effort limit in the URDF")
+            act = spec.add_actuator()
+            act.name = joint.name
+            act.target = joint.name
+            act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            act.gainprm[0] = 1.0
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-limit, limit]
+        try:
+            model = spec.compile()
+        except Exception as exc:
+            raise RobotSpecError(f"MuJoCo cannot compile {urdf}: {exc}") from exc
+        return model, spec
+
+    def _map_joints(self) -> None:
+        mujoco, m, pm = self._mj, self.model, self.pin_model
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if len(free) != 1:
+            raise RobotSpecError(
+                "the MuJoCo model needs exactly one free joint above the root link, got"
+                f" {len(free)} (MuJoCo merges a URDF root link into the world: add a dummy"
+                " root and a floating joint)"
+            )
+        if pm.joints[1].nq != 7:
+            raise RobotSpecError("the Pinocchio model needs a free-flyer root joint")
+        self._free_qadr = int(m.jnt_qposadr[free[0]])
+        self._free_vadr = int(m.jnt_dofadr[free[0]])
+        self._base_body = int(m.jnt_bodyid[free[0]])
+        n_act = pm.nv - 6
+        if m.nu != n_act:
+            raise RobotSpecError(f"MuJoCo has {m.nu} actuated joints, Pinocchio {n_act}")
+        # Index arrays: pinocchio joint coordinate k (>= 7 in q, >= 6 in v) <-> MuJoCo address.
+        self._pin_q_idx = np.empty(n_act, dtype=int)
+        self._pin_v_idx = np.empty(n_act, dtype=int)
+        self._mj_q_idx = np.empty(n_act, dtype=int)
+        self._mj_v_idx = np.empty(n_act, dtype=int)
+        self._act_idx = np.empty(n_act, dtype=int)
+        for k, j in enumerate(range(2, pm.njoints)):
+            name = pm.names[j]
+            if pm.joints[j].nq != 1 or pm.joints[j].nv != 1:
+                raise RobotSpecError(f"joint {name!r}: only 1-DoF joints are supported")
+            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+            if jid < 0 or aid < 0:
+                raise RobotSpecError(f"joint {name!r} of the Pinocchio model is not in MuJoCo")
+            self._pin_q_idx[k] = pm.joints[j].idx_q
+            self._pin_v_idx[k] = pm.joints[j].idx_v
+            self._mj_q_idx[k] = m.jnt_qposadr[jid]
+            self._mj_v_idx[k] = m.jnt_dofadr[jid]
+            self._act_idx[k] = aid
+        order = np.argsort(self._pin_v_idx)
+        # Torques arrive in the order of v[6:]; keep the arrays sorted that way.
+        for name in ("_pin_q_idx", "_pin_v_idx", "_mj_q_idx", "_mj_v_idx", "_act_idx"):
+            setattr(self, name, getattr(self, name)[order])
+        self.tau_limit = np.array(
+            [self.model.actuator_ctrlrange[a, 1] for a in self._act_idx], dtype=float
+        )
+
+    def _body_of_frame(self, frame: str) -> int:
+        pm, mujoco = self.pin_model, self._mj
+        if pm.existFrame(frame):
+            joint = pm.frames[pm.getFrameId(frame)].parentJoint
+            if joint == 1:
+                return self._base_body
+            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, pm.names[joint])
+            return int(self.model.jnt_bodyid[jid])
+        bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, frame)
+        if bid < 0:
+            raise InvalidParameterError("body", frame, "is neither a frame of the robot nor a body")
+        return int(bid)
+
+    def _push_target(self, body: str) -> _PushTarget:
+        if body in self._push_targets:
+            return self._push_targets[body]
+        pm = self.pin_model
+        frame = TRUNK_FRAME if body == "trunk" else body
+        if pm.existFrame(frame):
+            f = pm.frames[pm.getFrameId(frame)]
+            target = _PushTarget(self._body_of_frame(frame), int(f.parentJoint), f.placement)
+        else:
+            bid = self._body_of_frame(frame)
+            # A MuJoCo body without a Pinocchio frame: push in its own frame.
+            target = _PushTarget(bid, -1, pin.SE3.Identity())
+        self._push_targets[body] = target
+        return target
+
+    # ------------------------------------------------------------------ state
+    def reset(self, q0: ArrayLike | None = None, v0: ArrayLike | None = None) -> None:
+        """Restart at ``(q0, v0)`` (Pinocchio convention), t = 0."""
+        mujoco = self._mj
+        q = self.robot.q0 if q0 is None else q0
+        q = finite_array("q0", q, (self.pin_model.nq,))
+        v = (
+            np.zeros(self.pin_model.nv)
+            if v0 is None
+            else finite_array("v0", v0, (self.pin_model.nv,))
+        )
+        mujoco.mj_resetData(self.model, self.data)
+        self.set_state(q, v)
+        self._initial_base_height = float(q[2])
+        self._fall = FallStatus()
+        self._last_push = np.zeros(3)
+
+    def set_state(self, q: ArrayLike, v: ArrayLike) -> None:
+        """Overwrite the simulator state with ``(q, v)`` in Pinocchio's convention."""
+        q = finite_array("q", q, (self.pin_model.nq,))
+        v = finite_array("v", v, (self.pin_model.nv,))
+        d, qa, va = self.data, self._free_qadr, self._free_vadr
+        quat_xyzw = q[3:7] / np.linalg.norm(q[3:7])
+        d.qpos[qa : qa + 3] = q[0:3]
+        d.qpos[qa + 3 : qa + 7] = [quat_xyzw[3], quat_xyzw[0], quat_xyzw[1], quat_xyzw[2]]
+        R_world_base = pin.Quaternion(quat_xyzw).toRotationMatrix()
+        d.qvel[va : va + 3] = R_world_base @ v[0:3]
+        d.qvel[va + 3 : va + 6] = v[3:6]
+        d.qpos[self._mj_q_idx] = q[self._pin_q_idx]
+        d.qvel[self._mj_v_idx] = v[self._pin_v_idx]
+        self._mj.mj_forward(self.model, self.data)
+
+    @property
+    def t(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    @property
+    def dt(self) -> float:
+        """Integration period [s]."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def nu(self) -> int:
+        """Number of actuated joints (length of ``tau``)."""
+        return int(self.model.nu)
+
+    def measure(self) -> JointState:
+        """``(q, v)`` in Pinocchio's convention."""
+        d, qa, va = self.data, self._free_qadr, self._free_vadr
+        q = np.empty(self.pin_model.nq)
+        v = np.empty(self.pin_model.nv)
+        w, x, y, z = d.qpos[qa + 3 : qa + 7]
+        q[0:3] = d.qpos[qa : qa + 3]
+        q[3:7] = [x, y, z, w]
+        R_world_base = pin.Quaternion(np.array([x, y, z, w])).toRotationMatrix()
+        v[0:3] = R_world_base.T @ d.qvel[va : va + 3]
+        v[3:6] = d.qvel[va + 3 : va + 6]
+        q[self._pin_q_idx] = d.qpos[self._mj_q_idx]
+        v[self._pin_v_idx] = d.qvel[self._mj_v_idx]
+        return JointState(self.t, q, v)
+
+    def measure_com(self) -> ComMeasurement:
+        """CoM position and velocity computed by Pinocchio from the measured ``(q, v)``."""
+        state = self.measure()
+        pin.centerOfMass(self.pin_model, self.pin_data, state.q, state.v)
+        return ComMeasurement(state.t, self.pin_data.com[0].copy(), self.pin_data.vcom[0].copy())
+
+    # ------------------------------------------------------------------ step
+    def step(self, tau: ArrayLike) -> None:
+        """Apply the joint torques ``tau`` [N m] (order of ``v[6:]``) and the pushes for one ``dt``.
+
+        Torques beyond the URDF effort limits are clipped by MuJoCo's control range.
+        """
+        tau = finite_array("tau", tau, (self.nu,))
+        self._apply_pushes()
+        self.data.ctrl[self._act_idx] = tau
+        self._mj.mj_step(self.model, self.data)
+        self._update_fall()
+
+    def _apply_pushes(self) -> None:
+        d = self.data
+        d.xfrc_applied[:] = 0.0
+        total = np.zeros(3)
+        active = self.pushes.active(self.t)
+        if active:
+            state = self.measure()
+            pin.forwardKinematics(self.pin_model, self.pin_data, state.q)
+        for push in active:
+            target = self._push_target(push.body)
+            if target.joint_id >= 0:
+                T_world_frame = self.pin_data.oMi[target.joint_id] * target.T_joint_frame
+                p_world_point = T_world_frame.act(push.point_in_body)
+            else:
+                p_world_point = d.xpos[target.body_id] + d.xmat[target.body_id].reshape(
+                    3, 3
+                ) @ np.asarray(push.point_in_body)
+            # xfrc_applied acts at the body's CoM: move the force there.
+            lever = p_world_point - d.xipos[target.body_id]
+            d.xfrc_applied[target.body_id, 0:3] += push.force_in_world
+            d.xfrc_applied[target.body_id, 3:6] += np.cross(lever, push.force_in_world)
+            total += push.force_in_world
+        self._last_push = total
+
+    # ------------------------------------------------------------ ground truth
+    def _body_name(self, body_id: int) -> str:
+        return str(self.model.body(body_id).name)
+
+    def bodies_touching_floor(self) -> tuple[str, ...]:
+        """Names of the bodies touching the floor now (sorted)."""
+        d, m = self.data, self.model
+        bodies = set()
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == self._floor_geom:
+                bodies.add(int(m.geom_bodyid[c.geom2]))
+            elif c.geom2 == self._floor_geom:
+                bodies.add(int(m.geom_bodyid[c.geom1]))
+        return tuple(sorted(self._body_name(b) for b in bodies))
+
+    def foot_contacts(self) -> dict[str, FootContact]:
+        """Contact force and CoP of each foot, from MuJoCo's contact solver."""
+        mujoco, d, m = self._mj, self.data, self.model
+        wrench = np.zeros(6)
+        side_of_body = {body: side for side, body in self._foot_bodies.items()}
+        force = {side: np.zeros(3) for side in self._foot_bodies}
+        moment = {side: np.zeros(3) for side in self._foot_bodies}  # sum of f_z * point
+        points = dict.fromkeys(self._foot_bodies, 0)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if self._floor_geom not in (c.geom1, c.geom2):
+                continue
+            floor_first = c.geom1 == self._floor_geom
+            side = side_of_body.get(int(m.geom_bodyid[c.geom2 if floor_first else c.geom1]))
+            if side is None:
+                continue
+            mujoco.mj_contactForce(m, d, i, wrench)
+            # Rows of the contact frame: normal (geom1 -> geom2), tangents. The
+            # force acts on geom2; flip it when the foot is geom1.
+            f_world = c.frame.reshape(3, 3).T @ wrench[:3]
+            if not floor_first:
+                f_world = -f_world
+            force[side] += f_world
+            moment[side] += f_world[2] * c.pos
+            points[side] += 1
+        out = {}
+        for side in self._foot_bodies:
+            fz = force[side][2]
+            cop = moment[side] / fz if fz > 1e-9 else np.full(3, np.nan)
+            out[side] = FootContact(force[side], cop, points[side])
+        return out
+
+    def ground_truth(self) -> GroundTruth:
+        """Push, foot contacts and touching bodies at the current state."""
+        return GroundTruth(
+            t=self.t,
+            push_force_in_world=self._last_push.copy(),
+            feet=self.foot_contacts(),
+            bodies_touching_floor=self.bodies_touching_floor(),
+        )
+
+    @property
+    def fall(self) -> FallStatus:
+        """The fall status, updated after every step."""
+        return self._fall
+
+    def _update_fall(self) -> None:
+        if self._fall.fallen:
+            return
+        mujoco, d = self._mj, self.data
+        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+        if bad or not np.all(np.isfinite(d.qvel)):
+            # MuJoCo resets the state when the accelerations blow up.
+            self._fall = FallStatus(True, self.t, "simulation diverged (MuJoCo reset the state)")
+            return
+        criteria = self.options.fall
+        base_z = float(self.data.qpos[self._free_qadr + 2])
+        threshold = criteria.base_height_ratio * self._initial_base_height
+        if base_z < threshold:
+            self._fall = FallStatus(
+                True, self.t, f"base at {base_z:.3f} m, below {threshold:.3f} m"
+            )
+            return
+        allowed = {self._body_name(b) for b in self._foot_bodies.values()}
+        allowed.update(criteria.allowed_bodies)
+        others = [b for b in self.bodies_touching_floor() if b not in allowed]
+        if others:
+            self._fall = FallStatus(True, self.t, f"{', '.join(others)} touches the floor")
