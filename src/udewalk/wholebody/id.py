@@ -1,0 +1,545 @@
+"""Whole-body inverse dynamics: the CoM command mapped to joint torques with PlaCo.
+
+One PlaCo ``DynamicsSolver`` QP per tick over ``x = [qdd, f_1, f_2, ...]``:
+
+- equations of motion, ``M qdd + b = S^T tau + sum_i J_i^T f_i`` with zero
+  floating-base torque;
+- a planar unilateral contact per stance foot: ``f_z >= 0``, the CoP inside the
+  sole rectangle, a friction pyramid (PlaCo's ``add_planar_contact``), with a
+  hard task keeping the foot still;
+- the CoM: horizontal acceleration equal to the CoM controller's command
+  ``a = nu - d_hat`` (kp = kd = 0 on x-y, the command as target acceleration,
+  so no second PD acts on top of the SFC), height with its own PD. A command
+  whose LIPM ZMP ``c - a / omega^2`` lies outside the support polygon is first
+  saturated to its edge (``clip_to_support``); inside, it passes unchanged;
+- the swing foot, the trunk orientation and the posture as soft PD tasks;
+- torque limits as constraints.
+
+When the contacts cannot produce the commanded CoM acceleration (CoP at the
+sole edge, friction, torque limits) the QP returns the closest feasible one.
+The CoM acceleration it actually produced,
+
+.. math::
+
+    \\ddot c = J_{com} \\ddot q + \\dot J_{com} \\dot q,
+
+is reported to the controller (``ComController.report_applied``) so the UDE
+estimate does not wind up.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite_array, non_negative, positive
+from udewalk.control import ComCommand, ComController
+from udewalk.errors import InvalidParameterError, RobotSpecError
+from udewalk.planning.support_polygon import SupportPolygon
+
+#: Which feet carry the robot: both, or only the named one.
+Support = Literal["double", "left", "right"]
+SUPPORTS: tuple[str, ...] = ("double", "left", "right")
+_SIDES = ("left", "right")
+#: Gravity acceleration [m/s^2] of the ZMP saturation (PlaCo's and MuJoCo's default).
+GRAVITY = 9.81
+
+
+def _stance_sides(support: str) -> tuple[str, ...]:
+    return _SIDES if support == "double" else (support,)
+
+
+@dataclass(frozen=True)
+class WholeBodyReference:
+    """What the whole-body layer tracks at one tick (from a standing or walking plan).
+
+    Attributes:
+        p_world_com: Reference CoM position [m], shape (3,).
+        v_world_com: Reference CoM velocity [m/s], shape (3,).
+        a_world_com: Reference CoM acceleration [m/s^2], shape (3,).
+        support: Stance feet: ``"double"``, ``"left"`` or ``"right"``.
+        T_world_left_foot: Target pose of the left sole, shape (4, 4).
+        T_world_right_foot: Target pose of the right sole, shape (4, 4).
+        v_world_left_foot: Target linear velocity of the left sole [m/s], shape (3,).
+        v_world_right_foot: Target linear velocity of the right sole [m/s], shape (3,).
+        R_world_trunk: Target trunk orientation, shape (3, 3).
+    """
+
+    p_world_com: NDArray[np.float64]
+    T_world_left_foot: NDArray[np.float64]
+    T_world_right_foot: NDArray[np.float64]
+    v_world_com: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    a_world_com: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    support: Support = "double"
+    v_world_left_foot: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    v_world_right_foot: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    R_world_trunk: NDArray[np.float64] = field(default_factory=lambda: np.eye(3))
+
+    def __post_init__(self) -> None:
+        for name, shape in (
+            ("p_world_com", (3,)),
+            ("v_world_com", (3,)),
+            ("a_world_com", (3,)),
+            ("T_world_left_foot", (4, 4)),
+            ("T_world_right_foot", (4, 4)),
+            ("v_world_left_foot", (3,)),
+            ("v_world_right_foot", (3,)),
+            ("R_world_trunk", (3, 3)),
+        ):
+            object.__setattr__(self, name, finite_array(name, getattr(self, name), shape))
+        if self.support not in SUPPORTS:
+            raise InvalidParameterError("support", self.support, f"must be one of {SUPPORTS}")
+
+    def T_world_foot(self, side: str) -> NDArray[np.float64]:
+        """Target pose of the ``side`` sole."""
+        return self.T_world_left_foot if side == "left" else self.T_world_right_foot
+
+    def v_world_foot(self, side: str) -> NDArray[np.float64]:
+        """Target linear velocity of the ``side`` sole [m/s]."""
+        return self.v_world_left_foot if side == "left" else self.v_world_right_foot
+
+
+@dataclass(frozen=True)
+class InverseDynamicsGains:
+    """Gains and weights of the whole-body QP.
+
+    PlaCo's tasks are PD-driven accelerations ``kp e + kd de + dd_target``; a
+    ``kd`` below zero means critically damped (``2 sqrt(kp)``).
+
+    Attributes:
+        com_height_kp: CoM height stiffness [1/s^2].
+        com_height_kd: CoM height damping [1/s].
+        com_weight: Weight of the CoM task (soft, so the QP stays feasible at
+            the contact limits). It must dominate the posture and trunk tasks:
+            any shortfall they cause is reported as "achieved" and so hidden
+            from the UDE, leaving a steady CoM offset.
+        trunk_kp: Trunk orientation stiffness [1/s^2].
+        trunk_weight: Weight of the trunk orientation task.
+        posture_kp: Joint posture stiffness [1/s^2].
+        posture_weight: Weight of the posture task.
+        foot_kp: Stiffness of the stance-foot tasks [1/s^2], toward the pose the
+            sole had when it became a stance foot (not the planned one: a target
+            the real foot cannot reach, e.g. 1 mm above where it rests in
+            MuJoCo's soft floor, makes the QP predict a motion that does not
+            happen). Zero only keeps the sole's acceleration at zero, so a sole
+            that starts to tilt is never brought back flat.
+        swing_kp: Stiffness of the swing-foot task [1/s^2].
+        swing_weight: Weight of the swing-foot task.
+        foot_weight: Weight of the stance-foot tasks (``0`` makes them hard
+            constraints; soft but dominant keeps the QP feasible when the state
+            contradicts the contact model, e.g. a sole starting to tip).
+        tangential_weight: Weight of the tangential contact forces, per unit
+            ``(f_t / (m g))^2``: a small cost that keeps the QP from choosing
+            arbitrary internal (squeezing) forces between the feet.
+        moment_weight: Weight of the contact moments, per unit
+            ``(m / (m g l / 2))^2`` with ``l`` the sole length. PlaCo's planar
+            contact bounds the CoP but not the yaw moment; unweighted, the QP
+            may plan a yaw moment the sole cannot hold.
+        friction: Friction coefficient of the contact model.
+        cop_scale: Fraction of the sole rectangle the CoP may use: the planned
+            CoP stays ``(1 - cop_scale)`` of the half-extent inside the edge, so
+            the real foot keeps some margin before it tips.
+        torque_cost: Weight of the torque regularization.
+        clip_to_support: Saturate the commanded horizontal CoM acceleration so
+            its LIPM ZMP, ``c - a / omega^2``, stays in the (scaled) support
+            polygon before it reaches the QP. Unsaturated commands pass
+            unchanged. Without it, a command the contacts cannot produce makes
+            the soft CoM task buy CoM acceleration from light links (arms) at
+            thousands of rad/s^2, which blows up the simulation.
+    """
+
+    com_height_kp: float = 400.0
+    com_height_kd: float = 40.0
+    com_weight: float = 1e4
+    trunk_kp: float = 400.0
+    trunk_weight: float = 10.0
+    posture_kp: float = 100.0
+    posture_weight: float = 1e-2
+    foot_kp: float = 100.0
+    swing_kp: float = 1000.0
+    swing_weight: float = 100.0
+    foot_weight: float = 1e6
+    tangential_weight: float = 1.0
+    moment_weight: float = 100.0
+    friction: float = 0.8
+    cop_scale: float = 0.9
+    torque_cost: float = 1e-3
+    clip_to_support: bool = True
+
+    def __post_init__(self) -> None:
+        for name in (
+            "com_height_kp",
+            "com_height_kd",
+            "trunk_kp",
+            "posture_kp",
+            "foot_kp",
+            "swing_kp",
+            "foot_weight",
+            "tangential_weight",
+            "moment_weight",
+            "torque_cost",
+        ):
+            object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+        for name in ("com_weight", "trunk_weight", "posture_weight", "swing_weight", "friction"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        scale = positive("cop_scale", self.cop_scale)
+        if scale > 1.0:
+            raise InvalidParameterError("cop_scale", scale, "must be in (0, 1]")
+        object.__setattr__(self, "cop_scale", scale)
+
+
+@dataclass(frozen=True)
+class SoleRectangle:
+    """The contact rectangle of a sole, centred on its frame.
+
+    Attributes:
+        length: Extent along the sole's x axis [m].
+        width: Extent along the sole's y axis [m].
+    """
+
+    length: float
+    width: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", positive("length", self.length))
+        object.__setattr__(self, "width", positive("width", self.width))
+
+    @classmethod
+    def inside(cls, length: float, width: float, offset: ArrayLike = (0.0, 0.0)) -> SoleRectangle:
+        """The largest rectangle centred on the sole frame inside an off-centre one.
+
+        PlaCo's planar contact is centred on its frame; a sole rectangle whose
+        centre is ``offset`` [m] from the frame is shrunk to stay inside.
+        """
+        o = np.abs(finite_array("offset", offset, (2,)))
+        return cls(positive("length", length) - 2.0 * o[0], positive("width", width) - 2.0 * o[1])
+
+
+@dataclass(frozen=True)
+class WholeBodyCommand:
+    """One tick of the whole-body controller.
+
+    Attributes:
+        success: Whether the QP was solved (if not, ``tau`` is zero).
+        tau: Joint torques [N m], order of ``v[6:]`` of the robot's model.
+        qdd: Generalized accelerations of the QP [SI], shape (nv,).
+        com: The CoM controller's output (horizontal).
+        p_world_com: Measured CoM [m], shape (3,).
+        v_world_com: Measured CoM velocity [m/s], shape (3,).
+        a_world_com_commanded: CoM acceleration asked of the QP [m/s^2], shape (3,):
+            the controller's command, saturated to the support polygon when
+            ``clip_to_support``, and the height PD.
+        a_world_com_achieved: CoM acceleration the QP produced [m/s^2], shape (3,).
+        wrenches: Contact wrench of each stance foot in its sole frame
+            ``(f, m)`` [N, N m], shape (6,).
+        cop_in_world: CoP of each stance foot [m], shape (3,).
+        solve_time: Wall time of this tick [s].
+    """
+
+    success: bool
+    tau: NDArray[np.float64]
+    qdd: NDArray[np.float64]
+    com: ComCommand
+    p_world_com: NDArray[np.float64]
+    v_world_com: NDArray[np.float64]
+    a_world_com_commanded: NDArray[np.float64]
+    a_world_com_achieved: NDArray[np.float64]
+    wrenches: Mapping[str, NDArray[np.float64]]
+    cop_in_world: Mapping[str, NDArray[np.float64]]
+    solve_time: float
+
+
+class InverseDynamicsController:
+    """Balances a humanoid with a CoM controller and PlaCo's ``DynamicsSolver``.
+
+    Call :meth:`step` every control period with the measured state and the
+    reference; it returns the joint torques for the plant.
+
+    Args:
+        placo_robot: PlaCo robot (``RobotWrapper`` or ``HumanoidRobot``) with the
+            ``left_foot``, ``right_foot`` and ``trunk`` frames.
+        model: Pinocchio model whose ``q``/``v`` order the measurements and
+            torques use (joints are mapped to PlaCo's model by name).
+        com_controller: Horizontal CoM controller (SFC or UDE+SFC).
+        sole: Contact rectangle of the soles.
+        posture: Joint configuration the posture task holds (order of ``model``),
+            shape (nq,).
+        gains: Gains and weights of the QP.
+        dt: Control period [s].
+        report_achieved: Report the achieved CoM acceleration to the CoM
+            controller (anti-windup). False only to show the wind-up.
+    """
+
+    def __init__(
+        self,
+        placo_robot: Any,
+        model: pin.Model,
+        com_controller: ComController,
+        sole: SoleRectangle,
+        posture: ArrayLike,
+        *,
+        gains: InverseDynamicsGains | None = None,
+        dt: float = 1e-3,
+        report_achieved: bool = True,
+    ) -> None:
+        import placo
+
+        self.robot = placo_robot
+        self.model = model
+        self.com_controller = com_controller
+        self.sole = sole
+        self.gains = gains if gains is not None else InverseDynamicsGains()
+        self.dt = positive("dt", dt)
+        self.report_achieved = bool(report_achieved)
+        posture = finite_array("posture", posture, (model.nq,))
+        self._map_joints()
+        g = self.gains
+
+        solver = placo.DynamicsSolver(placo_robot)
+        solver.dt = self.dt
+        solver.torque_cost = g.torque_cost
+        solver.enable_torque_limits(True)
+        self.solver = solver
+
+        # Horizontal CoM: the command is the target acceleration, no PD.
+        self.com_xy_task = solver.add_com_task(np.zeros(3))
+        self.com_xy_task.configure("com_xy", "soft", g.com_weight)
+        self.com_xy_task.mask.set_axises("xy")
+        self.com_xy_task.kp = 0.0
+        self.com_xy_task.kd = 0.0
+        self.com_z_task = solver.add_com_task(np.zeros(3))
+        self.com_z_task.configure("com_z", "soft", g.com_weight)
+        self.com_z_task.mask.set_axises("z")
+        self.com_z_task.kp = g.com_height_kp
+        self.com_z_task.kd = g.com_height_kd
+
+        self.trunk_task = solver.add_orientation_task("trunk", np.eye(3))
+        self.trunk_task.configure("trunk", "soft", g.trunk_weight)
+        self.trunk_task.kp = g.trunk_kp
+        self.trunk_task.kd = -1.0
+
+        self.posture_task = solver.add_joints_task()
+        self.posture_task.set_joints(
+            {
+                name: float(posture[iq])
+                for name, iq in zip(self._joint_names, self._model_q_idx, strict=True)
+            }
+        )
+        self.posture_task.configure("posture", "soft", g.posture_weight)
+        self.posture_task.kp = g.posture_kp
+        self.posture_task.kd = -1.0
+
+        weight_force = GRAVITY * float(placo_robot.total_mass())  # m g [N]
+        self.foot_tasks: dict[str, Any] = {}
+        self.contacts: dict[str, Any] = {}
+        for side in _SIDES:
+            task = solver.add_frame_task(f"{side}_foot", np.eye(4))
+            contact = solver.add_planar_contact(task)
+            contact.length = g.cop_scale * sole.length
+            contact.width = g.cop_scale * sole.width
+            contact.mu = g.friction
+            contact.weight_tangentials = g.tangential_weight / weight_force**2
+            contact.weight_moments = g.moment_weight / (weight_force * sole.length / 2.0) ** 2
+            self.foot_tasks[side] = task
+            self.contacts[side] = contact
+        self._support: str | None = None
+        self._stance_targets: dict[str, NDArray[np.float64]] = {}
+        self._polygon: SupportPolygon | None = None
+        self._polygon_key: tuple[Any, ...] | None = None
+
+    def _map_joints(self) -> None:
+        pm, rm = self.model, self.robot.model
+        if pm.nv != rm.nv or pm.nq != rm.nq:
+            raise RobotSpecError(
+                f"PlaCo's model (nq={rm.nq}, nv={rm.nv}) differs from the robot's"
+                f" (nq={pm.nq}, nv={pm.nv})"
+            )
+        names, mq, mv, rq, rv = [], [], [], [], []
+        for j in range(2, pm.njoints):
+            name = pm.names[j]
+            if not rm.existJointName(name):
+                raise RobotSpecError(f"joint {name!r} is not in PlaCo's model")
+            rj = rm.joints[rm.getJointId(name)]
+            names.append(name)
+            mq.append(pm.joints[j].idx_q)
+            mv.append(pm.joints[j].idx_v)
+            rq.append(rj.idx_q)
+            rv.append(rj.idx_v)
+        order = np.argsort(mv)
+        self._joint_names = [names[i] for i in order]
+        self._model_q_idx = np.asarray(mq)[order]
+        self._model_v_idx = np.asarray(mv)[order]
+        self._placo_q_idx = np.asarray(rq)[order]
+        self._placo_v_idx = np.asarray(rv)[order]
+
+    def _set_support(self, support: str) -> None:
+        if support == self._support:
+            return
+        stance = _stance_sides(support)
+        previous = _stance_sides(self._support) if self._support is not None else ()
+        for side in _SIDES:
+            in_stance = side in stance
+            self.contacts[side].active = in_stance
+            task = self.foot_tasks[side]
+            if in_stance and side not in previous:
+                # Hold a stance sole where it touched down, not where the plan put it.
+                self._stance_targets[side] = np.array(self.robot.get_T_world_frame(f"{side}_foot"))
+            elif not in_stance:
+                self._stance_targets.pop(side, None)
+            if in_stance:
+                weight = self.gains.foot_weight if self.gains.foot_weight > 0.0 else 1.0
+                priority = "soft" if self.gains.foot_weight > 0.0 else "hard"
+            else:
+                weight, priority = self.gains.swing_weight, "soft"
+            task.configure(f"{side}_foot", priority, weight, weight)
+            kp = self.gains.foot_kp if in_stance else self.gains.swing_kp
+            for sub in (task.position(), task.orientation()):
+                sub.kp = kp
+                sub.kd = -1.0
+        self._support = support
+
+    def _support_polygon(self, sides: tuple[str, ...]) -> SupportPolygon:
+        """Scaled hull of the stance soles where they are held (cached per support)."""
+        key = tuple(self._stance_targets[s].tobytes() for s in sides)
+        if self._polygon is None or self._polygon_key != key:
+            scale = self.gains.cop_scale
+            self._polygon = SupportPolygon.of_feet(
+                [self._stance_targets[s] for s in sides],
+                scale * self.sole.length,
+                scale * self.sole.width,
+            )
+            self._polygon_key = key
+        return self._polygon
+
+    def _clip_to_support(
+        self, p_com: NDArray[np.float64], a_xy: NDArray[np.float64], reference: WholeBodyReference
+    ) -> NDArray[np.float64]:
+        sides = _stance_sides(reference.support)
+        ground_z = float(np.mean([self._stance_targets[s][2, 3] for s in sides]))
+        omega2 = GRAVITY / max(float(p_com[2]) - ground_z, 1e-3)
+        zmp = p_com[:2] - a_xy / omega2
+        polygon = self._support_polygon(sides)
+        if polygon.contains(zmp):
+            return a_xy
+        return np.asarray(omega2 * (p_com[:2] - polygon.clamp(zmp)), dtype=float)
+
+    def _load_state(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> None:
+        rq = np.empty(self.robot.model.nq)
+        rv = np.empty(self.robot.model.nv)
+        rq[:7] = q[:7]
+        rv[:6] = v[:6]
+        rq[self._placo_q_idx] = q[self._model_q_idx]
+        rv[self._placo_v_idx] = v[self._model_v_idx]
+        self.robot.state.q = rq
+        self.robot.state.qd = rv
+        self.robot.update_kinematics()
+
+    def step(self, q: ArrayLike, v: ArrayLike, reference: WholeBodyReference) -> WholeBodyCommand:
+        """One control tick: CoM command, QP, torques.
+
+        Args:
+            q: Measured configuration (order of ``model``), shape (nq,).
+            v: Measured velocity (order of ``model``), shape (nv,).
+            reference: What to track this tick.
+        """
+        start = time.perf_counter()
+        q = finite_array("q", q, (self.model.nq,))
+        v = finite_array("v", v, (self.model.nv,))
+        self._load_state(q, v)
+        robot = self.robot
+        rv = robot.state.qd
+        J_com = robot.com_jacobian()
+        p_com = np.asarray(robot.com_world(), dtype=float)
+        v_com = J_com @ rv
+
+        ref = reference
+        com = self.com_controller.step(
+            p_com[:2], v_com[:2], ref.p_world_com[:2], ref.v_world_com[:2], ref.a_world_com[:2]
+        )
+        self._set_support(ref.support)
+        a_xy = np.asarray(com.acceleration, dtype=float)
+        if self.gains.clip_to_support:
+            a_xy = self._clip_to_support(p_com, a_xy, ref)
+        self.com_xy_task.target_world = p_com
+        self.com_xy_task.dtarget_world = v_com
+        self.com_xy_task.ddtarget_world = np.array([a_xy[0], a_xy[1], 0.0])
+        self.com_z_task.target_world = ref.p_world_com
+        self.com_z_task.dtarget_world = ref.v_world_com
+        self.com_z_task.ddtarget_world = ref.a_world_com
+        a_z = (
+            self.gains.com_height_kp * (ref.p_world_com[2] - p_com[2])
+            + self.gains.com_height_kd * (ref.v_world_com[2] - v_com[2])
+            + ref.a_world_com[2]
+        )
+        a_commanded = np.array([a_xy[0], a_xy[1], a_z])
+
+        for side in _SIDES:
+            task = self.foot_tasks[side]
+            if side in self._stance_targets:
+                task.T_world_frame = self._stance_targets[side]
+                task.position().dtarget_world = np.zeros(3)
+            else:
+                task.T_world_frame = ref.T_world_foot(side)
+                task.position().dtarget_world = ref.v_world_foot(side)
+        self.trunk_task.R_world_frame = ref.R_world_trunk
+
+        try:
+            result = self.solver.solve(False)
+            success = bool(result.success)
+        except RuntimeError:  # PlaCo raises on a broken problem (e.g. NaN in the state)
+            success = False
+        nu = self.model.nv - 6
+        if not success:
+            return WholeBodyCommand(
+                success=False,
+                tau=np.zeros(nu),
+                qdd=np.full(self.model.nv, np.nan),
+                com=com,
+                p_world_com=p_com,
+                v_world_com=v_com,
+                a_world_com_commanded=a_commanded,
+                a_world_com_achieved=np.full(3, np.nan),
+                wrenches={},
+                cop_in_world={},
+                solve_time=time.perf_counter() - start,
+            )
+        rqdd = np.asarray(result.qdd, dtype=float)
+        a_achieved = J_com @ rqdd + robot.com_jacobian_time_variation() @ rv
+        if self.report_achieved:
+            self.com_controller.report_applied(a_achieved[:2])
+
+        tau_placo = np.asarray(result.tau, dtype=float)
+        tau = tau_placo[self._placo_v_idx]
+        qdd = np.empty(self.model.nv)
+        qdd[:6] = rqdd[:6]
+        qdd[self._model_v_idx] = rqdd[self._placo_v_idx]
+        wrenches: dict[str, NDArray[np.float64]] = {}
+        cops: dict[str, NDArray[np.float64]] = {}
+        for side in _stance_sides(ref.support):
+            contact = self.contacts[side]
+            wrench = np.asarray(contact.wrench, dtype=float).reshape(6)
+            wrenches[side] = wrench
+            T = robot.get_T_world_frame(f"{side}_foot")
+            if wrench[2] > 1e-9:
+                cops[side] = T[:3, :3] @ np.asarray(contact.zmp(), dtype=float) + T[:3, 3]
+            else:
+                cops[side] = np.full(3, np.nan)
+        return WholeBodyCommand(
+            success=True,
+            tau=tau,
+            qdd=qdd,
+            com=com,
+            p_world_com=p_com,
+            v_world_com=v_com,
+            a_world_com_commanded=a_commanded,
+            a_world_com_achieved=a_achieved,
+            wrenches=wrenches,
+            cop_in_world=cops,
+            solve_time=time.perf_counter() - start,
+        )
