@@ -18,8 +18,11 @@ system-deps:
 	@if command -v apt-get >/dev/null && ! command -v chromium >/dev/null; then \
 		apt-get update -qq && apt-get install -y -qq chromium chromium-driver >/dev/null; fi
 
+# Talos walks ten steps on the LIPM plant (UDE+SFC), pushed sideways by 35 N for 0.2 s
+# in single support; writes summary.json, trajectory.npz, plots and replay.html.
 demo: install
-	$(VENV)/bin/udewalk paper --out $(OUT)/paper
+	$(VENV)/bin/udewalk walk --robot talos --controller ude-sfc --steps 10 --step-length 0.2 \
+		--push "t=4.6,fx=0,fy=35,duration=0.2" --out $(OUT)/demo
 
 lint: install
 	$(VENV)/bin/ruff check src tests scripts
