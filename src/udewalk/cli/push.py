@@ -1,0 +1,102 @@
+"""``udewalk push``: one push in the full-body dynamics (MuJoCo + inverse dynamics)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from udewalk.control import CONTROLLER_KINDS
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``push`` subcommand."""
+    p = subparsers.add_parser(
+        "push",
+        help="push a standing humanoid in MuJoCo and report whether it recovers",
+        description=(
+            "Push a humanoid in MuJoCo, balanced by SFC or UDE+SFC through whole-body "
+            "inverse dynamics. --find-max bisects the largest force survived and states "
+            "the ankle-strategy capture-point bound m*omega*d/T beside it."
+        ),
+    )
+    p.add_argument("--robot", default="talos", help="robot name (default: talos)")
+    p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
+    p.add_argument("--force", type=float, default=100.0, help="push magnitude [N]")
+    p.add_argument(
+        "--direction", type=float, default=0.0, help="push direction [deg]: 0 forward, 90 left"
+    )
+    p.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
+    p.add_argument("--body", default="trunk", help="body pushed (default: the trunk frame)")
+    p.add_argument("--phase", choices=("standing", "walking"), default="standing")
+    p.add_argument("--start", type=float, default=0.5, help="push start [s]")
+    p.add_argument("--recovery", type=float, default=1.5, help="time simulated after the push [s]")
+    p.add_argument(
+        "--settling-time", type=float, default=0.5, help="CoM error settling time [s] (2%% rule)"
+    )
+    p.add_argument("--filter-time-constant", type=float, default=0.005, help="UDE tau [s]")
+    p.add_argument(
+        "--no-anti-windup",
+        action="store_true",
+        help="do not report the QP's achieved CoM acceleration to the UDE",
+    )
+    p.add_argument("--find-max", action="store_true", help="bisect the largest force survived")
+    p.add_argument("--resolution", type=float, default=5.0, help="bisection resolution [N]")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment; exit 0 when the robot survived (or with --find-max), else 1."""
+    from udewalk.experiments.push import PushSetup, find_max_push, run_push
+
+    setup = PushSetup(
+        robot=args.robot,
+        controller=args.controller,
+        force=args.force,
+        direction_deg=args.direction,
+        duration=args.duration,
+        body=args.body,
+        phase=args.phase,
+        start=args.start,
+        recovery=args.recovery,
+        settling_time=args.settling_time,
+        filter_time_constant=args.filter_time_constant,
+        anti_windup=not args.no_anti_windup,
+    )
+    if args.find_max:
+        found = find_max_push(setup, resolution=args.resolution)
+        if args.json:
+            print(json.dumps(found.to_dict(), indent=2))
+        else:
+            b = found.bound
+            upper = "not reached" if math.isinf(found.min_fallen) else f"{found.min_fallen:.1f} N"
+            print(
+                f"{setup.robot} {setup.controller}: largest {setup.duration:g} s push at "
+                f"{setup.direction_deg:g} deg survived: {found.max_survived:.1f} N "
+                f"(first failure {upper}, {len(found.trials)} runs)\n"
+                f"capture-point bound m*omega*d/T = {b.mass:.2f}*{b.omega:.3f}*"
+                f"{b.edge_distance:.4f}/{b.duration:g} = {b.force:.1f} N "
+                f"(ratio {found.ratio_to_bound:.2f})"
+            )
+        return 0
+    result = run_push(setup)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        t = result.timing
+        fall = f" at t={result.fall.t:.3f} s ({result.fall.reason})" if result.fall.fallen else ""
+        print(
+            f"{setup.robot} {setup.controller}: {setup.force:g} N for {setup.duration:g} s at "
+            f"{setup.direction_deg:g} deg on {setup.body}: {result.outcome}{fall}\n"
+            f"max CoM deviation {1e3 * result.max_com_deviation:.1f} mm; "
+            f"CoM offset under push {1e3 * result.com_offset_under_push[0]:.2f}, "
+            f"{1e3 * result.com_offset_under_push[1]:.2f} mm; "
+            f"m*d_hat {result.force_estimate[0]:.1f}, {result.force_estimate[1]:.1f} N\n"
+            f"capture-point bound {result.bound.force:.1f} N; controller {t.controller_ms:.3f} "
+            f"ms/tick, plant {t.plant_ms:.3f} ms/tick, real-time factor {t.real_time_factor:.2f}"
+        )
+    sys.stdout.flush()
+    return 0 if result.survived else 1

@@ -1,0 +1,558 @@
+"""Push experiments in the full-body dynamics: MuJoCo plant + whole-body inverse dynamics.
+
+A push experiment is a pure force schedule (:func:`push_schedule`) plus a run
+loop (:func:`run_push`): every millisecond the CoM controller (SFC or UDE+SFC)
+computes the horizontal CoM acceleration, the inverse-dynamics QP turns it into
+joint torques, and MuJoCo integrates them with the push applied. A fall or an
+infeasible QP ends the run and is recorded as the outcome.
+
+:func:`find_max_push` bisects the largest force survived and states the
+ankle-strategy capture-point bound beside it (:func:`capture_point_bound`): with
+the CoP held at the support edge a distance ``d`` from the CoM, the LIPM is
+captured while the capture point ``c + v / omega`` stays inside, so a short
+push of impulse ``F T`` is survived while
+
+.. math::
+
+    F T \\le m \\, \\omega \\, d, \\qquad \\omega = \\sqrt{g / z_c},
+
+i.e. ``F_max ~ m omega d / T``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from udewalk._validation import finite, non_negative, positive
+from udewalk.control import CONTROLLER_KINDS, ComController
+from udewalk.errors import InvalidParameterError, PlanningError
+from udewalk.model import LipmParameters
+from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
+from udewalk.plants.push import Push, PushSchedule
+from udewalk.wholebody.id import (
+    InverseDynamicsController,
+    InverseDynamicsGains,
+    SoleRectangle,
+    WholeBodyReference,
+)
+
+PushPhase = Literal["standing", "walking"]
+PUSH_PHASES: tuple[str, ...] = ("standing", "walking")
+#: Outcomes of a run.
+Outcome = Literal["survived", "fell", "qp_failed"]
+
+
+def direction_vector(direction_deg: float) -> NDArray[np.float64]:
+    """Horizontal unit vector of a push direction: 0 deg = forward (+x), 90 deg = left (+y)."""
+    a = math.radians(finite("direction_deg", direction_deg))
+    return np.array([math.cos(a), math.sin(a)])
+
+
+def push_schedule(
+    force: float, direction_deg: float, start: float, duration: float, body: str = "trunk"
+) -> PushSchedule:
+    """One horizontal push of ``force`` [N] toward ``direction_deg`` on ``body``.
+
+    Args:
+        force: Magnitude [N] (>= 0; zero gives an empty schedule).
+        direction_deg: Direction in the ground plane [deg], 0 forward, 90 left.
+        start: Start time [s].
+        duration: Duration [s].
+        body: Body pushed (``"trunk"`` is the robot's trunk frame).
+    """
+    f = non_negative("force", force)
+    u = direction_vector(direction_deg)
+    if f == 0.0:
+        positive("duration", duration)
+        return PushSchedule()
+    return PushSchedule.of([Push(np.array([f * u[0], f * u[1], 0.0]), start, duration, body)])
+
+
+@dataclass(frozen=True)
+class PushSetup:
+    """One push experiment.
+
+    Attributes:
+        robot: Robot name (``udewalk.robots.load_robot``).
+        controller: ``"sfc"`` or ``"ude-sfc"``.
+        force: Push magnitude [N].
+        direction_deg: Push direction [deg], 0 forward, 90 left.
+        duration: Push duration [s].
+        body: Body pushed.
+        phase: ``"standing"`` or ``"walking"``.
+        start: Push start [s] (for walking: time into the walk).
+        recovery: Time simulated after the push ends [s].
+        settling_time: 2 % settling time of the CoM tracking error [s].
+        damping_ratio: Damping ratio of the CoM tracking error.
+        filter_time_constant: UDE filter time constant ``tau`` [s].
+        anti_windup: Report the QP's achieved CoM acceleration to the UDE.
+        gains: Whole-body QP gains.
+    """
+
+    robot: str = "talos"
+    controller: str = "ude-sfc"
+    force: float = 0.0
+    direction_deg: float = 0.0
+    duration: float = 0.1
+    body: str = "trunk"
+    phase: str = "standing"
+    start: float = 0.5
+    recovery: float = 1.5
+    settling_time: float = 0.5
+    damping_ratio: float = 1.0
+    filter_time_constant: float = 0.005
+    anti_windup: bool = True
+    gains: InverseDynamicsGains = field(default_factory=InverseDynamicsGains)
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLER_KINDS:
+            raise InvalidParameterError(
+                "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
+            )
+        if self.phase not in PUSH_PHASES:
+            raise InvalidParameterError("phase", self.phase, f"must be one of {list(PUSH_PHASES)}")
+        object.__setattr__(self, "force", non_negative("force", self.force))
+        object.__setattr__(self, "direction_deg", finite("direction_deg", self.direction_deg))
+        object.__setattr__(self, "duration", positive("duration", self.duration))
+        object.__setattr__(self, "start", non_negative("start", self.start))
+        object.__setattr__(self, "recovery", non_negative("recovery", self.recovery))
+        object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
+        object.__setattr__(self, "damping_ratio", positive("damping_ratio", self.damping_ratio))
+        object.__setattr__(
+            self,
+            "filter_time_constant",
+            positive("filter_time_constant", self.filter_time_constant),
+        )
+        if not self.body:
+            raise InvalidParameterError("body", self.body, "must name a body")
+
+    @property
+    def run_time(self) -> float:
+        """Simulated time [s]."""
+        return self.start + self.duration + self.recovery
+
+    def schedule(self) -> PushSchedule:
+        """The push of this setup."""
+        return push_schedule(self.force, self.direction_deg, self.start, self.duration, self.body)
+
+
+@dataclass(frozen=True)
+class CapturePointBound:
+    """The ankle-strategy bound on a short push (LIPM, CoP at the support edge).
+
+    Attributes:
+        direction_deg: Push direction [deg].
+        duration: Push duration [s].
+        mass: Robot mass [kg].
+        com_height: CoM height ``z_c`` [m].
+        omega: ``sqrt(g / z_c)`` [1/s].
+        edge_distance: CoM-to-support-edge distance ``d`` along the push [m].
+        impulse: Largest impulse ``m omega d`` [N s].
+        force: Largest force ``m omega d / duration`` [N].
+    """
+
+    direction_deg: float
+    duration: float
+    mass: float
+    com_height: float
+    omega: float
+    edge_distance: float
+    impulse: float
+    force: float
+
+
+def ray_to_polygon_edge(
+    vertices: NDArray[np.float64], point: NDArray[np.float64], u: NDArray[np.float64]
+) -> float:
+    """Distance [m] from ``point`` (inside) along unit ``u`` to a convex CCW polygon's edge."""
+    v = np.asarray(vertices, dtype=float)
+    edges = np.roll(v, -1, axis=0) - v
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)  # inward for CCW
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    slack = np.einsum("ij,ij->i", normals, point - v)  # >= 0 inside
+    rate = normals @ u  # < 0: moving toward that edge
+    hits = [s / -r for s, r in zip(slack, rate, strict=True) if r < -1e-12]
+    return float(min(hits)) if hits else math.inf
+
+
+def capture_point_bound(robot: Any, direction_deg: float, duration: float) -> CapturePointBound:
+    """The ankle-strategy bound ``F_max ~ m omega d / T`` at the robot's initial posture.
+
+    ``d`` is measured from the CoM's ground projection along the push to the edge
+    of the double-support polygon (convex hull of both sole rectangles).
+    """
+    T = positive("duration", duration)
+    feet = [robot.frame_placement(f).homogeneous for f in ("left_foot", "right_foot")]
+    polygon = SupportPolygon.of_feet(
+        feet, robot.foot_length, robot.foot_width, robot.spec.foot.offset
+    )
+    com = pin.centerOfMass(robot.model, robot.model.createData(), np.asarray(robot.q0))
+    u = direction_vector(direction_deg)
+    d = ray_to_polygon_edge(polygon.vertices, com[:2], u)
+    params = LipmParameters(mass=robot.mass, com_height=float(com[2]))
+    impulse = robot.mass * params.omega * d
+    return CapturePointBound(
+        direction_deg=float(direction_deg),
+        duration=T,
+        mass=float(robot.mass),
+        com_height=float(com[2]),
+        omega=params.omega,
+        edge_distance=d,
+        impulse=impulse,
+        force=impulse / T,
+    )
+
+
+@dataclass(frozen=True)
+class TickTiming:
+    """Wall time of the closed loop.
+
+    Attributes:
+        ticks: Control ticks run.
+        controller_ms: Mean controller time per tick (CoM controller + QP) [ms].
+        controller_p95_ms: 95th percentile of the controller time [ms].
+        plant_ms: Mean plant time per tick (measurement + MuJoCo step) [ms].
+        real_time_factor: Simulated time over wall time of the loop (> 1 is
+            faster than real time).
+    """
+
+    ticks: int
+    controller_ms: float
+    controller_p95_ms: float
+    plant_ms: float
+    real_time_factor: float
+
+
+@dataclass(frozen=True)
+class PushTrace:
+    """Time series of a run (one row per tick).
+
+    Attributes:
+        t: Time [s], shape (n,).
+        p_world_com: Measured CoM [m], shape (n, 3).
+        p_ref_com: Reference CoM [m], shape (n, 3).
+        d_hat: Disturbance estimate [m/s^2], shape (n, 2).
+        a_commanded: Commanded horizontal CoM acceleration [m/s^2], shape (n, 2).
+        a_achieved: Horizontal CoM acceleration of the QP [m/s^2], shape (n, 2).
+        push_force: True push [N], shape (n, 3).
+    """
+
+    t: NDArray[np.float64]
+    p_world_com: NDArray[np.float64]
+    p_ref_com: NDArray[np.float64]
+    d_hat: NDArray[np.float64]
+    a_commanded: NDArray[np.float64]
+    a_achieved: NDArray[np.float64]
+    push_force: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """The outcome and the figures of one push run.
+
+    Attributes:
+        setup: The experiment.
+        outcome: ``"survived"``, ``"fell"`` or ``"qp_failed"``.
+        t_end: Time the run ended [s].
+        fall: Fall status of the plant.
+        max_com_deviation: Largest horizontal CoM distance to its reference [m].
+        com_offset_under_push: Mean horizontal CoM offset from the reference over
+            the last 20 % of the push [m], shape (2,).
+        force_estimate: ``m d_hat`` averaged over the same window [N], shape (2,).
+        push_force: True horizontal push force [N], shape (2,).
+        force_estimate_error: ``|m d_hat - F|`` over that window [N].
+        max_force_estimate: Largest ``|m d_hat|`` of the run [N].
+        bound: The capture-point bound for this push's direction and duration.
+        timing: Wall time of the loop.
+        trace: Time series (when recorded).
+    """
+
+    setup: PushSetup
+    outcome: str
+    t_end: float
+    fall: FallStatus
+    max_com_deviation: float
+    com_offset_under_push: NDArray[np.float64]
+    force_estimate: NDArray[np.float64]
+    push_force: NDArray[np.float64]
+    force_estimate_error: float
+    max_force_estimate: float
+    bound: CapturePointBound
+    timing: TickTiming
+    trace: PushTrace | None = None
+
+    @property
+    def survived(self) -> bool:
+        """Whether the robot was still standing at the end."""
+        return self.outcome == "survived"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no trace)."""
+        setup = asdict(self.setup)
+        return {
+            "setup": setup,
+            "outcome": self.outcome,
+            "survived": self.survived,
+            "t_end": self.t_end,
+            "fall": {
+                "fallen": self.fall.fallen,
+                "t": _json_float(self.fall.t),
+                "reason": self.fall.reason,
+            },
+            "max_com_deviation": self.max_com_deviation,
+            "com_offset_under_push": self.com_offset_under_push.tolist(),
+            "force_estimate": self.force_estimate.tolist(),
+            "push_force": self.push_force.tolist(),
+            "force_estimate_error": self.force_estimate_error,
+            "max_force_estimate": self.max_force_estimate,
+            "capture_point_bound": asdict(self.bound),
+            "timing": asdict(self.timing),
+        }
+
+
+def _json_float(x: float) -> float | None:
+    return None if not math.isfinite(x) else x
+
+
+class StandingReference:
+    """A constant standing reference: the robot's initial CoM, soles and trunk."""
+
+    def __init__(self, robot: Any) -> None:
+        q0 = np.asarray(robot.q0)
+        com = pin.centerOfMass(robot.model, robot.model.createData(), q0)
+        self.reference = WholeBodyReference(
+            p_world_com=np.asarray(com, dtype=float).copy(),
+            T_world_left_foot=robot.frame_placement("left_foot").homogeneous,
+            T_world_right_foot=robot.frame_placement("right_foot").homogeneous,
+            R_world_trunk=robot.frame_placement("trunk").rotation,
+            support="double",
+        )
+
+    def sample(self, t: float) -> WholeBodyReference:
+        """The reference at ``t`` [s] (the same at all times)."""
+        return self.reference
+
+
+def make_controller(robot: Any, setup: PushSetup) -> InverseDynamicsController:
+    """The CoM controller and the whole-body QP of ``setup`` for ``robot``."""
+    params = LipmParameters(mass=robot.mass, com_height=robot.com_height)
+    com = ComController.create(
+        setup.controller,
+        params,
+        settling_time=setup.settling_time,
+        damping_ratio=setup.damping_ratio,
+        filter_time_constant=setup.filter_time_constant,
+        dt=1e-3,
+    )
+    sole = SoleRectangle.inside(robot.foot_length, robot.foot_width, robot.spec.foot.offset)
+    return InverseDynamicsController(
+        robot.make_placo_robot(),
+        robot.model,
+        com,
+        sole,
+        robot.q0,
+        gains=setup.gains,
+        dt=1e-3,
+        report_achieved=setup.anti_windup,
+    )
+
+
+def _load(robot_name: str) -> Any:
+    from udewalk.robots import load_robot
+
+    return load_robot(robot_name)
+
+
+def run_push(
+    setup: PushSetup,
+    *,
+    robot: Any = None,
+    record: bool = False,
+    plant_options: MujocoPlantOptions | None = None,
+) -> PushResult:
+    """Run one push experiment to its end, a fall or a QP failure.
+
+    Args:
+        setup: The experiment.
+        robot: Loaded robot (loaded from ``setup.robot`` when None).
+        record: Keep the time series in the result.
+        plant_options: MuJoCo settings.
+    """
+    robot = robot if robot is not None else _load(setup.robot)
+    if setup.phase == "walking":
+        raise PlanningError(
+            "push --phase walking: the whole-body walking loop is not wired to the MuJoCo"
+            " plant yet; use --phase standing"
+        )
+    reference = StandingReference(robot)
+    plant = MujocoPlant(robot, setup.schedule(), options=plant_options)
+    controller = make_controller(robot, setup)
+    bound = capture_point_bound(robot, setup.direction_deg, setup.duration)
+
+    n = int(round(setup.run_time / plant.dt))
+    t_log = np.empty(n)
+    com_log = np.empty((n, 3))
+    ref_log = np.empty((n, 3))
+    dhat_log = np.empty((n, 2))
+    acmd_log = np.empty((n, 2))
+    aach_log = np.empty((n, 2))
+    push_log = np.empty((n, 3))
+    ctrl_times = np.empty(n)
+    plant_time = 0.0
+    outcome: str = "survived"
+    k = 0
+    wall_start = time.perf_counter()
+    for k in range(n):
+        t0 = time.perf_counter()
+        state = plant.measure()
+        ref = reference.sample(state.t)
+        t1 = time.perf_counter()
+        cmd = controller.step(state.q, state.v, ref)
+        t2 = time.perf_counter()
+        t_log[k] = state.t
+        com_log[k] = cmd.p_world_com
+        ref_log[k] = ref.p_world_com
+        dhat_log[k] = cmd.com.d_hat
+        acmd_log[k] = cmd.a_world_com_commanded[:2]
+        aach_log[k] = cmd.a_world_com_achieved[:2]
+        push_log[k] = plant.pushes.force_at(state.t)
+        ctrl_times[k] = t2 - t1
+        if not cmd.success:
+            outcome = "qp_failed"
+            plant_time += t1 - t0
+            break
+        plant.step(cmd.tau)
+        plant_time += (t1 - t0) + (time.perf_counter() - t2)
+        if plant.fall.fallen:
+            outcome = "fell"
+            break
+    wall = time.perf_counter() - wall_start
+    ticks = k + 1
+    sl = slice(0, ticks)
+    t_log, com_log, ref_log = t_log[sl], com_log[sl], ref_log[sl]
+    dhat_log, acmd_log, aach_log, push_log = dhat_log[sl], acmd_log[sl], aach_log[sl], push_log[sl]
+
+    deviation = np.linalg.norm(com_log[:, :2] - ref_log[:, :2], axis=1)
+    window = (t_log >= setup.start + 0.8 * setup.duration) & (t_log < setup.start + setup.duration)
+    push_xy = setup.schedule().force_at(setup.start)[:2]
+    if np.any(window):
+        offset = np.mean(com_log[window, :2] - ref_log[window, :2], axis=0)
+        estimate = robot.mass * np.mean(dhat_log[window], axis=0)
+        estimate_error = float(np.linalg.norm(estimate - push_xy))
+    else:
+        offset = np.full(2, np.nan)
+        estimate = np.full(2, np.nan)
+        estimate_error = math.nan
+    timing = TickTiming(
+        ticks=ticks,
+        controller_ms=1e3 * float(np.mean(ctrl_times[:ticks])),
+        controller_p95_ms=1e3 * float(np.percentile(ctrl_times[:ticks], 95)),
+        plant_ms=1e3 * plant_time / ticks,
+        real_time_factor=ticks * plant.dt / wall,
+    )
+    trace = (
+        PushTrace(t_log, com_log, ref_log, dhat_log, acmd_log, aach_log, push_log)
+        if record
+        else None
+    )
+    return PushResult(
+        setup=setup,
+        outcome=outcome,
+        t_end=float(t_log[-1] + plant.dt),
+        fall=plant.fall,
+        max_com_deviation=float(np.max(deviation)),
+        com_offset_under_push=offset,
+        force_estimate=estimate,
+        push_force=push_xy,
+        force_estimate_error=estimate_error,
+        max_force_estimate=float(robot.mass * np.max(np.linalg.norm(dhat_log, axis=1))),
+        bound=bound,
+        timing=timing,
+        trace=trace,
+    )
+
+
+@dataclass(frozen=True)
+class MaxPushResult:
+    """The largest push survived, found by bisection.
+
+    Attributes:
+        setup: The experiment (its ``force`` is ignored).
+        max_survived: Largest force survived [N].
+        min_fallen: Smallest force not survived [N] (``inf`` if none was found).
+        resolution: Bisection stopped when ``min_fallen - max_survived`` <= this [N].
+        trials: ``(force, outcome)`` of every run, in order.
+        bound: The capture-point bound in the push's direction.
+    """
+
+    setup: PushSetup
+    max_survived: float
+    min_fallen: float
+    resolution: float
+    trials: tuple[tuple[float, str], ...]
+    bound: CapturePointBound
+
+    @property
+    def ratio_to_bound(self) -> float:
+        """``max_survived / bound.force``."""
+        return self.max_survived / self.bound.force
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        return {
+            "setup": asdict(self.setup),
+            "max_survived": self.max_survived,
+            "min_fallen": _json_float(self.min_fallen),
+            "resolution": self.resolution,
+            "capture_point_bound": asdict(self.bound),
+            "ratio_to_bound": self.ratio_to_bound,
+            "trials": [{"force": f, "outcome": o} for f, o in self.trials],
+        }
+
+
+def find_max_push(
+    setup: PushSetup,
+    *,
+    resolution: float = 5.0,
+    upper: float | None = None,
+    robot: Any = None,
+    plant_options: MujocoPlantOptions | None = None,
+) -> MaxPushResult:
+    """Bisect the largest push force survived (to ``resolution`` [N]).
+
+    The search starts at ``upper`` (twice the capture-point bound by default),
+    doubling it until a push is not survived.
+    """
+    robot = robot if robot is not None else _load(setup.robot)
+    res = positive("resolution", resolution)
+    bound = capture_point_bound(robot, setup.direction_deg, setup.duration)
+    trials: list[tuple[float, str]] = []
+
+    def survives(force: float) -> bool:
+        result = run_push(replace(setup, force=force), robot=robot, plant_options=plant_options)
+        trials.append((force, result.outcome))
+        return result.survived
+
+    lo = 0.0
+    hi = positive("upper", upper) if upper is not None else 2.0 * bound.force
+    for _ in range(6):
+        if not survives(hi):
+            break
+        lo, hi = hi, 2.0 * hi
+    else:
+        return MaxPushResult(setup, lo, math.inf, res, tuple(trials), bound)
+    while hi - lo > res:
+        mid = 0.5 * (lo + hi)
+        if survives(mid):
+            lo = mid
+        else:
+            hi = mid
+    return MaxPushResult(setup, lo, hi, res, tuple(trials), bound)

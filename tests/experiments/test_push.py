@@ -1,0 +1,144 @@
+"""Push experiments: force schedule, capture-point bound, closed-loop figures, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from udewalk.cli import main
+from udewalk.control import FeedbackGains
+from udewalk.errors import InvalidParameterError, PlanningError
+from udewalk.experiments.push import (
+    PushSetup,
+    capture_point_bound,
+    find_max_push,
+    push_schedule,
+    ray_to_polygon_edge,
+    run_push,
+)
+from udewalk.robots import load_robot
+
+GRAVITY = 9.81
+
+
+@pytest.fixture(scope="module")
+def small():
+    return load_robot("small_humanoid")
+
+
+def test_push_schedule_is_a_pure_function_of_its_arguments():
+    schedule = push_schedule(10.0, 90.0, start=1.0, duration=0.2, body="trunk")
+    np.testing.assert_allclose(schedule.force_at(1.1), [0.0, 10.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(schedule.force_at(0.99), np.zeros(3))
+    np.testing.assert_allclose(schedule.force_at(1.2), np.zeros(3))  # end is exclusive
+    backward = push_schedule(5.0, 180.0, 0.0, 0.1).force_at(0.0)
+    np.testing.assert_allclose(backward, [-5.0, 0.0, 0.0], atol=1e-12)
+    assert push_schedule(0.0, 0.0, 0.0, 0.1).pushes == ()
+    with pytest.raises(InvalidParameterError, match="force"):
+        push_schedule(-1.0, 0.0, 0.0, 0.1)
+
+
+def test_ray_to_polygon_edge_on_a_square():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    p = np.array([0.25, 0.5])
+    assert ray_to_polygon_edge(square, p, np.array([1.0, 0.0])) == pytest.approx(0.75)
+    assert ray_to_polygon_edge(square, p, np.array([0.0, -1.0])) == pytest.approx(0.5)
+    u = np.array([1.0, 1.0]) / math.sqrt(2.0)
+    assert ray_to_polygon_edge(square, p, u) == pytest.approx(0.5 * math.sqrt(2.0))
+
+
+def test_capture_point_bound_closed_form(small):
+    """F_max = m sqrt(g / z_c) d / T with d from the CoM to the soles' front edge."""
+    com = pin.centerOfMass(small.model, small.model.createData(), np.asarray(small.q0))
+    x_front = small.frame_placement("left_foot").translation[0] + small.foot_length / 2.0
+    d = x_front - com[0]
+    bound = capture_point_bound(small, 0.0, 0.1)
+    assert bound.edge_distance == pytest.approx(d, abs=1e-9)
+    assert bound.omega == pytest.approx(math.sqrt(GRAVITY / com[2]))
+    assert bound.force == pytest.approx(small.mass * math.sqrt(GRAVITY / com[2]) * d / 0.1)
+    y_outer = small.frame_placement("left_foot").translation[1] + small.foot_width / 2.0
+    assert capture_point_bound(small, 90.0, 0.1).edge_distance == pytest.approx(
+        y_outer - com[1], abs=1e-9
+    )
+
+
+def test_sustained_lateral_push_sfc_offset_and_ude_rejection(small):
+    """A sustained lateral push (30 N on Talos scaled by mass to the small humanoid).
+
+    SFC: the LIPM steady state of eq. (9) under a constant d is e = d / k1 with
+    d = F / m. UDE+SFC: at least 20 times smaller, and m d_hat within 10 % of F.
+    """
+    force = 30.0 * small.mass / 90.27  # [N]
+    common = dict(robot="small_humanoid", force=force, direction_deg=90.0, duration=1.0, start=0.2)
+    sfc = run_push(PushSetup(controller="sfc", recovery=0.0, **common), robot=small)
+    ude = run_push(PushSetup(controller="ude-sfc", recovery=0.0, **common), robot=small)
+    assert sfc.survived and ude.survived
+    k1 = FeedbackGains.from_settling_time(0.5).k1
+    expected = force / small.mass / k1
+    assert sfc.com_offset_under_push[1] == pytest.approx(expected, rel=0.15)
+    assert abs(ude.com_offset_under_push[1]) < abs(sfc.com_offset_under_push[1]) / 20.0
+    assert ude.force_estimate_error < 0.1 * force
+    np.testing.assert_allclose(sfc.force_estimate, 0.0)  # the SFC estimates nothing
+
+
+def test_find_max_push_reaches_the_capture_point_bound(small):
+    """The largest 0.1 s forward push survived lies near the ankle-strategy bound."""
+    setup = PushSetup(robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=1.0)
+    found = find_max_push(setup, resolution=2.0, robot=small)
+    assert found.min_fallen - found.max_survived <= 2.0
+    assert 0.6 <= found.ratio_to_bound <= 1.25, found.to_dict()
+    outcomes = dict(found.trials)
+    assert outcomes[found.max_survived] == "survived"
+    assert outcomes[found.min_fallen] in ("fell", "qp_failed")
+
+
+def test_cli_push_json(capsys):
+    status = main(
+        [
+            "push",
+            "--robot",
+            "small_humanoid",
+            "--force",
+            "3",
+            "--direction",
+            "90",
+            "--recovery",
+            "0.3",
+            "--json",
+        ]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert status == 0
+    assert out["outcome"] == "survived"
+    assert out["setup"]["controller"] == "ude-sfc"
+    assert out["capture_point_bound"]["force"] > 3.0
+    assert out["timing"]["ticks"] == 900
+
+
+def test_cli_push_bad_input_is_one_line(capsys):
+    assert main(["push", "--robot", "small_humanoid", "--duration", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "duration" in err
+
+
+def test_walking_phase_is_reported_until_wired(small):
+    with pytest.raises(PlanningError, match="walking"):
+        run_push(PushSetup(robot="small_humanoid", phase="walking"), robot=small)
+
+
+@pytest.mark.slow
+def test_talos_sustained_lateral_push():
+    """Talos, 30 N lateral on the trunk for 1.5 s: UDE+SFC rejects it and estimates it."""
+    talos = load_robot("talos")
+    common = dict(robot="talos", force=30.0, direction_deg=90.0, duration=1.5, start=0.2)
+    sfc = run_push(PushSetup(controller="sfc", recovery=0.0, **common), robot=talos)
+    ude = run_push(PushSetup(controller="ude-sfc", recovery=0.0, **common), robot=talos)
+    assert sfc.survived and ude.survived
+    k1 = FeedbackGains.from_settling_time(0.5).k1
+    assert sfc.com_offset_under_push[1] == pytest.approx(30.0 / talos.mass / k1, rel=0.15)
+    assert abs(ude.com_offset_under_push[1]) < abs(sfc.com_offset_under_push[1]) / 20.0
+    assert ude.force_estimate_error < 3.0  # [N], 10 % of the push
