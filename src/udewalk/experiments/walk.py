@@ -229,11 +229,9 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
         )
     duration = gait.walk_duration(config.steps)
     PushSchedule.of(config.pushes).check_within(duration)
-    if config.settling_time is not None:
-        tuning = WalkTuning(gait, config.settling_time, tuning.damping_ratio)
     tuning = WalkTuning(
         gait,
-        tuning.settling_time,
+        tuning.settling_time if config.settling_time is None else config.settling_time,
         config.damping_ratio,
         tuning.filter_time_constant
         if config.filter_time_constant is None
@@ -241,6 +239,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
     )
 
     placo_robot = robot.make_placo_robot()
+    placo.seed(0)  # reach_initial_pose adds random noise: runs repeat bit for bit
     ik = WalkIk(placo_robot, IkSettings(dt=config.dt))
     T_world_left = placo.flatten_on_floor(placo_robot.get_T_world_left())
     ik.reach_initial_pose(T_world_left, gait.feet_spacing, gait.com_height, gait.trunk_pitch)
