@@ -44,6 +44,7 @@ def _push_response(comparison, controller):
     return pushed.data["t"], err(pushed) - err(free), pushed.summary
 
 
+@pytest.mark.slow
 def test_sfc_push_response_is_the_linear_prediction(comparison):
     """SFC: e'' + k2 e' + k1 e = d on a d = F/m pulse of duration T (critically
     damped): e(t) = d/k1 [s(t) - s(t - T)], s(t) = 1 - (1 + w t) exp(-w t)."""
@@ -57,6 +58,7 @@ def test_sfc_push_response_is_the_linear_prediction(comparison):
     assert np.max(np.abs(e - predicted)) < 0.02 * np.max(np.abs(predicted))
 
 
+@pytest.mark.slow
 def test_ude_sfc_keeps_the_com_ten_times_closer_than_sfc(comparison):
     """UDE+SFC: only the estimation error d - d_hat drives the tracking error. It
     is a pulse of area about d (tau + 2 dt) (the filter plus one tick of delay), so
@@ -77,6 +79,7 @@ def test_ude_sfc_keeps_the_com_ten_times_closer_than_sfc(comparison):
     assert ude["com_tracking_rms_m"] < 0.1 * sfc["com_tracking_rms_m"]
 
 
+@pytest.mark.slow
 def test_ude_estimate_follows_the_push(comparison):
     """d_hat settles on F/m within ten filter time constants. Its error is a decaying
     exponential after each edge of the push, one tick late: its square integrates to
