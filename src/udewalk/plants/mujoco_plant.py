@@ -14,6 +14,7 @@ Measurements and commands follow Pinocchio's conventions (the robot's
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -187,6 +188,13 @@ class _PushTarget:
     T_joint_frame: pin.SE3  # pushed frame in the joint frame
 
 
+_LOG = logging.getLogger("udewalk.mujoco")
+
+
+def _log_mujoco_warning(message: str) -> None:
+    _LOG.warning("MuJoCo: %s", message.strip())
+
+
 def _import_mujoco() -> Any:
     try:
         import mujoco
@@ -194,6 +202,11 @@ def _import_mujoco() -> Any:
         from udewalk.errors import MissingOptionalDependencyError
 
         raise MissingOptionalDependencyError("mujoco", "the MuJoCo plant") from exc
+    # MuJoCo's default handler appends warnings (e.g. a diverged simulation, which
+    # the plant records as a fall) to MUJOCO_LOG.TXT in the working directory.
+    # Route them to logging instead, unless the application installed a handler.
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_log_mujoco_warning)
     return mujoco
 
 
@@ -437,8 +450,9 @@ class MujocoPlant(Plant):
         tau = finite_array("tau", tau, (self.nu,))
         self._apply_pushes()
         self.data.ctrl[self._act_idx] = tau
+        t_next = self.t + self.dt
         self._mj.mj_step(self.model, self.data)
-        self._update_fall()
+        self._update_fall(t_next)
 
     def _apply_pushes(self) -> None:
         d = self.data
@@ -526,25 +540,23 @@ class MujocoPlant(Plant):
         """The fall status, updated after every step."""
         return self._fall
 
-    def _update_fall(self) -> None:
+    def _update_fall(self, t: float) -> None:
         if self._fall.fallen:
             return
         mujoco, d = self._mj, self.data
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
         if bad or not np.all(np.isfinite(d.qvel)):
-            # MuJoCo resets the state when the accelerations blow up.
-            self._fall = FallStatus(True, self.t, "simulation diverged (MuJoCo reset the state)")
+            # MuJoCo resets the state (and its clock) when the accelerations blow up.
+            self._fall = FallStatus(True, t, "simulation diverged (MuJoCo reset the state)")
             return
         criteria = self.options.fall
         base_z = float(self.data.qpos[self._free_qadr + 2])
         threshold = criteria.base_height_ratio * self._initial_base_height
         if base_z < threshold:
-            self._fall = FallStatus(
-                True, self.t, f"base at {base_z:.3f} m, below {threshold:.3f} m"
-            )
+            self._fall = FallStatus(True, t, f"base at {base_z:.3f} m, below {threshold:.3f} m")
             return
         allowed = {self._body_name(b) for b in self._foot_bodies.values()}
         allowed.update(criteria.allowed_bodies)
         others = [b for b in self.bodies_touching_floor() if b not in allowed]
         if others:
-            self._fall = FallStatus(True, self.t, f"{', '.join(others)} touches the floor")
+            self._fall = FallStatus(True, t, f"{', '.join(others)} touches the floor")
