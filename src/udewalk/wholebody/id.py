@@ -236,6 +236,7 @@ class WholeBodyCommand:
             the controller's command, saturated to the support polygon when
             ``clip_to_support``, and the height PD.
         a_world_com_achieved: CoM acceleration the QP produced [m/s^2], shape (3,).
+        clipped: Whether the horizontal command was saturated to the support.
         wrenches: Contact wrench of each stance foot in its sole frame
             ``(f, m)`` [N, N m], shape (6,).
         cop_in_world: CoP of each stance foot [m], shape (3,).
@@ -250,6 +251,7 @@ class WholeBodyCommand:
     v_world_com: NDArray[np.float64]
     a_world_com_commanded: NDArray[np.float64]
     a_world_com_achieved: NDArray[np.float64]
+    clipped: bool
     wrenches: Mapping[str, NDArray[np.float64]]
     cop_in_world: Mapping[str, NDArray[np.float64]]
     solve_time: float
@@ -259,14 +261,16 @@ class InverseDynamicsController:
     """Balances a humanoid with a CoM controller and PlaCo's ``DynamicsSolver``.
 
     Call :meth:`step` every control period with the measured state and the
-    reference; it returns the joint torques for the plant.
+    reference; it returns the joint torques for the plant. A loop that runs
+    its own CoM controller calls :meth:`solve` with the command instead.
 
     Args:
         placo_robot: PlaCo robot (``RobotWrapper`` or ``HumanoidRobot``) with the
             ``left_foot``, ``right_foot`` and ``trunk`` frames.
         model: Pinocchio model whose ``q``/``v`` order the measurements and
             torques use (joints are mapped to PlaCo's model by name).
-        com_controller: Horizontal CoM controller (SFC or UDE+SFC).
+        com_controller: Horizontal CoM controller (SFC or UDE+SFC) that :meth:`step`
+            runs; None when the commands come from outside (:meth:`solve`).
         sole: Contact rectangle of the soles.
         posture: Joint configuration the posture task holds (order of ``model``),
             shape (nq,).
@@ -280,7 +284,7 @@ class InverseDynamicsController:
         self,
         placo_robot: Any,
         model: pin.Model,
-        com_controller: ComController,
+        com_controller: ComController | None,
         sole: SoleRectangle,
         posture: ArrayLike,
         *,
@@ -352,6 +356,7 @@ class InverseDynamicsController:
         self._stance_targets: dict[str, NDArray[np.float64]] = {}
         self._polygon: SupportPolygon | None = None
         self._polygon_key: tuple[Any, ...] | None = None
+        self._J_com = np.zeros((3, model.nv))
 
     def _map_joints(self) -> None:
         pm, rm = self.model, self.robot.model
@@ -417,19 +422,29 @@ class InverseDynamicsController:
             self._polygon_key = key
         return self._polygon
 
+    def lipm_omega2(self, p_world_com: ArrayLike) -> float:
+        """``omega^2 = g / h`` [1/s^2], ``h`` the CoM height above the held stance soles."""
+        ground_z = float(np.mean([T[2, 3] for T in self._stance_targets.values()]))
+        height = float(np.asarray(p_world_com, dtype=float)[2]) - ground_z
+        return GRAVITY / max(height, 1e-3)
+
     def _clip_to_support(
         self, p_com: NDArray[np.float64], a_xy: NDArray[np.float64], reference: WholeBodyReference
     ) -> NDArray[np.float64]:
         sides = _stance_sides(reference.support)
-        ground_z = float(np.mean([self._stance_targets[s][2, 3] for s in sides]))
-        omega2 = GRAVITY / max(float(p_com[2]) - ground_z, 1e-3)
+        omega2 = self.lipm_omega2(p_com)
         zmp = p_com[:2] - a_xy / omega2
         polygon = self._support_polygon(sides)
         if polygon.contains(zmp):
             return a_xy
         return np.asarray(omega2 * (p_com[:2] - polygon.clamp(zmp)), dtype=float)
 
-    def _load_state(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> None:
+    def _load_state(
+        self, q_in: ArrayLike, v_in: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Set PlaCo's state from ``(q, v)``; return the CoM and its velocity."""
+        q = finite_array("q", q_in, (self.model.nq,))
+        v = finite_array("v", v_in, (self.model.nv,))
         rq = np.empty(self.robot.model.nq)
         rv = np.empty(self.robot.model.nv)
         rq[:7] = q[:7]
@@ -439,33 +454,68 @@ class InverseDynamicsController:
         self.robot.state.q = rq
         self.robot.state.qd = rv
         self.robot.update_kinematics()
+        self._J_com = np.asarray(self.robot.com_jacobian(), dtype=float)
+        p_com = np.asarray(self.robot.com_world(), dtype=float)
+        return p_com, self._J_com @ rv
 
     def step(self, q: ArrayLike, v: ArrayLike, reference: WholeBodyReference) -> WholeBodyCommand:
-        """One control tick: CoM command, QP, torques.
+        """One control tick with the controller's own CoM controller: command, QP, torques.
+
+        The achieved CoM acceleration is reported to the CoM controller (when
+        ``report_achieved``).
 
         Args:
             q: Measured configuration (order of ``model``), shape (nq,).
             v: Measured velocity (order of ``model``), shape (nv,).
             reference: What to track this tick.
         """
+        if self.com_controller is None:
+            raise InvalidParameterError(
+                "com_controller", None, "step() needs one; use solve() with an external command"
+            )
         start = time.perf_counter()
-        q = finite_array("q", q, (self.model.nq,))
-        v = finite_array("v", v, (self.model.nv,))
-        self._load_state(q, v)
-        robot = self.robot
-        rv = robot.state.qd
-        J_com = robot.com_jacobian()
-        p_com = np.asarray(robot.com_world(), dtype=float)
-        v_com = J_com @ rv
-
+        p_com, v_com = self._load_state(q, v)
         ref = reference
         com = self.com_controller.step(
             p_com[:2], v_com[:2], ref.p_world_com[:2], ref.v_world_com[:2], ref.a_world_com[:2]
         )
+        command = self._solve_loaded(p_com, v_com, ref, com, start)
+        if command.success and self.report_achieved:
+            self.com_controller.report_applied(command.a_world_com_achieved[:2])
+        return command
+
+    def solve(
+        self, q: ArrayLike, v: ArrayLike, reference: WholeBodyReference, com: ComCommand
+    ) -> WholeBodyCommand:
+        """One QP for a CoM command computed outside (e.g. by a walking loop).
+
+        The caller reports ``a_world_com_achieved[:2]`` to its CoM controller.
+
+        Args:
+            q: Measured configuration (order of ``model``), shape (nq,).
+            v: Measured velocity (order of ``model``), shape (nv,).
+            reference: What to track this tick.
+            com: The CoM controller's command for this tick.
+        """
+        start = time.perf_counter()
+        p_com, v_com = self._load_state(q, v)
+        return self._solve_loaded(p_com, v_com, reference, com, start)
+
+    def _solve_loaded(
+        self,
+        p_com: NDArray[np.float64],
+        v_com: NDArray[np.float64],
+        ref: WholeBodyReference,
+        com: ComCommand,
+        start: float,
+    ) -> WholeBodyCommand:
+        robot = self.robot
+        rv = robot.state.qd
+        J_com = self._J_com
         self._set_support(ref.support)
-        a_xy = np.asarray(com.acceleration, dtype=float)
-        if self.gains.clip_to_support:
-            a_xy = self._clip_to_support(p_com, a_xy, ref)
+        a_raw = np.asarray(com.acceleration, dtype=float)
+        a_xy = self._clip_to_support(p_com, a_raw, ref) if self.gains.clip_to_support else a_raw
+        clipped = bool(np.any(a_xy != a_raw))
         self.com_xy_task.target_world = p_com
         self.com_xy_task.dtarget_world = v_com
         self.com_xy_task.ddtarget_world = np.array([a_xy[0], a_xy[1], 0.0])
@@ -505,14 +555,13 @@ class InverseDynamicsController:
                 v_world_com=v_com,
                 a_world_com_commanded=a_commanded,
                 a_world_com_achieved=np.full(3, np.nan),
+                clipped=clipped,
                 wrenches={},
                 cop_in_world={},
                 solve_time=time.perf_counter() - start,
             )
         rqdd = np.asarray(result.qdd, dtype=float)
         a_achieved = J_com @ rqdd + robot.com_jacobian_time_variation() @ rv
-        if self.report_achieved:
-            self.com_controller.report_applied(a_achieved[:2])
 
         tau_placo = np.asarray(result.tau, dtype=float)
         tau = tau_placo[self._placo_v_idx]
@@ -539,6 +588,7 @@ class InverseDynamicsController:
             v_world_com=v_com,
             a_world_com_commanded=a_commanded,
             a_world_com_achieved=a_achieved,
+            clipped=clipped,
             wrenches=wrenches,
             cop_in_world=cops,
             solve_time=time.perf_counter() - start,
