@@ -176,7 +176,6 @@ def test_robot_failure_is_an_outcome_not_a_crash(tmp_path):
         ({"steps": 0}, "steps", "positive integer"),
         ({"steps": -3}, "steps", "positive integer"),
         ({"pushes": (Push.parse("t=30,fy=2"),)}, "push[0]", "after the run ends"),
-        ({"plant": "mujoco"}, "plant", "not available yet"),
         ({"plant": "bullet"}, "plant", "must be one of"),
         ({"controller": "pid"}, "controller", "must be one of"),
     ],

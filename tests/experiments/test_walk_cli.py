@@ -70,7 +70,6 @@ def test_robot_failure_exits_1_with_the_summary_written(capsys, tmp_path):
         (["--robot", "talos", "--steps", "-2"], "steps=-2: must be a positive integer"),
         (["--robot", "g1", "--steps", "2", "--push", "t=20,fy=5"], "push[0]="),
         (["--robot", "talos", "--push", "t=1,fy=x"], "push="),
-        (["--robot", "talos", "--plant", "mujoco"], "plant='mujoco': not available yet"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, args, message):

@@ -208,21 +208,21 @@ PlantFactory = Callable[[WalkSetup], WalkPlant]
 
 
 #: Plants known but not buildable yet, with the reason.
-UNAVAILABLE_PLANTS: dict[str, str] = {
-    "mujoco": "not available yet (the MuJoCo walk plant is being written); use --plant lipm",
-}
+UNAVAILABLE_PLANTS: dict[str, str] = {}
 
 
-def _mujoco_not_available(setup: WalkSetup) -> WalkPlant:
-    # The rigid-body plant slots in here: MuJoCo stepped with the torques of
-    # udewalk.wholebody.id from the same command and reference sample.
-    raise InvalidParameterError("plant", "mujoco", UNAVAILABLE_PLANTS["mujoco"])
+def _mujoco_plant(setup: WalkSetup) -> WalkPlant:
+    # MuJoCo stepped with the torques of udewalk.wholebody.id (imported here:
+    # that module builds on this one).
+    from udewalk.experiments.push_walking import MujocoWalkPlant
+
+    return MujocoWalkPlant(setup)
 
 
 #: The plants ``--plant`` accepts, by name.
 WALK_PLANTS: dict[str, PlantFactory] = {
     "lipm": LipmWalkPlant,
-    "mujoco": _mujoco_not_available,
+    "mujoco": _mujoco_plant,
 }
 
 

@@ -1,0 +1,50 @@
+"""Walking on the MuJoCo plant (inverse dynamics), with and without a push."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from udewalk.experiments.push import PushSetup, run_push
+from udewalk.experiments.walk import WalkConfig, run_walk
+from udewalk.planning.base import STANCE_CODES
+from udewalk.robots import load_robot
+
+
+@pytest.fixture(scope="module")
+def small():
+    return load_robot("small_humanoid")
+
+
+def test_small_humanoid_walks_on_mujoco():
+    """Four steps in MuJoCo: the plan's distance is covered, the CoM tracks the plan."""
+    result = run_walk(
+        WalkConfig(
+            robot="small_humanoid",
+            steps=4,
+            plant="mujoco",
+            write_plots=False,
+            write_replay=False,
+        )
+    )
+    assert result.outcome == "completed", result.summary.get("failure")
+    s = result.summary
+    assert s["distance_m"] == pytest.approx(s["planned_distance_m"], rel=0.05)
+    assert s["com_tracking_max_m"] < 5e-3
+    data = result.data
+    # The robot did go through single supports on both feet.
+    assert {STANCE_CODES["left"], STANCE_CODES["right"]} <= set(np.unique(data["support"]))
+    # The MuJoCo CoM (recorded) moved forward by the plan's distance.
+    assert data["com"][-1, 0] - data["com"][0, 0] == pytest.approx(s["planned_distance_m"], rel=0.1)
+
+
+def test_lateral_push_while_walking_is_estimated(small):
+    setup = PushSetup(
+        robot="small_humanoid", phase="walking", steps=4, force=5.0, direction_deg=90.0
+    )
+    result = run_push(setup, robot=small)
+    assert result.survived, result.fall
+    assert result.setup.start is not None and result.setup.start > 0.5  # mid single support
+    np.testing.assert_allclose(result.force_estimate, result.push_force, atol=0.15 * 5.0)
+    # The single-support bound is below the standing one (one sole, not two).
+    assert result.bound.force < 18.6
