@@ -11,7 +11,7 @@ import pytest
 
 from udewalk.cli import main
 from udewalk.control import FeedbackGains
-from udewalk.errors import InvalidParameterError, PlanningError
+from udewalk.errors import InvalidParameterError
 from udewalk.experiments.push import (
     PushSetup,
     capture_point_bound,
@@ -123,11 +123,6 @@ def test_cli_push_bad_input_is_one_line(capsys):
     assert main(["push", "--robot", "small_humanoid", "--duration", "-1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "duration" in err
-
-
-def test_walking_phase_is_reported_until_wired(small):
-    with pytest.raises(PlanningError, match="walking"):
-        run_push(PushSetup(robot="small_humanoid", phase="walking"), robot=small)
 
 
 @pytest.mark.slow

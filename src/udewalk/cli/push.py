@@ -31,10 +31,21 @@ def register(subparsers: Any) -> None:
     p.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
     p.add_argument("--body", default="trunk", help="body pushed (default: the trunk frame)")
     p.add_argument("--phase", choices=("standing", "walking"), default="standing")
-    p.add_argument("--start", type=float, default=0.5, help="push start [s]")
-    p.add_argument("--recovery", type=float, default=1.5, help="time simulated after the push [s]")
     p.add_argument(
-        "--settling-time", type=float, default=0.5, help="CoM error settling time [s] (2%% rule)"
+        "--start",
+        type=float,
+        default=None,
+        help="push start [s] (default: 0.5 standing, mid second single support walking)",
+    )
+    p.add_argument(
+        "--recovery", type=float, default=1.5, help="time simulated after a standing push [s]"
+    )
+    p.add_argument("--steps", type=int, default=6, help="steps of a walking run")
+    p.add_argument(
+        "--settling-time",
+        type=float,
+        default=None,
+        help="CoM error settling time [s] (2%% rule; default 0.5 standing, the walk's tuning)",
     )
     p.add_argument("--filter-time-constant", type=float, default=0.005, help="UDE tau [s]")
     p.add_argument(
@@ -62,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
         phase=args.phase,
         start=args.start,
         recovery=args.recovery,
+        steps=args.steps,
         settling_time=args.settling_time,
         filter_time_constant=args.filter_time_constant,
         anti_windup=not args.no_anti_windup,
@@ -97,6 +109,11 @@ def run(args: argparse.Namespace) -> int:
             f"m*d_hat {result.force_estimate[0]:.1f}, {result.force_estimate[1]:.1f} N\n"
             f"capture-point bound {result.bound.force:.1f} N; controller {t.controller_ms:.3f} "
             f"ms/tick, plant {t.plant_ms:.3f} ms/tick, real-time factor {t.real_time_factor:.2f}"
+            + (
+                ""
+                if setup.phase == "standing"
+                else f" (walking, push at {result.setup.push_start} s)"
+            )
         )
     sys.stdout.flush()
     return 0 if result.survived else 1

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from udewalk._validation import finite, non_negative, positive
 from udewalk.control import CONTROLLER_KINDS, ComController
-from udewalk.errors import InvalidParameterError, PlanningError
+from udewalk.errors import InvalidParameterError
 from udewalk.model import LipmParameters
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
@@ -43,6 +43,10 @@ from udewalk.wholebody.id import (
     SoleRectangle,
     WholeBodyReference,
 )
+
+#: Push start [s] and CoM settling time [s] of a standing run by default.
+STANDING_START = 0.5
+STANDING_SETTLING_TIME = 0.5
 
 PushPhase = Literal["standing", "walking"]
 PUSH_PHASES: tuple[str, ...] = ("standing", "walking")
@@ -88,9 +92,13 @@ class PushSetup:
         duration: Push duration [s].
         body: Body pushed.
         phase: ``"standing"`` or ``"walking"``.
-        start: Push start [s] (for walking: time into the walk).
-        recovery: Time simulated after the push ends [s].
-        settling_time: 2 % settling time of the CoM tracking error [s].
+        start: Push start [s]; None: 0.5 s standing, the middle of the second
+            single support walking (time into the walk).
+        recovery: Time simulated after the push ends [s] (standing; a walk
+            runs to its end).
+        steps: Number of steps of a walking run.
+        settling_time: 2 % settling time of the CoM tracking error [s]; None:
+            0.5 s standing, the walk's tuning of the robot walking.
         damping_ratio: Damping ratio of the CoM tracking error.
         filter_time_constant: UDE filter time constant ``tau`` [s].
         anti_windup: Report the QP's achieved CoM acceleration to the UDE.
@@ -104,9 +112,10 @@ class PushSetup:
     duration: float = 0.1
     body: str = "trunk"
     phase: str = "standing"
-    start: float = 0.5
+    start: float | None = None
     recovery: float = 1.5
-    settling_time: float = 0.5
+    steps: int = 6
+    settling_time: float | None = None
     damping_ratio: float = 1.0
     filter_time_constant: float = 0.005
     anti_windup: bool = True
@@ -122,9 +131,13 @@ class PushSetup:
         object.__setattr__(self, "force", non_negative("force", self.force))
         object.__setattr__(self, "direction_deg", finite("direction_deg", self.direction_deg))
         object.__setattr__(self, "duration", positive("duration", self.duration))
-        object.__setattr__(self, "start", non_negative("start", self.start))
+        if self.start is not None:
+            object.__setattr__(self, "start", non_negative("start", self.start))
         object.__setattr__(self, "recovery", non_negative("recovery", self.recovery))
-        object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
+        if self.settling_time is not None:
+            object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps <= 0:
+            raise InvalidParameterError("steps", self.steps, "must be a positive integer")
         object.__setattr__(self, "damping_ratio", positive("damping_ratio", self.damping_ratio))
         object.__setattr__(
             self,
@@ -135,13 +148,20 @@ class PushSetup:
             raise InvalidParameterError("body", self.body, "must name a body")
 
     @property
+    def push_start(self) -> float:
+        """Start of the push [s] (the standing default when ``start`` is None)."""
+        return STANDING_START if self.start is None else self.start
+
+    @property
     def run_time(self) -> float:
-        """Simulated time [s]."""
-        return self.start + self.duration + self.recovery
+        """Simulated time of a standing run [s]."""
+        return self.push_start + self.duration + self.recovery
 
     def schedule(self) -> PushSchedule:
         """The push of this setup."""
-        return push_schedule(self.force, self.direction_deg, self.start, self.duration, self.body)
+        return push_schedule(
+            self.force, self.direction_deg, self.push_start, self.duration, self.body
+        )
 
 
 @dataclass(frozen=True)
@@ -296,30 +316,42 @@ class PushResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no trace)."""
-        setup = asdict(self.setup)
-        return {
-            "setup": setup,
-            "outcome": self.outcome,
-            "survived": self.survived,
-            "t_end": self.t_end,
-            "fall": {
-                "fallen": self.fall.fallen,
-                "t": _json_float(self.fall.t),
-                "reason": self.fall.reason,
-            },
-            "max_com_deviation": self.max_com_deviation,
-            "com_offset_under_push": self.com_offset_under_push.tolist(),
-            "force_estimate": self.force_estimate.tolist(),
-            "push_force": self.push_force.tolist(),
-            "force_estimate_error": self.force_estimate_error,
-            "max_force_estimate": self.max_force_estimate,
-            "capture_point_bound": asdict(self.bound),
-            "timing": asdict(self.timing),
-        }
+        return _json_ready(
+            {
+                "setup": asdict(self.setup),
+                "outcome": self.outcome,
+                "survived": self.survived,
+                "t_end": self.t_end,
+                "fall": {
+                    "fallen": self.fall.fallen,
+                    "t": _json_float(self.fall.t),
+                    "reason": self.fall.reason,
+                },
+                "max_com_deviation": self.max_com_deviation,
+                "com_offset_under_push": self.com_offset_under_push.tolist(),
+                "force_estimate": self.force_estimate.tolist(),
+                "push_force": self.push_force.tolist(),
+                "force_estimate_error": self.force_estimate_error,
+                "max_force_estimate": self.max_force_estimate,
+                "capture_point_bound": asdict(self.bound),
+                "timing": asdict(self.timing),
+            }
+        )
 
 
 def _json_float(x: float) -> float | None:
     return None if not math.isfinite(x) else x
+
+
+def _json_ready(value: Any) -> Any:
+    """``value`` with NaN and infinities replaced by None (strict JSON)."""
+    if isinstance(value, float):
+        return _json_float(value)
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    return value
 
 
 class StandingReference:
@@ -347,7 +379,9 @@ def make_controller(robot: Any, setup: PushSetup) -> InverseDynamicsController:
     com = ComController.create(
         setup.controller,
         params,
-        settling_time=setup.settling_time,
+        settling_time=STANDING_SETTLING_TIME
+        if setup.settling_time is None
+        else setup.settling_time,
         damping_ratio=setup.damping_ratio,
         filter_time_constant=setup.filter_time_constant,
         dt=1e-3,
@@ -388,10 +422,7 @@ def run_push(
     """
     robot = robot if robot is not None else _load(setup.robot)
     if setup.phase == "walking":
-        raise PlanningError(
-            "push --phase walking: the whole-body walking loop is not wired to the MuJoCo"
-            " plant yet; use --phase standing"
-        )
+        return _run_walking_push(setup, robot)
     reference = StandingReference(robot)
     plant = MujocoPlant(robot, setup.schedule(), options=plant_options)
     controller = make_controller(robot, setup)
@@ -441,8 +472,9 @@ def run_push(
     dhat_log, acmd_log, aach_log, push_log = dhat_log[sl], acmd_log[sl], aach_log[sl], push_log[sl]
 
     deviation = np.linalg.norm(com_log[:, :2] - ref_log[:, :2], axis=1)
-    window = (t_log >= setup.start + 0.8 * setup.duration) & (t_log < setup.start + setup.duration)
-    push_xy = setup.schedule().force_at(setup.start)[:2]
+    start = setup.push_start
+    window = (t_log >= start + 0.8 * setup.duration) & (t_log < start + setup.duration)
+    push_xy = setup.schedule().force_at(start)[:2]
     if np.any(window):
         offset = np.mean(com_log[window, :2] - ref_log[window, :2], axis=0)
         estimate = robot.mass * np.mean(dhat_log[window], axis=0)
@@ -480,6 +512,95 @@ def run_push(
     )
 
 
+def _walking_start(robot: Any) -> float:
+    """The middle of the second single support of the walk of ``robot`` [s]."""
+    from udewalk.experiments.walk_tuning import default_tuning
+
+    gait = default_tuning(robot).gait
+    single, double = gait.single_support_duration, gait.double_support_duration
+    return gait.startend_double_support_duration + single + double + 0.5 * single
+
+
+def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
+    """A push during a walk: the walk pipeline on the MuJoCo plant, pushed once."""
+    from udewalk.experiments.walk import WalkConfig, prepare_walk, run_walk
+
+    if setup.start is None:
+        setup = replace(setup, start=round(_walking_start(robot), 3))
+    config = WalkConfig(
+        robot=setup.robot,
+        controller=setup.controller,
+        steps=setup.steps,
+        pushes=setup.schedule().pushes,
+        plant="mujoco",
+        settling_time=setup.settling_time,
+        damping_ratio=setup.damping_ratio,
+        filter_time_constant=setup.filter_time_constant,
+        write_plots=False,
+        write_replay=False,
+    )
+    # The bound of a walk: the stance sole of the planned support at the push.
+    walk_reference = prepare_walk(config).setup.reference
+    start = setup.push_start
+    sample = walk_reference.sample(start)
+    u = direction_vector(setup.direction_deg)
+    d = ray_to_polygon_edge(sample.phase.polygon.vertices, sample.p_world_com[:2], u)
+    omega = walk_reference.omega
+    bound = CapturePointBound(
+        direction_deg=setup.direction_deg,
+        duration=setup.duration,
+        mass=float(robot.mass),
+        com_height=float(sample.p_world_com[2]),
+        omega=omega,
+        edge_distance=d,
+        impulse=robot.mass * omega * d,
+        force=robot.mass * omega * d / setup.duration,
+    )
+    result = run_walk(config)
+    data = result.data
+    t = np.asarray(data["t"])
+    com, com_ref, d_hat = (np.asarray(data[k]) for k in ("com", "com_ref", "d_hat"))
+    outcome = {"completed": "survived"}.get(result.outcome, result.outcome)
+    failure = result.summary.get("failure") or {}
+    fall = (
+        FallStatus(True, float(failure.get("t", math.nan)), str(failure.get("message", "")))
+        if outcome != "survived"
+        else FallStatus()
+    )
+    window = (t >= start + 0.8 * setup.duration) & (t < start + setup.duration)
+    push_xy = setup.schedule().force_at(start)[:2]
+    if np.any(window):
+        offset = np.mean(com[window, :2] - com_ref[window, :2], axis=0)
+        estimate = robot.mass * np.mean(d_hat[window], axis=0)
+        estimate_error = float(np.linalg.norm(estimate - push_xy))
+    else:
+        offset = estimate = np.full(2, np.nan)
+        estimate_error = math.nan
+    wall = float(result.summary.get("wall_s", math.nan))
+    ticks = int(t.size)
+    timing = TickTiming(
+        ticks=ticks,
+        controller_ms=math.nan,
+        controller_p95_ms=math.nan,
+        plant_ms=math.nan,
+        real_time_factor=ticks * 1e-3 / wall if wall > 0 else math.nan,
+    )
+    return PushResult(
+        setup=setup,
+        outcome=outcome,
+        t_end=float(t[-1]) if ticks else 0.0,
+        fall=fall,
+        max_com_deviation=float(np.max(np.linalg.norm(com[:, :2] - com_ref[:, :2], axis=1))),
+        com_offset_under_push=offset,
+        force_estimate=estimate,
+        push_force=push_xy,
+        force_estimate_error=estimate_error,
+        max_force_estimate=float(robot.mass * np.max(np.linalg.norm(d_hat, axis=1))),
+        bound=bound,
+        timing=timing,
+    )
+
+
 @dataclass(frozen=True)
 class MaxPushResult:
     """The largest push survived, found by bisection.
@@ -507,15 +628,17 @@ class MaxPushResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary."""
-        return {
-            "setup": asdict(self.setup),
-            "max_survived": self.max_survived,
-            "min_fallen": _json_float(self.min_fallen),
-            "resolution": self.resolution,
-            "capture_point_bound": asdict(self.bound),
-            "ratio_to_bound": self.ratio_to_bound,
-            "trials": [{"force": f, "outcome": o} for f, o in self.trials],
-        }
+        return _json_ready(
+            {
+                "setup": asdict(self.setup),
+                "max_survived": self.max_survived,
+                "min_fallen": self.min_fallen,
+                "resolution": self.resolution,
+                "capture_point_bound": asdict(self.bound),
+                "ratio_to_bound": self.ratio_to_bound,
+                "trials": [{"force": f, "outcome": o} for f, o in self.trials],
+            }
+        )
 
 
 def find_max_push(
@@ -533,26 +656,33 @@ def find_max_push(
     """
     robot = robot if robot is not None else _load(setup.robot)
     res = positive("resolution", resolution)
-    bound = capture_point_bound(robot, setup.direction_deg, setup.duration)
     trials: list[tuple[float, str]] = []
+    bounds: list[CapturePointBound] = []
 
     def survives(force: float) -> bool:
         result = run_push(replace(setup, force=force), robot=robot, plant_options=plant_options)
         trials.append((force, result.outcome))
+        bounds.append(result.bound)
         return result.survived
 
+    if upper is not None:
+        hi = positive("upper", upper)
+    elif setup.phase == "standing":
+        hi = 2.0 * capture_point_bound(robot, setup.direction_deg, setup.duration).force
+    else:  # the bound of a walk comes with its first run
+        survives(0.0)
+        hi = 2.0 * bounds[0].force
     lo = 0.0
-    hi = positive("upper", upper) if upper is not None else 2.0 * bound.force
     for _ in range(6):
         if not survives(hi):
             break
         lo, hi = hi, 2.0 * hi
     else:
-        return MaxPushResult(setup, lo, math.inf, res, tuple(trials), bound)
+        return MaxPushResult(setup, lo, math.inf, res, tuple(trials), bounds[-1])
     while hi - lo > res:
         mid = 0.5 * (lo + hi)
         if survives(mid):
             lo = mid
         else:
             hi = mid
-    return MaxPushResult(setup, lo, hi, res, tuple(trials), bound)
+    return MaxPushResult(setup, lo, hi, res, tuple(trials), bounds[-1])
