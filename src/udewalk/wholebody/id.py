@@ -5,8 +5,10 @@ One PlaCo ``DynamicsSolver`` QP per tick over ``x = [qdd, f_1, f_2, ...]``:
 - equations of motion, ``M qdd + b = S^T tau + sum_i J_i^T f_i`` with zero
   floating-base torque;
 - a planar unilateral contact per stance foot: ``f_z >= 0``, the CoP inside the
-  sole rectangle, a friction pyramid (PlaCo's ``add_planar_contact``), with a
-  hard task keeping the foot still;
+  (scaled) sole rectangle, a friction pyramid (PlaCo's ``add_planar_contact``),
+  with a dominant task holding the sole where it touched down. PlaCo does not
+  bound the contact's yaw moment: a weight on the moments keeps the QP from
+  planning one the sole cannot hold;
 - the CoM: horizontal acceleration equal to the CoM controller's command
   ``a = nu - d_hat`` (kp = kd = 0 on x-y, the command as target acceleration,
   so no second PD acts on top of the SFC), height with its own PD. A command
