@@ -57,6 +57,19 @@ def _stance_sides(support: str) -> tuple[str, ...]:
     return _SIDES if support == "double" else (support,)
 
 
+def _leg_joints(model: pin.Model) -> set[str]:
+    """Names of the joints between the free flyer and the sole frames."""
+    legs: set[str] = set()
+    for frame in ("left_foot", "right_foot"):
+        if not model.existFrame(frame):
+            raise RobotSpecError(f"the model has no {frame!r} frame")
+        j = model.frames[model.getFrameId(frame)].parentJoint
+        while j > 1:  # 0 is the universe, 1 the free flyer
+            legs.add(model.names[j])
+            j = model.parents[j]
+    return legs
+
+
 @dataclass(frozen=True)
 class WholeBodyReference:
     """What the whole-body layer tracks at one tick (from a standing or walking plan).
@@ -124,7 +137,13 @@ class InverseDynamicsGains:
         trunk_kp: Trunk orientation stiffness [1/s^2].
         trunk_weight: Weight of the trunk orientation task.
         posture_kp: Joint posture stiffness [1/s^2].
-        posture_weight: Weight of the posture task.
+        posture_weight: Weight of the posture task of the leg joints.
+        upper_body_posture_weight: Weight of the posture task of the other
+            joints (torso, arms, head). A little above the legs' so a walk does
+            not drift Talos' torso and head into their limits (at 1e-2 it does);
+            much higher (0.1 or more) takes away the upper-body motion that
+            lateral push recovery needs (Talos' largest 0.1 s lateral push drops
+            from ~450 N to ~300 N).
         foot_kp: Stiffness of the stance-foot tasks [1/s^2], toward the pose the
             sole had when it became a stance foot (not the planned one: a target
             the real foot cannot reach, e.g. 1 mm above where it rests in
@@ -154,6 +173,10 @@ class InverseDynamicsGains:
             unchanged. Without it, a command the contacts cannot produce makes
             the soft CoM task buy CoM acceleration from light links (arms) at
             thousands of rad/s^2, which blows up the simulation.
+        joint_limits: Keep the joints inside their URDF position limits (PlaCo's
+            braking-distance constraint on ``qdd``). Off by default: a joint that
+            starts at its limit (Talos' grippers at ``q0``) makes the QP
+            infeasible within a second of walking.
     """
 
     com_height_kp: float = 400.0
@@ -163,6 +186,7 @@ class InverseDynamicsGains:
     trunk_weight: float = 10.0
     posture_kp: float = 100.0
     posture_weight: float = 1e-2
+    upper_body_posture_weight: float = 0.03
     foot_kp: float = 100.0
     swing_kp: float = 1000.0
     swing_weight: float = 100.0
@@ -173,6 +197,7 @@ class InverseDynamicsGains:
     cop_scale: float = 0.9
     torque_cost: float = 1e-3
     clip_to_support: bool = True
+    joint_limits: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -188,7 +213,14 @@ class InverseDynamicsGains:
             "torque_cost",
         ):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
-        for name in ("com_weight", "trunk_weight", "posture_weight", "swing_weight", "friction"):
+        for name in (
+            "com_weight",
+            "trunk_weight",
+            "posture_weight",
+            "upper_body_posture_weight",
+            "swing_weight",
+            "friction",
+        ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         scale = positive("cop_scale", self.cop_scale)
         if scale > 1.0:
@@ -311,6 +343,7 @@ class InverseDynamicsController:
         solver.dt = self.dt
         solver.torque_cost = g.torque_cost
         solver.enable_torque_limits(True)
+        solver.enable_joint_limits(g.joint_limits)
         self.solver = solver
 
         # Horizontal CoM: the command is the target acceleration, no PD.
@@ -330,16 +363,22 @@ class InverseDynamicsController:
         self.trunk_task.kp = g.trunk_kp
         self.trunk_task.kd = -1.0
 
-        self.posture_task = solver.add_joints_task()
-        self.posture_task.set_joints(
-            {
-                name: float(posture[iq])
-                for name, iq in zip(self._joint_names, self._model_q_idx, strict=True)
-            }
-        )
-        self.posture_task.configure("posture", "soft", g.posture_weight)
-        self.posture_task.kp = g.posture_kp
-        self.posture_task.kd = -1.0
+        legs = _leg_joints(model)
+        targets = {
+            name: float(posture[iq])
+            for name, iq in zip(self._joint_names, self._model_q_idx, strict=True)
+        }
+        self.posture_tasks = []
+        for group, weight in (("legs", g.posture_weight), ("upper", g.upper_body_posture_weight)):
+            joints = {n: a for n, a in targets.items() if (n in legs) == (group == "legs")}
+            if not joints:
+                continue
+            task = solver.add_joints_task()
+            task.set_joints(joints)
+            task.configure(f"posture_{group}", "soft", weight)
+            task.kp = g.posture_kp
+            task.kd = -1.0
+            self.posture_tasks.append(task)
 
         weight_force = GRAVITY * float(placo_robot.total_mass())  # m g [N]
         self.foot_tasks: dict[str, Any] = {}
