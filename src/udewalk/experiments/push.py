@@ -627,10 +627,11 @@ class MaxPushResult:
         return self.max_survived / self.bound.force
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary."""
+        """JSON-ready summary (the setup without its ``force``, which the search varies)."""
+        setup = {k: v for k, v in asdict(self.setup).items() if k != "force"}
         return _json_ready(
             {
-                "setup": asdict(self.setup),
+                "setup": setup,
                 "max_survived": self.max_survived,
                 "min_fallen": self.min_fallen,
                 "resolution": self.resolution,
