@@ -30,9 +30,10 @@ def register(subparsers: Any) -> None:
         help="walk a humanoid along a PlaCo plan, CoM tracked by SFC or UDE+SFC",
         description=(
             "Plan footsteps and the CoM/ZMP with PlaCo, track the CoM with SFC or UDE+SFC "
-            "on a plant (the LIPM, pushes optional), map it to joints with whole-body IK. "
+            "on a plant (the LIPM, its CoM mapped to joints with whole-body IK; or MuJoCo, "
+            "driven by whole-body inverse dynamics), pushes optional. "
             "Writes summary.json, trajectory.npz, plots and replay.html. Exit status: 0 "
-            "when the walk completes, 1 when the robot fails (QP failure, IK divergence; "
+            "when the walk completes, 1 when the robot fails (QP failure, IK divergence, fall; "
             "recorded in the summary), 2 on bad input."
         ),
     )
@@ -76,6 +77,19 @@ _REPORT = (
     ("d_hat_rms_error", "{:.4f} m/s^2"),
     ("wall_s", "{:.1f} s"),
     ("ik_ms_median", "{:.3f} ms"),
+)
+#: Keys added by the MuJoCo plant.
+_REPORT_MUJOCO = (
+    ("fell", "{}"),
+    ("fall_time_s", "{:.3f} s"),
+    ("torque_limit_violations", "{}"),
+    ("max_torque_ratio", "{:.3f}"),
+    ("friction_cone_violations", "{}"),
+    ("max_friction_ratio", "{:.3f}"),
+    ("push_force_rms_error_n", "{:.2f} N"),
+    ("ctrl_ms_median", "{:.3f} ms"),
+    ("plant_ms_median", "{:.3f} ms"),
+    ("real_time_factor", "{:.2f}"),
 )
 
 
@@ -179,7 +193,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(f"udewalk walk: {summary['robot']}, {summary['controller']}, {summary['plant']}")
-        for key, fmt in _REPORT:
+        report = _REPORT + (_REPORT_MUJOCO if summary["plant"] == "mujoco" else ())
+        for key, fmt in report:
             value = summary.get(key)
             print(f"  {key:28s} {'-' if value is None else fmt.format(value)}")
         if summary.get("failure"):

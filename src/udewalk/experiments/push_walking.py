@@ -12,12 +12,14 @@ at touchdown, where the sole is then held.
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from udewalk.control import ComCommand
+from udewalk.experiments.walk_dynamics import FEET, DynamicsRecorder, DynamicsTick, SoleGeometry
 from udewalk.experiments.walk_plants import RobotFailureError, WalkPlant, WalkSetup, WalkTick
 from udewalk.planning.base import ReferenceSample
 from udewalk.plants.base import ComMeasurement
@@ -85,6 +87,16 @@ class MujocoWalkPlant(WalkPlant):
         """CoM state from the simulator's joint state (through Pinocchio)."""
         return self.plant.measure_com()
 
+    def dynamics_recorder(self, capacity: int) -> DynamicsRecorder:
+        """Recorder of torques (against the URDF effort limits), contacts and pushes."""
+        foot = self.robot.spec.foot
+        return DynamicsRecorder(
+            capacity,
+            self.plant.tau_limit,
+            self.plant.options.friction,
+            SoleGeometry(foot.length, foot.width, (foot.offset[0], foot.offset[1])),
+        )
+
     def _reference(self, sample: ReferenceSample) -> WholeBodyReference:
         t_next = min(sample.t + self.dt, self.reference.t_end)
         later = self.reference.sample(t_next)
@@ -104,15 +116,26 @@ class MujocoWalkPlant(WalkPlant):
         )
 
     def step(self, command: ComCommand, sample: ReferenceSample) -> WalkTick:
-        """Inverse dynamics for ``command``, then one MuJoCo step with the pushes."""
+        """Inverse dynamics for ``command``, then one MuJoCo step with the pushes.
+
+        The tick's :class:`DynamicsTick` comes from the plant's ground truth after
+        the step: MuJoCo's contact forces of a step are those computed at its
+        start, so they and the CoPs (put in the sole frames of the measured
+        state) belong to this tick.
+        """
+        start = time.perf_counter()
         state = self.plant.measure()
+        measured = time.perf_counter()
         cmd = self.controller.solve(state.q, state.v, self._reference(sample), command)
         if not cmd.success:
             raise RobotFailureError("qp_failed", state.t, "the inverse-dynamics QP failed")
         push = self.plant.pushes.force_at(state.t)
+        stepped = time.perf_counter()
         self.plant.step(cmd.tau)
+        plant_time = (measured - start) + (time.perf_counter() - stepped)
         if self.plant.fall.fallen:
             raise RobotFailureError("fell", self.plant.fall.t, self.plant.fall.reason)
+        dynamics = self._dynamics_tick(cmd.tau, cmd.solve_time, plant_time)
         omega2 = self.controller.lipm_omega2(cmd.p_world_com)
         zmp_applied = cmd.p_world_com[:2] - cmd.a_world_com_achieved[:2] / omega2
         return WalkTick(
@@ -126,4 +149,31 @@ class MujocoWalkPlant(WalkPlant):
             disturbance=push[:2] / self.robot.mass,
             wholebody_com_error=float(np.linalg.norm(cmd.p_world_com - sample.p_world_com)),
             wholebody_solve_time=cmd.solve_time if math.isfinite(cmd.solve_time) else math.nan,
+            dynamics=dynamics,
+        )
+
+    def _dynamics_tick(
+        self, tau: NDArray[np.float64], controller_time: float, plant_time: float
+    ) -> DynamicsTick:
+        truth = self.plant.ground_truth()
+        force = np.empty((2, 3))
+        cop_in_sole = np.full((2, 2), np.nan)
+        touching = np.zeros(2, dtype=bool)
+        for i, side in enumerate(FEET):
+            contact = truth.feet[side]
+            force[i] = contact.force_in_world
+            touching[i] = contact.n_points > 0
+            if np.all(np.isfinite(contact.cop_in_world)):
+                # The ID's robot still holds the measured state of this tick.
+                T_world_sole = np.asarray(self.controller.robot.get_T_world_frame(f"{side}_foot"))
+                p = T_world_sole[:3, :3].T @ (contact.cop_in_world - T_world_sole[:3, 3])
+                cop_in_sole[i] = p[:2]
+        return DynamicsTick(
+            tau=np.array(tau, dtype=float),
+            force_in_world=force,
+            cop_in_sole=cop_in_sole,
+            touching=touching,
+            push_force_in_world=truth.push_force_in_world,
+            controller_time=controller_time,
+            plant_time=plant_time,
         )

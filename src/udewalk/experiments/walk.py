@@ -13,10 +13,17 @@ The pipeline of ``udewalk walk``:
    swing foot and the trunk to joint positions, switching single and double
    support at each footstep.
 
+On the MuJoCo plant (``plant="mujoco"``) step 3 runs on the rigid body: the
+command becomes the CoM task's acceleration in the whole-body inverse dynamics,
+whose torques MuJoCo integrates; the summary then adds the fall, torque-limit
+and friction-cone checks, the push-force estimation error and the loop's
+timing (:mod:`udewalk.experiments.walk_dynamics`).
+
 A run writes ``summary.json`` (at the start, then with the results),
-``trajectory.npz``, four plots and ``replay.html`` into its output folder;
-the trajectories and the summary are also written when the run is interrupted
-or the robot fails.
+``trajectory.npz``, four plots (seven on MuJoCo: contact forces, CoPs and
+torques as well) and ``replay.html`` into its output folder; the trajectories
+and the summary are also written when the run is interrupted or the robot
+fails.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ import placo
 from udewalk._validation import finite, positive
 from udewalk.control import CONTROLLER_KINDS, ComController
 from udewalk.errors import InvalidParameterError
+from udewalk.experiments.walk_dynamics import DynamicsRecorder, dynamics_summary
 from udewalk.experiments.walk_plants import (
     WALK_PLANTS,
     RobotFailureError,
@@ -74,7 +82,7 @@ class WalkConfig:
         step_length: Forward offset between successive footsteps [m]; None
             takes two thirds of the robot's step-length limit.
         pushes: Pushes on the robot (on the CoM for the LIPM plant).
-        plant: ``"lipm"`` (``"mujoco"`` is not available yet).
+        plant: ``"lipm"`` or ``"mujoco"``.
         dt: Control, plant and IK period [s].
         settling_time: Settling time of the CoM tracking error [s]; None takes
             the robot's default (:mod:`udewalk.experiments.walk_tuning`).
@@ -83,7 +91,7 @@ class WalkConfig:
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         whole_body: Map the CoM to joint trajectories with the IK (off only
             for fast studies of the reduced loop).
-        write_plots: Write the four PNG figures.
+        write_plots: Write the PNG figures.
         write_replay: Write ``replay.html``.
     """
 
@@ -309,6 +317,7 @@ def run_walk(
     n_ticks = int(round((reference.t_end - reference.t_start) / dt)) + 1
     nq = prepared.robot.nq if config.whole_body else 0
     recorder = WalkRecorder(n_ticks, nq)
+    dynamics = plant.dynamics_recorder(n_ticks)
     outcome, failure = "completed", None
     progress_every = max(1, int(round(0.1 / dt)))
     wall_start = time.perf_counter()
@@ -316,7 +325,9 @@ def run_walk(
         for k in range(n_ticks):
             t = reference.t_start + k * dt
             sample = reference.sample(t)
+            tick_start = time.perf_counter()
             measured = plant.measure_com()
+            measure_end = time.perf_counter()
             command = controller.step(
                 measured.p_world_com[:2],
                 measured.v_world_com[:2],
@@ -324,7 +335,14 @@ def run_walk(
                 sample.v_world_com[:2],
                 sample.a_world_com[:2],
             )
+            com_control_time = time.perf_counter() - measure_end
             tick = plant.step(command, sample)
+            if dynamics is not None and tick.dynamics is not None:
+                dynamics.add(
+                    tick.dynamics,
+                    ctrl_time=com_control_time + tick.dynamics.controller_time,
+                    plant_time=(measure_end - tick_start) + tick.dynamics.plant_time,
+                )
             controller.report_applied(tick.acceleration_applied)
             recorder.add(
                 t=t,
@@ -352,7 +370,8 @@ def run_walk(
         outcome, failure = exc.outcome, {"t": exc.t, "message": str(exc)}
     except KeyboardInterrupt:
         outcome = "interrupted"
-        _finish(prepared, recorder, summary, outcome, None, time.perf_counter() - wall_start, out)
+        wall = time.perf_counter() - wall_start
+        _finish(prepared, recorder, dynamics, summary, outcome, None, wall, out)
         raise
     if progress is not None:
         progress(
@@ -362,9 +381,8 @@ def run_walk(
                 time.perf_counter() - wall_start,
             )
         )
-    return _finish(
-        prepared, recorder, summary, outcome, failure, time.perf_counter() - wall_start, out
-    )
+    wall = time.perf_counter() - wall_start
+    return _finish(prepared, recorder, dynamics, summary, outcome, failure, wall, out)
 
 
 def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
@@ -407,6 +425,7 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
 def _finish(
     prepared: PreparedWalk,
     recorder: WalkRecorder,
+    dynamics: DynamicsRecorder | None,
     header: dict[str, Any],
     outcome: str,
     failure: dict[str, Any] | None,
@@ -457,6 +476,25 @@ def _finish(
     summary["wall_s"] = wall
     solve_times = data["wholebody_solve_time"]
     summary["ik_ms_median"] = float(np.nanmedian(solve_times) * 1e3) if has_ik else None
+    if dynamics is not None:
+        summary["fell"] = outcome == "fell"
+        summary["fall_time_s"] = failure["t"] if outcome == "fell" and failure else None
+        dynamics_data = dynamics.arrays()
+        summary.update(
+            dynamics_summary(
+                dynamics_data,
+                t=t[: dynamics.n],
+                d_hat=data["d_hat"][: dynamics.n],
+                mass=robot.mass,
+                joint_names=robot.joint_names,
+                sole=dynamics.sole,
+                pushes=config.pushes,
+                estimates_disturbance=config.controller != "sfc",
+                loop_wall=wall,
+                dt=dt,
+            )
+        )
+        data.update(dynamics_data)
     files: dict[str, Path] = {}
     if out is not None:
         files = _write_outputs(prepared, data, out, replay=outcome != "interrupted")
@@ -492,6 +530,11 @@ def _write_outputs(
 
         for path in write_walk_plots(out, data, reference, config.pushes, title):
             files[path.stem] = path
+        if "tau" in data:
+            from udewalk.experiments.walk_plots import write_dynamics_plots
+
+            for path in write_dynamics_plots(out, data, robot.joint_names, config.pushes, title):
+                files[path.stem] = path
     if config.write_replay and config.whole_body and replay:
         files.update(_write_replay(prepared, data, out))
     return files

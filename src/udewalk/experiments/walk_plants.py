@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from udewalk.control import ComCommand
 from udewalk.errors import InvalidParameterError, SolverError
+from udewalk.experiments.walk_dynamics import DynamicsRecorder, DynamicsTick
 from udewalk.model import LipmParameters
 from udewalk.planning.base import ReferenceSample, WalkReference
 from udewalk.plants.base import ComMeasurement
@@ -61,6 +62,8 @@ class WalkTick:
         disturbance: True disturbance acceleration ``F / m`` over the tick [m/s^2], shape (2,).
         wholebody_com_error: Distance of the CoM of ``q`` from its target [m].
         wholebody_solve_time: Wall time of the whole-body tick [s] (NaN without one).
+        dynamics: Torques, contact forces, CoPs and push of a rigid-body plant
+            (None for the LIPM plant).
     """
 
     q: NDArray[np.float64] | None
@@ -73,6 +76,7 @@ class WalkTick:
     disturbance: NDArray[np.float64]
     wholebody_com_error: float
     wholebody_solve_time: float
+    dynamics: DynamicsTick | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,6 +119,10 @@ class WalkPlant(ABC):
         Raises:
             RobotFailureError: The robot failed (QP failure, IK divergence, fall).
         """
+
+    def dynamics_recorder(self, capacity: int) -> DynamicsRecorder | None:
+        """A recorder for the :class:`DynamicsTick` of ``capacity`` ticks (None: none reported)."""
+        return None
 
 
 class LipmWalkPlant(WalkPlant):

@@ -1,4 +1,9 @@
-"""Figures of a walk (matplotlib, Agg backend): CoM, ZMP in time and from above, d and d_hat."""
+"""Figures of a walk (matplotlib, Agg backend): CoM, ZMP in time and from above, d and d_hat.
+
+A walk on a rigid-body plant adds the foot contact forces against the friction
+cone, each foot's CoP against its sole rectangle, and the joint torques against
+their limits (:func:`write_dynamics_plots`).
+"""
 
 from __future__ import annotations
 
@@ -131,6 +136,92 @@ def write_walk_plots(
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}: disturbance and its estimate")
     paths.append(_save(fig, out_dir / "disturbance.png", plt))
+    return paths
+
+
+#: Number of joints shown in the torque figure (those closest to their limits).
+TORQUE_PLOT_JOINTS = 6
+
+
+def write_dynamics_plots(
+    out_dir: Path,
+    data: dict[str, NDArray[Any]],
+    joint_names: Sequence[str],
+    pushes: Sequence[Push],
+    title: str,
+) -> list[Path]:
+    """Write ``contact_forces.png``, ``cop.png`` and ``torques.png``.
+
+    Args:
+        out_dir: Output folder.
+        data: The recorded arrays, with those of
+            :meth:`~udewalk.experiments.walk_dynamics.DynamicsRecorder.arrays`.
+        joint_names: Names of the actuated joints (order of ``data["tau"]``).
+        pushes: The pushes of the run (shaded).
+        title: Figure title prefix.
+
+    Returns:
+        The files written.
+    """
+    plt = _pyplot()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = data["t"][: len(data["tau"])]
+    feet = [str(f) for f in data["feet"]]
+    mu = float(data["friction"])
+    paths: list[Path] = []
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        force = np.where(data["touching"][:, i : i + 1], data["contact_force"][:, i], np.nan)
+        f_t = np.linalg.norm(force[:, :2], axis=1)
+        ax.plot(t, force[:, 2], "tab:blue", lw=1.0, label="normal f_z")
+        ax.plot(t, f_t, "tab:orange", lw=1.0, label="tangential |f_t|")
+        ax.plot(t, mu * force[:, 2], "k--", lw=0.8, label=f"cone bound mu f_z (mu = {mu:g})")
+        _shade_pushes(ax, pushes)
+        ax.set_ylabel(f"{feet[i]} foot [N]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}: measured contact force per foot (MuJoCo)")
+    paths.append(_save(fig, out_dir / "contact_forces.png", plt))
+
+    bounds = data["sole_bounds"]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey="row")
+    for row, axis in enumerate(_AXES):
+        for col, foot in enumerate(feet):
+            ax = axes[row, col]
+            ax.plot(t, 1e3 * data["cop_in_sole"][:, col, row], "tab:blue", lw=1.0, label="CoP")
+            for k, bound in enumerate(bounds[row]):
+                ax.axhline(
+                    1e3 * bound, color="k", ls="--", lw=0.8, label="sole edge" if k == 0 else None
+                )
+            _shade_pushes(ax, pushes)
+            ax.grid(alpha=0.3)
+            if row == 0:
+                ax.set_title(f"{foot} foot", fontsize=10)
+            if col == 0:
+                ax.set_ylabel(f"CoP {axis} in sole [mm]")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"{title}: CoP of each loaded foot against its sole rectangle (sole frame)")
+    paths.append(_save(fig, out_dir / "cop.png", plt))
+
+    ratio = np.abs(data["tau"]) / data["tau_limit"]
+    peak = ratio.max(axis=0) if len(ratio) else np.zeros(ratio.shape[1])
+    worst = np.argsort(peak)[::-1][:TORQUE_PLOT_JOINTS]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for j in worst:
+        ax.plot(t, ratio[:, j], lw=0.9, label=f"{joint_names[j]} (max {peak[j]:.2f})")
+    ax.axhline(1.0, color="k", ls="--", lw=1.0, label="effort limit")
+    _shade_pushes(ax, pushes)
+    ax.set_ylim(0.0, max(1.1, float(peak.max(initial=0.0)) * 1.05))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|tau| / tau_max")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    fig.suptitle(f"{title}: joint torques against their limits ({len(worst)} closest)")
+    paths.append(_save(fig, out_dir / "torques.png", plt))
     return paths
 
 
