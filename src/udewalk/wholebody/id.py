@@ -70,6 +70,52 @@ def _leg_joints(model: pin.Model) -> set[str]:
     return legs
 
 
+def joint_braking_decelerations(
+    model: pin.Model, posture: ArrayLike, ratio: float = 1.0
+) -> NDArray[np.float64]:
+    """Braking deceleration of each joint [rad/s^2], order of ``v[6:]``.
+
+    .. math::
+
+        a_j = r \\, \\tau_{max,j} / M_{jj}(q)
+
+    with ``M_jj`` the diagonal of the joint-space inertia matrix at ``posture``:
+    the composite inertia of everything beyond joint ``j`` about its axis, which
+    its effort limit accelerates at most at ``tau_max / M_jj`` (the rest of the
+    body still). On Talos this is 18 rad/s^2 (shoulder roll) to thousands
+    (grippers), median 250.
+
+    Args:
+        model: Pinocchio model with a free-flyer root and 1-DoF joints.
+        posture: Configuration [SI], shape (nq,).
+        ratio: Fraction ``r`` of the torque-limited acceleration (> 0).
+    """
+    q = finite_array("posture", posture, (model.nq,))
+    M = pin.crba(model, model.createData(), q)
+    inertia = np.diag(M)[6:]
+    return np.asarray(positive("ratio", ratio) * model.effortLimit[6:] / inertia, dtype=float)
+
+
+def _torso_joints(model: pin.Model, legs: set[str]) -> set[str]:
+    """Names of the joints, off the legs, that carry more than one limb (waist, torso).
+
+    A joint whose subtree holds several leaves of the kinematic tree (both arms,
+    the head) moves the whole upper body: Talos' ``torso_*``, G1's ``waist_*``.
+    """
+    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
+    for j in range(2, model.njoints):
+        children[model.parents[j]].append(j)
+
+    def leaves(j: int) -> int:
+        return 1 if not children[j] else sum(leaves(c) for c in children[j])
+
+    return {
+        model.names[j]
+        for j in range(2, model.njoints)
+        if model.names[j] not in legs and leaves(j) > 1
+    }
+
+
 @dataclass(frozen=True)
 class WholeBodyReference:
     """What the whole-body layer tracks at one tick (from a standing or walking plan).
@@ -138,12 +184,21 @@ class InverseDynamicsGains:
         trunk_weight: Weight of the trunk orientation task.
         posture_kp: Joint posture stiffness [1/s^2].
         posture_weight: Weight of the posture task of the leg joints.
+        torso_posture_weight: Weight of the posture task of the torso joints
+            (those off the legs that carry several limbs: Talos' ``torso_*``,
+            G1's ``waist_*``). Nothing else in the QP bounds the centroidal
+            angular momentum, so a weakly held torso serves as a reaction wheel
+            that shifts the effective CoP: on G1 (5 cm wide soles, CoP at the
+            edge in every single support) the waist roll, held at 0.03, swings
+            0.2, 0.46, then 0.52 rad (its limit) over three steps and the robot
+            falls. At 0.1 it walks; at 1 it falls again, having lost the little
+            upper-body help it needs.
         upper_body_posture_weight: Weight of the posture task of the other
-            joints (torso, arms, head). A little above the legs' so a walk does
-            not drift Talos' torso and head into their limits (at 1e-2 it does);
-            much higher (0.1 or more) takes away the upper-body motion that
-            lateral push recovery needs (Talos' largest 0.1 s lateral push drops
-            from ~450 N to ~300 N).
+            joints (arms, head). A little above the legs' so a walk does
+            not drift Talos' head into its limits (at 1e-2 it does); much
+            higher (0.1 or more) takes away the arm motion that lateral push
+            recovery needs (Talos' largest 0.1 s lateral push drops from ~450 N
+            to ~300 N).
         foot_kp: Stiffness of the stance-foot tasks [1/s^2], toward the pose the
             sole had when it became a stance foot (not the planned one: a target
             the real foot cannot reach, e.g. 1 mm above where it rests in
@@ -173,10 +228,20 @@ class InverseDynamicsGains:
             unchanged. Without it, a command the contacts cannot produce makes
             the soft CoM task buy CoM acceleration from light links (arms) at
             thousands of rad/s^2, which blows up the simulation.
-        joint_limits: Keep the joints inside their URDF position limits (PlaCo's
-            braking-distance constraint on ``qdd``). Off by default: a joint that
-            starts at its limit (Talos' grippers at ``q0``) makes the QP
-            infeasible within a second of walking.
+        joint_limits: Keep the joints inside their URDF position limits with
+            PlaCo's braking constraint ``qd + dt qdd <= sqrt(2 d a)`` (``d`` the
+            distance to the limit, ``a`` the joint's braking deceleration). A
+            joint that starts exactly at a limit makes it infeasible (the
+            simulator lets it drift past; PlaCo then demands ``a`` back): robot
+            postures start inside their ranges.
+        joint_limit_braking: The braking deceleration ``a`` of each joint as a
+            fraction of what its effort limit gives the inertia it moves,
+            ``tau_max / M_jj`` at the posture (:func:`joint_braking_decelerations`).
+            PlaCo's default, 1 rad/s^2 for every joint, caps a walking knee at
+            ``sqrt(2 d)`` rad/s (the small humanoid's QP fails within 1.2 s);
+            one value for all joints is either too low for the legs or more
+            than the arms can brake (Talos' shoulder roll: 18 rad/s^2, so the
+            QP turns infeasible in push recovery).
     """
 
     com_height_kp: float = 400.0
@@ -187,6 +252,7 @@ class InverseDynamicsGains:
     posture_kp: float = 100.0
     posture_weight: float = 1e-2
     upper_body_posture_weight: float = 0.03
+    torso_posture_weight: float = 0.1
     foot_kp: float = 100.0
     swing_kp: float = 1000.0
     swing_weight: float = 100.0
@@ -197,7 +263,8 @@ class InverseDynamicsGains:
     cop_scale: float = 0.9
     torque_cost: float = 1e-3
     clip_to_support: bool = True
-    joint_limits: bool = False
+    joint_limits: bool = True
+    joint_limit_braking: float = 1.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -218,8 +285,10 @@ class InverseDynamicsGains:
             "trunk_weight",
             "posture_weight",
             "upper_body_posture_weight",
+            "torso_posture_weight",
             "swing_weight",
             "friction",
+            "joint_limit_braking",
         ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         scale = positive("cop_scale", self.cop_scale)
@@ -344,6 +413,9 @@ class InverseDynamicsController:
         solver.torque_cost = g.torque_cost
         solver.enable_torque_limits(True)
         solver.enable_joint_limits(g.joint_limits)
+        self.joint_braking = joint_braking_decelerations(model, posture, g.joint_limit_braking)
+        for name, qdd_safe in zip(self._joint_names, self.joint_braking, strict=True):
+            solver.set_qdd_safe(name, qdd_safe)
         self.solver = solver
 
         # Horizontal CoM: the command is the target acceleration, no PD.
@@ -364,13 +436,19 @@ class InverseDynamicsController:
         self.trunk_task.kd = -1.0
 
         legs = _leg_joints(model)
+        torso = _torso_joints(model, legs)
         targets = {
             name: float(posture[iq])
             for name, iq in zip(self._joint_names, self._model_q_idx, strict=True)
         }
+        group_of = {n: "legs" if n in legs else "torso" if n in torso else "upper" for n in targets}
         self.posture_tasks = []
-        for group, weight in (("legs", g.posture_weight), ("upper", g.upper_body_posture_weight)):
-            joints = {n: a for n, a in targets.items() if (n in legs) == (group == "legs")}
+        for group, weight in (
+            ("legs", g.posture_weight),
+            ("torso", g.torso_posture_weight),
+            ("upper", g.upper_body_posture_weight),
+        ):
+            joints = {n: a for n, a in targets.items() if group_of[n] == group}
             if not joints:
                 continue
             task = solver.add_joints_task()
