@@ -161,6 +161,12 @@ class MujocoPlantOptions:
             friction lets a loaded foot creep (~2 mm/s on Talos under a 30 N
             lateral push); the no-slip pass removes the creep, as a real sole
             in static friction has none. 0 turns it off.
+        contact_time_constant: Time constant of MuJoCo's contact (``solref``)
+            [s], for the floor and every robot geom. MuJoCo's default, 20 ms,
+            lets a loaded foot sink 1.3 mm; a 5 cm wide sole (G1's) whose CoP
+            sits 22 mm off centre then rolls 43 mrad onto its edge, while the
+            controller models it flat. 5 ms (5 ticks; MuJoCo needs at least 2)
+            sinks it 0.2 mm and rolls it 6 mrad.
         fall: Fall-detection criteria.
     """
 
@@ -168,11 +174,18 @@ class MujocoPlantOptions:
     friction: float = 1.0
     self_collisions: bool = False
     noslip_iterations: int = 5
+    contact_time_constant: float = 0.005
     fall: FallCriteria = field(default_factory=FallCriteria)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "dt", positive("dt", self.dt))
         object.__setattr__(self, "friction", positive("friction", self.friction))
+        tc = positive("contact_time_constant", self.contact_time_constant)
+        if tc < 2.0 * self.dt:
+            raise InvalidParameterError(
+                "contact_time_constant", tc, f"must be at least 2 dt = {2.0 * self.dt:g} s"
+            )
+        object.__setattr__(self, "contact_time_constant", tc)
         if isinstance(self.noslip_iterations, bool) or not isinstance(self.noslip_iterations, int):
             raise InvalidParameterError(
                 "noslip_iterations", self.noslip_iterations, "must be an integer"
@@ -266,6 +279,7 @@ class MujocoPlant(Plant):
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.option.noslip_iterations = self.options.noslip_iterations
         for geom in spec.geoms:
+            geom.solref = [self.options.contact_time_constant, 1.0]
             geom.contype = 1 if self.options.self_collisions else _ROBOT_CONTYPE
             geom.conaffinity = 1 if self.options.self_collisions else _ROBOT_CONAFFINITY
         floor = spec.worldbody.add_geom()
@@ -273,6 +287,7 @@ class MujocoPlant(Plant):
         floor.type = mujoco.mjtGeom.mjGEOM_PLANE
         floor.size = [0.0, 0.0, 1.0]  # infinite plane
         floor.friction = [self.options.friction, 0.005, 0.0001]
+        floor.solref = [self.options.contact_time_constant, 1.0]
         floor.contype = 1 if self.options.self_collisions else _FLOOR_CONTYPE
         floor.conaffinity = 1 if self.options.self_collisions else _FLOOR_CONAFFINITY
         effort = {
