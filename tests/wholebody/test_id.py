@@ -16,6 +16,8 @@ from udewalk.wholebody.id import (
     InverseDynamicsGains,
     SoleRectangle,
     WholeBodyReference,
+    joint_braking_decelerations,
+    torso_joints,
 )
 
 GRAVITY = 9.81
@@ -136,3 +138,88 @@ def test_reference_and_gains_validation(small):
     np.testing.assert_allclose(
         [SoleRectangle.inside(0.2, 0.1, (0.01, -0.02)).length], [0.18], rtol=1e-12
     )
+
+
+def _pendulum_model(mass, length, inertia_yy, effort):
+    """A free flyer carrying one revolute joint (axis y) and a body at ``length`` along x."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    base = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    model.appendBodyToJoint(base, pin.Inertia.FromBox(10.0, 0.2, 0.2, 0.2), pin.SE3.Identity())
+    joint = model.addJoint(base, pin.JointModelRY(), pin.SE3.Identity(), "hinge")
+    body = pin.Inertia(mass, np.array([length, 0.0, 0.0]), np.diag([1e-3, inertia_yy, 1e-3]))
+    model.appendBodyToJoint(joint, body, pin.SE3.Identity())
+    model.effortLimit[6] = effort
+    return model
+
+
+def test_joint_braking_deceleration_is_the_torque_limited_acceleration():
+    """a = tau_max / (m l^2 + I_yy) about the hinge, capped at 2 delta / dt^2."""
+    import pinocchio as pin
+
+    model = _pendulum_model(mass=2.0, length=0.3, inertia_yy=0.02, effort=10.0)
+    q = pin.neutral(model)
+    expected = 10.0 / (2.0 * 0.3**2 + 0.02)  # 50 rad/s^2
+    np.testing.assert_allclose(joint_braking_decelerations(model, q), [expected], rtol=1e-12)
+    np.testing.assert_allclose(
+        joint_braking_decelerations(model, q, ratio=0.5), [0.5 * expected], rtol=1e-12
+    )
+    # A light link: the discretisation cap 2 delta / dt^2 (1000 rad/s^2 for 0.5 mrad).
+    light = _pendulum_model(mass=0.01, length=0.05, inertia_yy=1e-6, effort=10.0)
+    np.testing.assert_allclose(
+        joint_braking_decelerations(light, pin.neutral(light), dt=1e-3, overshoot=5e-4),
+        [1000.0],
+        rtol=1e-12,
+    )
+    with pytest.raises(InvalidParameterError, match="ratio"):
+        joint_braking_decelerations(model, q, ratio=0.0)
+
+
+def test_torso_joints_are_those_carrying_several_limbs(small):
+    g1 = load_robot("g1")
+    assert torso_joints(g1.model) == {"waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"}
+    assert torso_joints(small.model) == set()  # the arms hang from the torso link itself
+
+
+def _elbow_pushed_past_its_limit(robot, joint_limits):
+    """Stand with the posture task pulling the left elbow 0.5 rad past its upper limit
+    (0); return the largest elbow angle MuJoCo reached."""
+    k = robot.joint_names.index("left_elbow_joint")
+    posture = np.array(robot.q0)
+    posture[7 + k] = robot.position_upper[k] + 0.5
+    com = ComController.create(
+        "ude-sfc",
+        LipmParameters(mass=robot.mass, com_height=robot.com_height),
+        settling_time=0.5,
+        filter_time_constant=0.005,
+        dt=1e-3,
+    )
+    controller = InverseDynamicsController(
+        robot.make_placo_robot(),
+        robot.model,
+        com,
+        SoleRectangle(robot.foot_length, robot.foot_width),
+        posture,
+        gains=InverseDynamicsGains(joint_limits=joint_limits),
+    )
+    plant = MujocoPlant(robot)
+    reference = _standing_reference(robot)
+    peak = -np.inf
+    for _ in range(600):
+        state = plant.measure()
+        command = controller.step(state.q, state.v, reference)
+        assert command.success
+        plant.step(command.tau)
+        peak = max(peak, float(plant.measure().q[7 + k]))
+    assert not plant.fall.fallen
+    return peak - robot.position_upper[k]
+
+
+def test_joint_limits_hold_a_joint_driven_past_its_limit(small):
+    """With the QP's joint limits the elbow stops within the braking constraint's
+    one-tick overshoot (0.5 mrad by default); without them only MuJoCo's soft joint
+    limit stops it, centimetres later."""
+    overshoot = InverseDynamicsGains().joint_limit_overshoot
+    assert _elbow_pushed_past_its_limit(small, joint_limits=True) <= overshoot
+    assert _elbow_pushed_past_its_limit(small, joint_limits=False) > 10 * overshoot

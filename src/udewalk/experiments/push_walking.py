@@ -31,6 +31,13 @@ from udewalk.wholebody.id import (
     WholeBodyReference,
 )
 
+#: Whole-body gains of a walk: the defaults, the torso held four times stiffer
+#: (closed-loop natural frequency 20 rad/s instead of 10) so that the momentum the
+#: QP borrows from it in each single support does not accumulate over the steps
+#: (see ``InverseDynamicsGains.torso_posture_kp``). With the standing default,
+#: G1's waist roll runs into its limit within three 0.2 m steps.
+WALKING_GAINS = InverseDynamicsGains(torso_posture_kp=400.0)
+
 
 def placo_to_model_q(robot: Any, placo_robot: Any) -> NDArray[np.float64]:
     """PlaCo's configuration in the layout of ``robot.model`` (joints mapped by name)."""
@@ -54,7 +61,7 @@ class MujocoWalkPlant(WalkPlant):
 
     Args:
         setup: The walk's plant inputs.
-        gains: Whole-body QP gains.
+        gains: Whole-body QP gains (:data:`WALKING_GAINS` when None).
         options: MuJoCo settings.
     """
 
@@ -79,7 +86,7 @@ class MujocoWalkPlant(WalkPlant):
             None,
             sole,
             q0,
-            gains=gains,
+            gains=WALKING_GAINS if gains is None else gains,
             dt=setup.dt,
         )
 

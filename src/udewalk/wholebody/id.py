@@ -71,37 +71,53 @@ def _leg_joints(model: pin.Model) -> set[str]:
 
 
 def joint_braking_decelerations(
-    model: pin.Model, posture: ArrayLike, ratio: float = 1.0
+    model: pin.Model,
+    posture: ArrayLike,
+    ratio: float = 1.0,
+    dt: float = 1e-3,
+    overshoot: float = 5e-4,
 ) -> NDArray[np.float64]:
     """Braking deceleration of each joint [rad/s^2], order of ``v[6:]``.
 
     .. math::
 
-        a_j = r \\, \\tau_{max,j} / M_{jj}(q)
+        a_j = \\min\\left(r \\, \\tau_{max,j} / M_{jj}(q), \\; 2 \\delta / dt^2\\right)
 
     with ``M_jj`` the diagonal of the joint-space inertia matrix at ``posture``:
     the composite inertia of everything beyond joint ``j`` about its axis, which
     its effort limit accelerates at most at ``tau_max / M_jj`` (the rest of the
     body still). On Talos this is 18 rad/s^2 (shoulder roll) to thousands
-    (grippers), median 250.
+    (wrists, grippers), median 250.
+
+    The cap comes from the discrete constraint: PlaCo bounds the next velocity
+    by ``sqrt(2 a d)``, so one tick may still carry the joint past its limit by
+    up to ``a dt^2 / 2`` (``d = a dt^2 / 2``); ``2 delta / dt^2`` keeps that below
+    ``delta`` (1000 rad/s^2 at 1 ms for 0.5 mrad). Uncapped, a light joint (the
+    small humanoid's elbow, 1.1e4 rad/s^2) overshoots by 2 mrad and is then
+    thrown back at its full ``a``.
 
     Args:
         model: Pinocchio model with a free-flyer root and 1-DoF joints.
         posture: Configuration [SI], shape (nq,).
         ratio: Fraction ``r`` of the torque-limited acceleration (> 0).
+        dt: Control period [s].
+        overshoot: Largest one-tick overshoot ``delta`` of a limit [rad].
     """
     q = finite_array("posture", posture, (model.nq,))
     M = pin.crba(model, model.createData(), q)
     inertia = np.diag(M)[6:]
-    return np.asarray(positive("ratio", ratio) * model.effortLimit[6:] / inertia, dtype=float)
+    cap = 2.0 * positive("overshoot", overshoot) / positive("dt", dt) ** 2
+    torque_limited = positive("ratio", ratio) * model.effortLimit[6:] / inertia
+    return np.asarray(np.minimum(torque_limited, cap), dtype=float)
 
 
-def _torso_joints(model: pin.Model, legs: set[str]) -> set[str]:
+def torso_joints(model: pin.Model) -> set[str]:
     """Names of the joints, off the legs, that carry more than one limb (waist, torso).
 
     A joint whose subtree holds several leaves of the kinematic tree (both arms,
     the head) moves the whole upper body: Talos' ``torso_*``, G1's ``waist_*``.
     """
+    legs = _leg_joints(model)
     children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
     for j in range(2, model.njoints):
         children[model.parents[j]].append(j)
@@ -186,13 +202,19 @@ class InverseDynamicsGains:
         posture_weight: Weight of the posture task of the leg joints.
         torso_posture_weight: Weight of the posture task of the torso joints
             (those off the legs that carry several limbs: Talos' ``torso_*``,
-            G1's ``waist_*``). Nothing else in the QP bounds the centroidal
-            angular momentum, so a weakly held torso serves as a reaction wheel
-            that shifts the effective CoP: on G1 (5 cm wide soles, CoP at the
-            edge in every single support) the waist roll, held at 0.03, swings
-            0.2, 0.46, then 0.52 rad (its limit) over three steps and the robot
-            falls. At 0.1 it walks; at 1 it falls again, having lost the little
-            upper-body help it needs.
+            G1's ``waist_*``).
+        torso_posture_kp: Stiffness of the torso posture [1/s^2]. Nothing in
+            the QP bounds the centroidal angular momentum, so the torso serves
+            as a reaction wheel that shifts the effective CoP. Standing, that is
+            part of push recovery (Talos' largest 0.1 s lateral push: ~460 N
+            with 100, ~310 N with 400). Walking, the demand comes back every
+            single support and accumulates: on G1 (5 cm wide soles, CoP at the
+            sole edge in every single support) the waist roll at 100 swings
+            0.23, 0.51, then 0.52 rad (its limit) in the first three steps and
+            stays past it for 172 ticks (without joint limits and on MuJoCo's
+            default 20 ms contact, the robot falls at t = 5.1 s); at 400 it
+            stays within 0.13 rad (see
+            :data:`udewalk.experiments.push_walking.WALKING_GAINS`).
         upper_body_posture_weight: Weight of the posture task of the other
             joints (arms, head). A little above the legs' so a walk does
             not drift Talos' head into its limits (at 1e-2 it does); much
@@ -242,6 +264,9 @@ class InverseDynamicsGains:
             one value for all joints is either too low for the legs or more
             than the arms can brake (Talos' shoulder roll: 18 rad/s^2, so the
             QP turns infeasible in push recovery).
+        joint_limit_overshoot: Largest one-tick overshoot of a joint limit the
+            discrete braking constraint may allow [rad]; it caps the braking
+            deceleration at ``2 overshoot / dt^2``.
     """
 
     com_height_kp: float = 400.0
@@ -252,7 +277,8 @@ class InverseDynamicsGains:
     posture_kp: float = 100.0
     posture_weight: float = 1e-2
     upper_body_posture_weight: float = 0.03
-    torso_posture_weight: float = 0.1
+    torso_posture_weight: float = 0.03
+    torso_posture_kp: float = 100.0
     foot_kp: float = 100.0
     swing_kp: float = 1000.0
     swing_weight: float = 100.0
@@ -265,6 +291,7 @@ class InverseDynamicsGains:
     clip_to_support: bool = True
     joint_limits: bool = True
     joint_limit_braking: float = 1.0
+    joint_limit_overshoot: float = 5e-4
 
     def __post_init__(self) -> None:
         for name in (
@@ -272,6 +299,7 @@ class InverseDynamicsGains:
             "com_height_kd",
             "trunk_kp",
             "posture_kp",
+            "torso_posture_kp",
             "foot_kp",
             "swing_kp",
             "foot_weight",
@@ -289,6 +317,7 @@ class InverseDynamicsGains:
             "swing_weight",
             "friction",
             "joint_limit_braking",
+            "joint_limit_overshoot",
         ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         scale = positive("cop_scale", self.cop_scale)
@@ -413,7 +442,9 @@ class InverseDynamicsController:
         solver.torque_cost = g.torque_cost
         solver.enable_torque_limits(True)
         solver.enable_joint_limits(g.joint_limits)
-        self.joint_braking = joint_braking_decelerations(model, posture, g.joint_limit_braking)
+        self.joint_braking = joint_braking_decelerations(
+            model, posture, g.joint_limit_braking, self.dt, g.joint_limit_overshoot
+        )
         for name, qdd_safe in zip(self._joint_names, self.joint_braking, strict=True):
             solver.set_qdd_safe(name, qdd_safe)
         self.solver = solver
@@ -436,7 +467,7 @@ class InverseDynamicsController:
         self.trunk_task.kd = -1.0
 
         legs = _leg_joints(model)
-        torso = _torso_joints(model, legs)
+        torso = torso_joints(model)
         targets = {
             name: float(posture[iq])
             for name, iq in zip(self._joint_names, self._model_q_idx, strict=True)
@@ -454,7 +485,7 @@ class InverseDynamicsController:
             task = solver.add_joints_task()
             task.set_joints(joints)
             task.configure(f"posture_{group}", "soft", weight)
-            task.kp = g.posture_kp
+            task.kp = g.torso_posture_kp if group == "torso" else g.posture_kp
             task.kd = -1.0
             self.posture_tasks.append(task)
 
