@@ -53,6 +53,11 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="do not report the QP's achieved CoM acceleration to the UDE",
     )
+    p.add_argument(
+        "--no-joint-limits",
+        action="store_true",
+        help="let the inverse dynamics drive joints into their stops (standing runs)",
+    )
     p.add_argument("--find-max", action="store_true", help="bisect the largest force survived")
     p.add_argument("--resolution", type=float, default=5.0, help="bisection resolution [N]")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -62,6 +67,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the experiment; exit 0 when the robot survived (or with --find-max), else 1."""
     from udewalk.experiments.push import PushSetup, find_max_push, run_push
+    from udewalk.wholebody.id import InverseDynamicsGains
 
     setup = PushSetup(
         robot=args.robot,
@@ -77,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
         settling_time=args.settling_time,
         filter_time_constant=args.filter_time_constant,
         anti_windup=not args.no_anti_windup,
+        gains=InverseDynamicsGains(joint_limits=not args.no_joint_limits),
     )
     if args.find_max:
         found = find_max_push(setup, resolution=args.resolution)
