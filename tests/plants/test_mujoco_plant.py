@@ -149,6 +149,19 @@ def test_ground_truth_at_rest_names_the_feet(small):
         assert foot.n_points >= 2
 
 
+def test_contact_time_constant_reaches_every_contact(small):
+    """Floor and robot geoms carry the option's solref, so every contact pair has it."""
+    plant = MujocoPlant(small, options=MujocoPlantOptions(contact_time_constant=0.004))
+    np.testing.assert_allclose(
+        plant.model.geom_solref, np.tile([0.004, 1.0], (plant.model.ngeom, 1))
+    )
+    for _ in range(5):
+        plant.step(np.zeros(plant.nu))
+    assert plant.data.ncon > 0
+    solref = plant.data.contact.solref[: plant.data.ncon]
+    np.testing.assert_allclose(solref, np.tile([0.004, 1.0], (plant.data.ncon, 1)))
+
+
 def test_bad_inputs(small, small_plant):
     with pytest.raises(ShapeError, match="tau"):
         small_plant.step(np.zeros(small_plant.nu + 1))
@@ -156,6 +169,8 @@ def test_bad_inputs(small, small_plant):
         FallCriteria(base_height_ratio=1.5)
     with pytest.raises(InvalidParameterError, match="noslip_iterations"):
         MujocoPlantOptions(noslip_iterations=-1)
+    with pytest.raises(InvalidParameterError, match="contact_time_constant=0.001: must be at"):
+        MujocoPlantOptions(contact_time_constant=0.001)  # MuJoCo needs >= 2 dt
     with pytest.raises(InvalidParameterError, match="no_such_body"):
         MujocoPlant(small, PushSchedule.of([Push(np.ones(3), 0.0, 0.1, "no_such_body")]))
 
