@@ -578,11 +578,14 @@ def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
         estimate_error = math.nan
     wall = float(result.summary.get("wall_s", math.nan))
     ticks = int(t.size)
+    ctrl_times = np.asarray(data.get("ctrl_time", np.full(ticks, np.nan)))
+    plant_times = np.asarray(data.get("plant_time", np.full(ticks, np.nan)))
+    timed = ticks > 0 and bool(np.all(np.isfinite(ctrl_times)))
     timing = TickTiming(
         ticks=ticks,
-        controller_ms=math.nan,
-        controller_p95_ms=math.nan,
-        plant_ms=math.nan,
+        controller_ms=1e3 * float(np.mean(ctrl_times)) if timed else math.nan,
+        controller_p95_ms=1e3 * float(np.percentile(ctrl_times, 95)) if timed else math.nan,
+        plant_ms=1e3 * float(np.mean(plant_times)) if timed else math.nan,
         real_time_factor=ticks * 1e-3 / wall if wall > 0 else math.nan,
     )
     return PushResult(
