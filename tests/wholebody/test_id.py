@@ -218,8 +218,8 @@ def _elbow_pushed_past_its_limit(robot, joint_limits):
 
 def test_joint_limits_hold_a_joint_driven_past_its_limit(small):
     """With the QP's joint limits the elbow stops within the braking constraint's
-    one-tick overshoot (0.5 mrad by default); without them only MuJoCo's soft joint
-    limit stops it, centimetres later."""
+    one-tick overshoot (2 mrad by default; 1.2 mrad here); without them only
+    MuJoCo's soft joint limit stops it (20 mrad past)."""
     overshoot = InverseDynamicsGains().joint_limit_overshoot
     assert _elbow_pushed_past_its_limit(small, joint_limits=True) <= overshoot
-    assert _elbow_pushed_past_its_limit(small, joint_limits=False) > 10 * overshoot
+    assert _elbow_pushed_past_its_limit(small, joint_limits=False) > 5 * overshoot

@@ -75,7 +75,7 @@ def joint_braking_decelerations(
     posture: ArrayLike,
     ratio: float = 1.0,
     dt: float = 1e-3,
-    overshoot: float = 5e-4,
+    overshoot: float = 2e-3,
 ) -> NDArray[np.float64]:
     """Braking deceleration of each joint [rad/s^2], order of ``v[6:]``.
 
@@ -92,9 +92,12 @@ def joint_braking_decelerations(
     The cap comes from the discrete constraint: PlaCo bounds the next velocity
     by ``sqrt(2 a d)``, so one tick may still carry the joint past its limit by
     up to ``a dt^2 / 2`` (``d = a dt^2 / 2``); ``2 delta / dt^2`` keeps that below
-    ``delta`` (1000 rad/s^2 at 1 ms for 0.5 mrad). Uncapped, a light joint (the
-    small humanoid's elbow, 1.1e4 rad/s^2) overshoots by 2 mrad and is then
-    thrown back at its full ``a``.
+    ``delta`` (4000 rad/s^2 at 1 ms for 2 mrad). Uncapped, a light link (G1's
+    ankle roll, 9e4 rad/s^2: the foot alone) may pass its limit by 45 mrad in a
+    tick. Capped too low, the constraint fights what light links do in free
+    motion: at 1000 rad/s^2 it throws G1's unloaded foot, which flaps at
+    30 rad/s under a lateral push, back at 1e4 rad/s^2, and G1's largest 0.1 s
+    lateral push drops from ~134 N to ~80 N.
 
     Args:
         model: Pinocchio model with a free-flyer root and 1-DoF joints.
@@ -291,7 +294,7 @@ class InverseDynamicsGains:
     clip_to_support: bool = True
     joint_limits: bool = True
     joint_limit_braking: float = 1.0
-    joint_limit_overshoot: float = 5e-4
+    joint_limit_overshoot: float = 2e-3
 
     def __post_init__(self) -> None:
         for name in (
