@@ -70,9 +70,11 @@ def write_walk_plots(
     axes[2].legend(loc="best", fontsize=8)
     for i, ax in enumerate(axes[:2]):
         ax.plot(t, data["com_ref"][:, i], "k--", lw=1.2, label="reference")
-        ax.plot(t, data["com"][:, i], "tab:blue", lw=1.0, label="LIPM CoM")
+        ax.plot(t, data["com"][:, i], "tab:blue", lw=1.0, label="plant CoM")
         if np.any(np.isfinite(data["com_wholebody"][:, i])):
-            ax.plot(t, data["com_wholebody"][:, i], "tab:green", lw=0.8, ls=":", label="IK CoM")
+            ax.plot(
+                t, data["com_wholebody"][:, i], "tab:green", lw=0.8, ls=":", label="whole-body CoM"
+            )
         _shade_pushes(ax, pushes)
         ax.set_ylabel(f"CoM {_AXES[i]} [m]")
         ax.grid(alpha=0.3)
