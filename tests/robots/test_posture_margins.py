@@ -21,3 +21,14 @@ def test_initial_posture_is_inside_every_joint_range(name: str) -> None:
     margin = np.minimum(q - robot.position_lower, robot.position_upper - q)
     tight = {n: float(m) for n, m in zip(robot.joint_names, margin, strict=True) if m < MARGIN}
     assert not tight, f"{name}: joints within {MARGIN} rad of a limit at q0: {tight}"
+
+
+def test_joints_missing_from_the_posture_start_inside_their_range():
+    from udewalk.robots.robot import DEFAULT_ANGLE_MARGIN, _default_angle
+
+    m = DEFAULT_ANGLE_MARGIN
+    assert _default_angle(-1.0, 1.0) == 0.0
+    assert _default_angle(-1.0, 0.0) == -m  # Talos' grippers: 0 is the upper limit
+    assert _default_angle(0.0, 2.0) == m
+    assert _default_angle(0.3, 2.0) == 0.3 + m
+    assert _default_angle(0.0, 0.06) == 0.03  # too narrow for the margin: the middle

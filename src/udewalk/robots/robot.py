@@ -17,6 +17,18 @@ from udewalk.robots.spec import RobotSpec
 if TYPE_CHECKING:
     import placo
 
+#: Margin [rad] a joint the posture does not name keeps from its limits: a joint
+#: resting on a limit is pressed against a soft stop in MuJoCo and drifts past it.
+DEFAULT_ANGLE_MARGIN = 0.05
+
+
+def _default_angle(lower: float, upper: float) -> float:
+    """Start angle [rad] of a joint absent from the posture: 0 moved inside the range."""
+    if upper - lower <= 2 * DEFAULT_ANGLE_MARGIN:
+        return 0.5 * (lower + upper)
+    return min(max(0.0, lower + DEFAULT_ANGLE_MARGIN), upper - DEFAULT_ANGLE_MARGIN)
+
+
 #: Angle [rad] and distance [m] tolerances of the initial-posture checks.
 _ANGLE_TOL = 1e-6
 _LENGTH_TOL = 1e-6
@@ -205,7 +217,7 @@ class Robot:
                 if not lower <= angle <= upper:
                     out_of_range.append(f"{name}={angle} not in [{lower:g}, {upper:g}]")
             else:
-                angle = 0.0 if lower <= 0.0 <= upper else 0.5 * (lower + upper)
+                angle = _default_angle(lower, upper)
             q[7 + k] = angle
         if out_of_range:
             raise RobotSpecError(f"initial_posture: {'; '.join(out_of_range)}")
