@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -405,6 +405,33 @@ def _load(robot_name: str) -> Any:
     return load_robot(robot_name)
 
 
+class _EndOfPush(NamedTuple):
+    offset: NDArray[np.float64]  # CoM minus reference, x-y [m]
+    estimate: NDArray[np.float64]  # m d_hat, x-y [N]
+    estimate_error: float  # |m d_hat - push| [N]
+    push_xy: NDArray[np.float64]  # true push, x-y [N]
+
+
+def _end_of_push_statistics(
+    setup: PushSetup,
+    mass: float,
+    t: NDArray[np.float64],
+    com: NDArray[np.float64],
+    com_ref: NDArray[np.float64],
+    d_hat: NDArray[np.float64],
+) -> _EndOfPush:
+    """Statistics over the last 20 % of the push, where a sustained push has reached
+    its steady state (NaN if the run ended before)."""
+    start = setup.push_start
+    push_xy = setup.schedule().force_at(start)[:2]
+    window = (t >= start + 0.8 * setup.duration) & (t < start + setup.duration)
+    if not np.any(window):
+        return _EndOfPush(np.full(2, np.nan), np.full(2, np.nan), math.nan, push_xy)
+    offset = np.mean(com[window, :2] - com_ref[window, :2], axis=0)
+    estimate = mass * np.mean(d_hat[window], axis=0)
+    return _EndOfPush(offset, estimate, float(np.linalg.norm(estimate - push_xy)), push_xy)
+
+
 def run_push(
     setup: PushSetup,
     *,
@@ -472,17 +499,9 @@ def run_push(
     dhat_log, acmd_log, aach_log, push_log = dhat_log[sl], acmd_log[sl], aach_log[sl], push_log[sl]
 
     deviation = np.linalg.norm(com_log[:, :2] - ref_log[:, :2], axis=1)
-    start = setup.push_start
-    window = (t_log >= start + 0.8 * setup.duration) & (t_log < start + setup.duration)
-    push_xy = setup.schedule().force_at(start)[:2]
-    if np.any(window):
-        offset = np.mean(com_log[window, :2] - ref_log[window, :2], axis=0)
-        estimate = robot.mass * np.mean(dhat_log[window], axis=0)
-        estimate_error = float(np.linalg.norm(estimate - push_xy))
-    else:
-        offset = np.full(2, np.nan)
-        estimate = np.full(2, np.nan)
-        estimate_error = math.nan
+    offset, estimate, estimate_error, push_xy = _end_of_push_statistics(
+        setup, robot.mass, t_log, com_log, ref_log, dhat_log
+    )
     timing = TickTiming(
         ticks=ticks,
         controller_ms=1e3 * float(np.mean(ctrl_times[:ticks])),
@@ -567,15 +586,9 @@ def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
         if outcome != "survived"
         else FallStatus()
     )
-    window = (t >= start + 0.8 * setup.duration) & (t < start + setup.duration)
-    push_xy = setup.schedule().force_at(start)[:2]
-    if np.any(window):
-        offset = np.mean(com[window, :2] - com_ref[window, :2], axis=0)
-        estimate = robot.mass * np.mean(d_hat[window], axis=0)
-        estimate_error = float(np.linalg.norm(estimate - push_xy))
-    else:
-        offset = estimate = np.full(2, np.nan)
-        estimate_error = math.nan
+    offset, estimate, estimate_error, push_xy = _end_of_push_statistics(
+        setup, robot.mass, t, com, com_ref, d_hat
+    )
     wall = float(result.summary.get("wall_s", math.nan))
     ticks = int(t.size)
     ctrl_times = np.asarray(data.get("ctrl_time", np.full(ticks, np.nan)))
