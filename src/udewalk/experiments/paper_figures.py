@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from udewalk.experiments.paper import PaperResult
 
@@ -44,34 +45,33 @@ def write_paper_figures(result: PaperResult, out_dir: Path) -> list[Path]:
     fig.savefig(paths[-1], dpi=120)
     plt.close(fig)
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
-    for ax, axis, letter in zip(axes, ("x", "y"), "ab", strict=True):
+    def position(ax: Any, axis: str) -> str:
         ref = runs["sfc"][axis]
         ax.plot(ref.t, ref.x_ref, "k--", lw=2, label=f"{axis}* reference")
         ax.plot(ref.t, runs["sfc"][axis].x, "C0", label="SFC")
         ax.plot(ref.t, runs["ude_sfc"][axis].x, "C2", label="UDE+SFC")
         ax.set_ylabel(f"{axis} [m]")
-        ax.set_title(f"({letter}) {axis} plane")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"Fig. 4: tracking of the walking primitive ({tag})")
-    paths.append(out_dir / "fig4_position.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+        return f"{axis} plane"
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
-    for ax, axis, letter in zip(axes, ("x", "y"), "ab", strict=True):
+    def disturbance(ax: Any, axis: str) -> str:
         run = runs["ude_sfc"][axis]
         ax.plot(run.t, run.d, "k", lw=2, label=f"d_{axis}")
         ax.plot(run.t, run.d_hat, "C3--", label=f"d_{axis} estimate (UDE)")
         ax.set_ylabel(f"d_{axis} [m/s^2]")
-        ax.set_title(f"({letter}) d_{axis} and its estimate")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"Fig. 5: disturbance estimation of the UDE+SFC ({tag})")
-    paths.append(out_dir / "fig5_disturbance.png")
-    fig.savefig(paths[-1], dpi=120)
-    plt.close(fig)
+        return f"d_{axis} and its estimate"
+
+    for draw, name, suptitle in (
+        (position, "fig4_position.png", "Fig. 4: tracking of the walking primitive"),
+        (disturbance, "fig5_disturbance.png", "Fig. 5: disturbance estimation of the UDE+SFC"),
+    ):
+        fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
+        for ax, axis, letter in zip(axes, ("x", "y"), "ab", strict=True):
+            ax.set_title(f"({letter}) {draw(ax, axis)}")
+            ax.legend(loc="best", fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[-1].set_xlabel("t [s]")
+        fig.suptitle(f"{suptitle} ({tag})")
+        paths.append(out_dir / name)
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
     return paths
