@@ -1,0 +1,3 @@
+"""Metrics computed from recorded arrays: balance outcomes, capture-point bounds, multibody ZMP."""
+
+__all__: list[str] = []
