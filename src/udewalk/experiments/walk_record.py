@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+# Files are written through udewalk.io (strict JSON, atomic); still importable from here.
+from udewalk.io import write_json_atomic as write_json_atomic
+from udewalk.io import write_npz_atomic as write_npz_atomic
 from udewalk.planning.base import STANCE_CODES, WalkReference
 
 #: Tolerances of the joint feasibility checks: position [rad], velocity (relative).
@@ -20,16 +19,6 @@ POSITION_TOLERANCE = 1e-6
 VELOCITY_TOLERANCE = 1e-6
 #: How far outside [m] the ZMP may be and still count as inside (round-off).
 ZMP_TOLERANCE = 1e-9
-
-
-def _umask_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-#: Mode of the files written (what ``open`` would give; ``mkstemp`` gives 0600).
-_FILE_MODE = _umask_mode()
 
 
 class WalkRecorder:
@@ -187,36 +176,3 @@ def rms(x: NDArray[np.float64]) -> float:
     if len(x) == 0:
         return math.nan
     return float(np.sqrt(np.mean(np.sum(x * x, axis=1))))
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON to ``path`` through a temporary file (no half files)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name, dir=path.parent)
-    os.chmod(tmp, _FILE_MODE)
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2, default=_jsonable)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
-def write_npz_atomic(path: Path, arrays: dict[str, Any]) -> None:
-    """``np.savez_compressed`` to ``path`` through a temporary file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".npz", dir=path.parent)
-    os.chmod(tmp, _FILE_MODE)
-    with os.fdopen(fd, "wb") as f:
-        np.savez_compressed(f, **arrays)
-    os.replace(tmp, path)
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    if hasattr(value, "__dataclass_fields__"):
-        return asdict(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
