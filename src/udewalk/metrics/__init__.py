@@ -13,6 +13,14 @@ from udewalk.metrics.balance import (
     classify_balance,
     dcm_margin,
 )
+from udewalk.metrics.capture_bounds import (
+    PushBounds,
+    distance_to_edge,
+    exact_push_bound,
+    impulsive_push_bound,
+    push_bounds,
+    standing_push_bounds,
+)
 
 __all__ = [
     "BalanceCriteria",
@@ -20,10 +28,16 @@ __all__ = [
     "BalanceSignals",
     "BalanceWatch",
     "FootTrack",
+    "PushBounds",
     "StaticContactCheck",
     "balance_summary",
     "capture_point",
     "check_static_contact",
     "classify_balance",
     "dcm_margin",
+    "distance_to_edge",
+    "exact_push_bound",
+    "impulsive_push_bound",
+    "push_bounds",
+    "standing_push_bounds",
 ]

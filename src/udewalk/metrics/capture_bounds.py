@@ -1,0 +1,246 @@
+"""Capture-point bounds on a finite horizontal push (ankle strategy, no step).
+
+The LIPM of mass ``m`` at constant height ``z_c`` above the sole, with ZMP ``p``,
+pushed by a horizontal force ``F`` applied at height ``h`` above the sole. The
+robot's angular momentum about its CoM is neglected (the LIPM's assumption), so
+the rate of angular momentum about the ZMP is that of the point mass; the ground
+reaction has no moment there, and the moments of gravity and of the push give
+
+.. math::
+
+    m z_c \\ddot x = m g (x - p) + h F
+    \\quad\\Longleftrightarrow\\quad
+    \\ddot x = \\omega^2 (x - p) + \\frac{h}{z_c} \\frac{F}{m},
+    \\qquad \\omega = \\sqrt{g / z_c}.
+
+A push at height ``h`` therefore acts on the LIPM like a push ``F h / z_c`` at the
+CoM (equivalently, a CoP shift ``F (h - z_c) / (m g)`` from the moment
+``F (h - z_c)`` about the CoM that the ankles must absorb). With the capture point
+(DCM) ``xi = x + x' / omega`` the dynamics are first order,
+
+.. math::
+
+    \\dot \\xi = \\omega (\\xi - p) + \\frac{h}{z_c} \\frac{F}{m \\omega}.
+
+Hold the ZMP at the support edge ``p = e`` from the push start, with the DCM a
+distance ``d = e - xi(0)`` inside it (``d`` = CoM-to-edge distance at rest). For a
+constant push over ``[0, T]``, with ``y = xi - e``,
+
+.. math::
+
+    y(T) = -d \\, e^{\\omega T}
+           + \\frac{h}{z_c} \\frac{F}{m \\omega^2} \\left(e^{\\omega T} - 1\\right),
+
+and after the push ``y' = omega y``: the LIPM is captured iff ``y(T) <= 0``, i.e.
+
+.. math::
+
+    F \\le F_{exact} = \\frac{z_c}{h} \\,
+        \\frac{m \\omega^2 d}{1 - e^{-\\omega T}}.
+
+At this force the DCM ends exactly on the edge. For ``T -> 0`` it tends to the
+impulsive bound ``m omega d / T`` (times ``z_c / h``); for ``T -> inf`` to the static
+tipping force ``m g d / h`` (the moment ``F h`` of the push about the edge equals
+that of gravity, ``m g d``). Since ``1 - e^{-x} < x``, the exact bound is above the
+impulsive one at the CoM height (+18 % at ``omega T = 0.35``).
+
+Standing the polygon is the convex hull of both soles (double support); walking,
+the stance sole (single support), with ``d`` measured from the DCM at the push
+start along the push (the DCM of a walk is not at rest, so ``d`` may be small or
+negative: a bound of 0 means the stance foot alone cannot capture the walk).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from udewalk._validation import finite, positive
+from udewalk.planning.support_polygon import SupportPolygon
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+def exact_push_bound(
+    mass: float,
+    com_height: float,
+    d_edge: float,
+    duration: float,
+    push_height: float | None = None,
+    *,
+    gravity: float = GRAVITY,
+) -> float:
+    """Largest constant push [N] held for ``duration`` that the LIPM captures (module eq.).
+
+    Args:
+        mass: ``m`` [kg].
+        com_height: ``z_c``, CoM height above the sole [m].
+        d_edge: Distance from the capture point at the push start (the CoM at rest)
+            to the support edge along the push [m]; <= 0 gives 0.
+        duration: ``T`` [s].
+        push_height: ``h``, height of the push above the sole [m]; None: the CoM height.
+        gravity: ``g`` [m/s^2].
+    """
+    m = positive("mass", mass)
+    z_c = positive("com_height", com_height)
+    d = finite("d_edge", d_edge)
+    T = positive("duration", duration)
+    h = z_c if push_height is None else positive("push_height", push_height)
+    omega = math.sqrt(positive("gravity", gravity) / z_c)
+    if d <= 0.0:
+        return 0.0
+    return (z_c / h) * m * omega**2 * d / -math.expm1(-omega * T)
+
+
+def impulsive_push_bound(
+    mass: float, com_height: float, d_edge: float, duration: float, *, gravity: float = GRAVITY
+) -> float:
+    """The impulsive bound ``m omega d / T`` [N] (a push at the CoM, ``T -> 0``)."""
+    m = positive("mass", mass)
+    z_c = positive("com_height", com_height)
+    d = finite("d_edge", d_edge)
+    T = positive("duration", duration)
+    omega = math.sqrt(positive("gravity", gravity) / z_c)
+    return max(d, 0.0) * m * omega / T
+
+
+def distance_to_edge(polygon: SupportPolygon, point: ArrayLike, direction: ArrayLike) -> float:
+    """Distance [m] from ``point`` along ``direction`` to the polygon's edge.
+
+    Outside the polygon: its (negative) :meth:`SupportPolygon.margin`.
+    """
+    p = np.asarray(point, dtype=float)
+    u = np.asarray(direction, dtype=float)
+    u = u / np.linalg.norm(u)
+    v = polygon.vertices
+    edges = np.roll(v, -1, axis=0) - v
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    slack = np.einsum("ij,ij->i", normals, p - v)  # >= 0 inside each half-plane
+    rate = normals @ u
+    if np.any(slack < 0.0):
+        return polygon.margin(p)
+    hits = [s / -r for s, r in zip(slack, rate, strict=True) if r < -1e-12]
+    return float(min(hits)) if hits else math.inf
+
+
+@dataclass(frozen=True)
+class PushBounds:
+    """The capture-point bounds of one push direction, duration and support.
+
+    Attributes:
+        direction_deg: Push direction [deg], 0 forward, 90 left.
+        duration: Push duration ``T`` [s].
+        mass: ``m`` [kg].
+        com_height: ``z_c`` above the sole [m].
+        push_height: ``h`` above the sole [m].
+        omega: ``sqrt(g / z_c)`` [1/s].
+        edge_distance: ``d``, capture point to support edge along the push [m].
+        support: ``"double"`` or ``"single"``.
+        exact: :func:`exact_push_bound` at the push height [N].
+        exact_at_com: :func:`exact_push_bound` for a push at the CoM height [N].
+        impulsive: :func:`impulsive_push_bound` [N].
+    """
+
+    direction_deg: float
+    duration: float
+    mass: float
+    com_height: float
+    push_height: float
+    omega: float
+    edge_distance: float
+    support: str
+    exact: float
+    exact_at_com: float
+    impulsive: float
+
+    @property
+    def impulse(self) -> float:
+        """``m omega d`` [N s]: the impulse of the impulsive bound."""
+        return self.mass * self.omega * max(self.edge_distance, 0.0)
+
+
+def push_bounds(
+    *,
+    mass: float,
+    p_world_com: ArrayLike,
+    polygon: SupportPolygon,
+    direction_deg: float,
+    duration: float,
+    push_height: float | None = None,
+    v_world_com: ArrayLike = (0.0, 0.0, 0.0),
+    ground_height: float = 0.0,
+    support: str = "double",
+    gravity: float = GRAVITY,
+) -> PushBounds:
+    """The exact and impulsive bounds of a push against ``polygon``.
+
+    Args:
+        mass: Robot mass [kg].
+        p_world_com: CoM at the push start [m], shape (3,).
+        polygon: Support polygon (both soles standing, the stance sole walking).
+        direction_deg: Push direction [deg], 0 = +x, 90 = +y.
+        duration: Push duration [s].
+        push_height: Height of the pushed point above the ground [m]; None: the CoM's.
+        v_world_com: CoM velocity at the push start [m/s] (walking), shape (3,).
+        ground_height: Height of the soles [m].
+        support: Label stored in the result (``"double"`` / ``"single"``).
+        gravity: [m/s^2].
+    """
+    c = np.asarray(p_world_com, dtype=float)
+    z_c = positive("com height above the ground", float(c[2]) - finite("ground", ground_height))
+    omega = math.sqrt(gravity / z_c)
+    a = math.radians(finite("direction_deg", direction_deg))
+    u = np.array([math.cos(a), math.sin(a)])
+    xi = c[:2] + np.asarray(v_world_com, dtype=float)[:2] / omega
+    d = distance_to_edge(polygon, xi, u)
+    h = z_c if push_height is None else positive("push_height", push_height)
+    m = positive("mass", mass)
+    return PushBounds(
+        direction_deg=float(direction_deg),
+        duration=positive("duration", duration),
+        mass=m,
+        com_height=z_c,
+        push_height=h,
+        omega=omega,
+        edge_distance=d,
+        support=support,
+        exact=exact_push_bound(m, z_c, d, duration, h, gravity=gravity),
+        exact_at_com=exact_push_bound(m, z_c, d, duration, gravity=gravity),
+        impulsive=impulsive_push_bound(m, z_c, d, duration, gravity=gravity),
+    )
+
+
+def standing_push_bounds(
+    robot: Any, direction_deg: float, duration: float, body: str = "trunk"
+) -> PushBounds:
+    """Double-support bounds of a push on ``body`` at the robot's initial posture.
+
+    The polygon is the hull of both sole rectangles; ``z_c`` and ``h`` (the height
+    of the pushed frame, where the MuJoCo plant applies the push) are measured from
+    the soles' mean height.
+    """
+    import pinocchio as pin
+
+    feet = [robot.frame_placement(f).homogeneous for f in ("left_foot", "right_foot")]
+    polygon = SupportPolygon.of_feet(
+        feet, robot.foot_length, robot.foot_width, robot.spec.foot.offset
+    )
+    q0 = np.asarray(robot.q0)
+    com = pin.centerOfMass(robot.model, robot.model.createData(), q0)
+    ground = float(np.mean([T[2, 3] for T in feet]))
+    h = float(robot.frame_placement(body).translation[2]) - ground
+    return push_bounds(
+        mass=float(robot.mass),
+        p_world_com=com,
+        polygon=polygon,
+        direction_deg=direction_deg,
+        duration=duration,
+        push_height=h,
+        ground_height=ground,
+        support="double",
+    )

@@ -1,0 +1,129 @@
+"""Exact capture-point bounds against an integrated LIPM and static tipping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from udewalk.metrics import (
+    distance_to_edge,
+    exact_push_bound,
+    impulsive_push_bound,
+    push_bounds,
+)
+from udewalk.planning import SupportPolygon
+
+G = 9.81
+
+
+def dcm_at_rest_after_push(
+    m: float, z_c: float, d: float, force: float, duration: float, h: float
+) -> float:
+    """Integrate the pendulum, ZMP held at the edge e = 0, pushed at height h.
+
+    Returns the capture point minus the edge at the push end. The equation of motion
+    is the moment balance about the ZMP of a point mass at height z_c with the push at
+    height h (gravity m g lever x - e, push lever h), not the bound's DCM form.
+    """
+
+    def rhs(t: float, s: np.ndarray) -> list[float]:
+        x, xd = s
+        push = force if t <= duration else 0.0
+        return [xd, (m * G * x + h * push) / (m * z_c)]
+
+    sol = solve_ivp(rhs, (0.0, duration), [-d, 0.0], rtol=1e-12, atol=1e-14)
+    x, xd = sol.y[:, -1]
+    return float(x + xd / math.sqrt(G / z_c))
+
+
+@pytest.mark.parametrize(
+    ("m", "z_c", "d", "T", "h"),
+    [
+        (90.3, 0.88, 0.1, 0.1, None),
+        (90.3, 0.88, 0.1, 0.1, 1.02),
+        (35.0, 0.68, 0.06, 0.3, 0.9),
+        (10.0, 0.4, 0.03, 2.0, 0.3),
+    ],
+)
+def test_exact_bound_puts_the_dcm_exactly_on_the_edge(
+    m: float, z_c: float, d: float, T: float, h: float | None
+) -> None:
+    F = exact_push_bound(m, z_c, d, T, h)
+    height = z_c if h is None else h
+    assert dcm_at_rest_after_push(m, z_c, d, F, T, height) == pytest.approx(0.0, abs=1e-9)
+    # Just below the bound the DCM ends inside (captured), just above it outside.
+    assert dcm_at_rest_after_push(m, z_c, d, 0.999 * F, T, height) < -1e-6 * d
+    assert dcm_at_rest_after_push(m, z_c, d, 1.001 * F, T, height) > 1e-6 * d
+
+
+def test_exact_bound_closed_form_and_limits() -> None:
+    m, z_c, d = 90.3, 0.88, 0.1
+    omega = math.sqrt(G / z_c)
+    T = 0.1
+    exact = exact_push_bound(m, z_c, d, T)
+    assert exact == pytest.approx(m * omega**2 * d / (1 - math.exp(-omega * T)), rel=1e-12)
+    impulsive = impulsive_push_bound(m, z_c, d, T)
+    assert impulsive == pytest.approx(m * omega * d / T, rel=1e-12)
+    # +18 % at omega T ~ 0.33 (Talos, 0.1 s), as issue 7 states.
+    assert exact / impulsive == pytest.approx(1.18, abs=0.01)
+    # Short push: the impulsive limit; long push: static tipping F h = m g d.
+    assert exact_push_bound(m, z_c, d, 1e-6) == pytest.approx(
+        impulsive_push_bound(m, z_c, d, 1e-6), rel=1e-5
+    )
+    assert exact_push_bound(m, z_c, d, 50.0, push_height=1.02) == pytest.approx(
+        m * G * d / 1.02, rel=1e-9
+    )
+    # A push higher than the CoM is weaker by z_c / h (-14 % for Talos' trunk).
+    assert exact_push_bound(m, z_c, d, T, 1.02) / exact == pytest.approx(0.88 / 1.02)
+    assert exact_push_bound(m, z_c, -0.01, T) == 0.0
+
+
+def sole(x: float, y: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:2, 3] = (x, y)
+    return T
+
+
+def test_distance_to_edge_of_double_and_single_support() -> None:
+    both = SupportPolygon.of_feet([sole(0, 0.1), sole(0, -0.1)], 0.2, 0.1)
+    assert distance_to_edge(both, [0.0, 0.0], [1.0, 0.0]) == pytest.approx(0.1)
+    assert distance_to_edge(both, [0.0, 0.0], [0.0, 1.0]) == pytest.approx(0.15)
+    assert distance_to_edge(both, [0.02, 0.0], [-1.0, 0.0]) == pytest.approx(0.12)
+    # Diagonal: the corner region of a rectangle x<=0.1, y<=0.15 hit at x = 0.1 first.
+    u = np.array([1.0, 1.0]) / math.sqrt(2)
+    assert distance_to_edge(both, [0.0, 0.0], u) == pytest.approx(0.1 * math.sqrt(2))
+    left = SupportPolygon.of_feet([sole(0, 0.1)], 0.2, 0.1)
+    assert distance_to_edge(left, [0.0, 0.0], [0.0, 1.0]) == pytest.approx(-0.05)
+
+
+def test_push_bounds_walking_measures_from_the_moving_capture_point() -> None:
+    stance = SupportPolygon.of_feet([sole(0, 0)], 0.2, 0.1)
+    z_c = 0.8
+    omega = math.sqrt(G / z_c)
+    # CoM at the sole centre moving forward at 0.2 m/s: DCM 0.2 / omega ahead.
+    walk = push_bounds(
+        mass=30.0,
+        p_world_com=[0.0, 0.0, z_c],
+        v_world_com=[0.2, 0.0, 0.0],
+        polygon=stance,
+        direction_deg=0.0,
+        duration=0.1,
+        support="single",
+    )
+    assert walk.edge_distance == pytest.approx(0.1 - 0.2 / omega)
+    assert walk.exact == pytest.approx(exact_push_bound(30.0, z_c, 0.1 - 0.2 / omega, 0.1))
+    backward = push_bounds(
+        mass=30.0,
+        p_world_com=[0.0, 0.0, z_c],
+        v_world_com=[0.2, 0.0, 0.0],
+        polygon=stance,
+        direction_deg=180.0,
+        duration=0.1,
+        push_height=1.0,
+    )
+    assert backward.edge_distance == pytest.approx(0.1 + 0.2 / omega)
+    assert backward.exact == pytest.approx(backward.exact_at_com * z_c / 1.0)
+    assert backward.impulsive == pytest.approx(30.0 * omega * backward.edge_distance / 0.1)
