@@ -37,9 +37,22 @@ def register(subparsers: Any) -> None:
             "recorded in the summary), 2 on bad input."
         ),
     )
-    p.add_argument("--robot", required=True, help="robot name (see `udewalk robots`)")
-    p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
-    p.add_argument("--steps", type=int, default=10, help="number of steps (default: 10)")
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="robot name (see `udewalk robots`) or a spec file's path (my_bot.toml)",
+    )
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="walk file: robot, controller, steps, ..., [gait] (flags given replace its values)",
+    )
+    p.add_argument(
+        "--controller", choices=CONTROLLER_KINDS, default=None, help="(default: ude-sfc)"
+    )
+    p.add_argument("--steps", type=int, default=None, help="number of steps (default: 10)")
     p.add_argument(
         "--step-length",
         type=float,
@@ -53,8 +66,11 @@ def register(subparsers: Any) -> None:
         metavar="SPEC",
         help='push, e.g. "t=2.0,fx=0,fy=30,duration=0.2" [s, N]; repeatable',
     )
-    p.add_argument("--plant", choices=known_plants(), default="lipm")
+    p.add_argument("--plant", choices=known_plants(), default=None, help="(default: lipm)")
     p.add_argument("--settling-time", type=float, default=None, help="CoM error settling time [s]")
+    gait = p.add_argument_group("gait (default: the robot spec's [walking] table, then rules)")
+    for flag, name, what in _GAIT_FLAGS:
+        gait.add_argument(flag, dest=name, type=float, default=None, metavar="X", help=what)
     p.add_argument("--out", type=Path, default=None, help="output folder (default: out/walk-...)")
     p.add_argument("--meshcat", action="store_true", help="show the walk live in meshcat")
     p.add_argument("--no-replay", action="store_true", help="do not write replay.html")
@@ -62,6 +78,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
 
+
+#: Gait flags: flag, GaitOverrides field, help.
+_GAIT_FLAGS = (
+    ("--single-support", "single_support_duration", "single-support duration [s]"),
+    ("--double-support", "double_support_duration", "double support between steps [s]"),
+    ("--step-width", "feet_spacing", "lateral distance between the sole centres [m]"),
+    ("--swing-height", "swing_height", "swing sole apex above the floor [m]"),
+    ("--com-height", "com_height", "CoM height of the walk [m]"),
+    ("--trunk-pitch", "trunk_pitch", "trunk pitch [rad]"),
+)
 
 #: Keys printed by the human-readable report, with their format.
 _REPORT = (
@@ -157,10 +183,13 @@ def _interrupt_on_sigterm(signum: int, frame: FrameType | None) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the walk; exit 0 when it completes, 1 when the robot fails."""
-    from udewalk.experiments.walk import WalkConfig, load_walk_robot, run_walk
+    from udewalk.experiments.walk import load_walk_robot, run_walk
+    from udewalk.experiments.walk_file import walk_config
     from udewalk.plants.push import Push
+    from udewalk.robots.spec import GaitOverrides
 
-    config = WalkConfig(
+    config = walk_config(
+        args.config,
         robot=args.robot,
         controller=args.controller,
         steps=args.steps,
@@ -168,10 +197,14 @@ def run(args: argparse.Namespace) -> int:
         pushes=tuple(Push.parse(text) for text in args.push),
         plant=args.plant,
         settling_time=args.settling_time,
+        gait=GaitOverrides(**{name: getattr(args, name) for _, name, _ in _GAIT_FLAGS}),
         write_plots=not args.no_plots,
         write_replay=not args.no_replay,
     )
-    out = args.out if args.out is not None else Path("out") / f"walk-{args.robot}-{args.controller}"
+    robot_name = Path(config.robot).stem  # a spec path's stem, or the name itself
+    out = (
+        args.out if args.out is not None else Path("out") / f"walk-{robot_name}-{config.controller}"
+    )
     viewer: _RealTime | None = None
     if args.meshcat:
         from udewalk.viewers import LiveViewer
@@ -179,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
         robot = load_walk_robot(config.robot)
         viewer = _RealTime(LiveViewer(robot.model, robot.visual_model))
         sys.stderr.write(f"meshcat: {viewer.viewer.url} (the walk runs in real time)\n")
-    progress = _ProgressLine(f"walk {args.robot} {args.controller}", sys.stderr)
+    progress = _ProgressLine(f"walk {robot_name} {config.controller}", sys.stderr)
     previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
     try:
         result = run_walk(config, out, progress=progress, viewer=viewer)

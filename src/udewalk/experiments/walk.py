@@ -29,6 +29,7 @@ fails.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -64,6 +65,7 @@ from udewalk.planning.base import STANCE_CODES, WalkReference
 from udewalk.planning.placo_planner import PlacoWalkPlanner
 from udewalk.plants.push import Push, PushSchedule
 from udewalk.robots import Robot, list_specs, load_robot
+from udewalk.robots.spec import GaitOverrides
 from udewalk.viewers.base import Viewer
 from udewalk.wholebody.ik import IkSettings, WalkIk
 
@@ -76,7 +78,8 @@ class WalkConfig:
     """What to walk, how, and what to write.
 
     Attributes:
-        robot: Name of a shipped robot (``udewalk robots`` lists them).
+        robot: Name of a shipped robot (``udewalk robots`` lists them) or the
+            path of a spec file (``.toml``).
         controller: ``"ude-sfc"`` or ``"sfc"``.
         steps: Number of steps (> 0).
         step_length: Forward offset between successive footsteps [m]; None
@@ -89,6 +92,8 @@ class WalkConfig:
         damping_ratio: Damping ratio of the tracking error.
         filter_time_constant: UDE filter time constant [s]; None: 5 ms.
         footstep_planner: ``"repetitive"`` or ``"naive"``.
+        gait: Gait parameters replacing the robot's (its spec's ``[walking]``
+            table and :func:`~udewalk.experiments.walk_tuning.default_tuning`).
         whole_body: Map the CoM to joint trajectories with the IK (off only
             for fast studies of the reduced loop).
         write_plots: Write the PNG figures.
@@ -106,13 +111,18 @@ class WalkConfig:
     damping_ratio: float = 1.0
     filter_time_constant: float | None = None
     footstep_planner: str = "repetitive"
+    gait: GaitOverrides = GaitOverrides()
     whole_body: bool = True
     write_plots: bool = True
     write_replay: bool = True
 
     def __post_init__(self) -> None:
+        if isinstance(self.robot, os.PathLike):
+            object.__setattr__(self, "robot", os.fspath(self.robot))
         if not isinstance(self.robot, str) or not self.robot:
             raise InvalidParameterError("robot", self.robot, "must name a robot")
+        if not isinstance(self.gait, GaitOverrides):
+            raise InvalidParameterError("gait", self.gait, "must be a GaitOverrides")
         if self.controller not in CONTROLLER_KINDS:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
@@ -204,11 +214,24 @@ class PreparedWalk:
     controller: ComController
 
 
+def is_spec_path(name: str) -> bool:
+    """Whether a ``robot`` value is a spec file's path (ends in ``.toml`` or has a folder)."""
+    return name.endswith(".toml") or Path(name).name != name
+
+
 def load_walk_robot(name: str) -> Robot:
-    """The shipped robot ``name``, or :class:`InvalidParameterError` naming ``robot``."""
+    """The shipped robot ``name``, or the robot of the spec file at path ``name``.
+
+    Raises:
+        InvalidParameterError: ``name`` is neither a shipped robot nor a path
+            (ends in ``.toml`` or has a folder), named ``robot``.
+        RobotSpecError: The spec file is missing or bad.
+    """
     known = list_specs()
-    if name not in known:
-        raise InvalidParameterError("robot", name, f"unknown robot; known robots: {known}")
+    if name not in known and not is_spec_path(name):
+        raise InvalidParameterError(
+            "robot", name, f"unknown robot; known robots: {known} (or a .toml spec file's path)"
+        )
     return load_robot(name)
 
 
@@ -222,7 +245,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
         SolverError: The IK cannot reach the initial pose.
     """
     robot = load_walk_robot(config.robot)
-    tuning = default_tuning(robot)
+    tuning = default_tuning(robot, config.gait)
     gait = tuning.gait
     if config.step_length is None:
         step_length = round(DEFAULT_STEP_FRACTION * gait.max_step_length, 3)
@@ -417,6 +440,10 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
         "k2": gains.k2,
         "single_support_s": tuning.gait.single_support_duration,
         "double_support_s": tuning.gait.double_support_duration,
+        "startend_double_support_s": tuning.gait.startend_double_support_duration,
+        "feet_spacing_m": tuning.gait.feet_spacing,
+        "swing_height_m": tuning.gait.foot_height,
+        "trunk_pitch_rad": tuning.gait.trunk_pitch,
         "planned_distance_m": reference.footstep_plan.distance,
         "planned_zmp_min_margin_m": None if check is None else check.min_margin,
     }

@@ -1,5 +1,9 @@
 """Per-robot defaults of a walk: gait timing and CoM controller gains, scaled by the LIPM.
 
+A robot's spec (its ``[walking]`` table) and an experiment may set any gait
+parameter themselves (:class:`~udewalk.robots.spec.GaitSpec`); the rules below
+fill in the others.
+
 Everything is scaled by the pendulum's time constant ``1 / omega = sqrt(z_c / g)``
 so one rule serves Talos (``z_c`` 0.88 m), G1 (0.65 m) and the small humanoid
 (0.35 m):
@@ -12,7 +16,9 @@ so one rule serves Talos (``z_c`` 0.88 m), G1 (0.65 m) and the small humanoid
   soles grown by PlaCo's 1 cm overlap margin (the small humanoid's 9 cm
   becomes 10 cm);
 - planned-ZMP margin of 20 % of the narrower sole dimension;
-- generator samples fine enough for the lift-off instant. PlaCo constrains the
+- generator samples fine enough for the lift-off instant (and, for a
+  robot whose spec or experiment sets its own double supports, so many that
+  they last whole samples). PlaCo constrains the
   ZMP at its samples only, and the lift-off instant belongs to the double
   support, whose polygon is the hull of both soles: the ZMP, crossing from sole
   to sole at about ``feet_spacing / double_support_duration``, may still be
@@ -44,8 +50,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from udewalk._validation import positive
+from udewalk.errors import InvalidParameterError
 from udewalk.planning.gait import FOOTSTEP_OVERLAP_MARGIN, GaitParameters
 from udewalk.robots import Robot
+from udewalk.robots.spec import GaitSpec
 
 #: Closed-loop natural frequency over the pendulum's ``omega``.
 KAPPA = 3.0
@@ -53,6 +61,10 @@ KAPPA = 3.0
 GRAVITY = 9.81
 #: UDE filter time constant ``tau`` [s] (Table 1).
 FILTER_TIME_CONSTANT = 0.005
+#: Largest lateral step offset [m] unless the gait says otherwise.
+DEFAULT_MAX_LATERAL_STEP = 0.05
+#: Most generator samples per single support a gait's timing may need.
+MAX_SINGLE_SUPPORT_TIMESTEPS = 200
 
 
 @dataclass(frozen=True)
@@ -88,31 +100,87 @@ def feet_spacing(robot: Robot) -> float:
     return float(np.linalg.norm((p_left - p_right)[:2]))
 
 
-def default_tuning(robot: Robot) -> WalkTuning:
-    """The module's scaling rules applied to ``robot``'s spec."""
+def default_tuning(robot: Robot, overrides: GaitSpec | None = None) -> WalkTuning:
+    """The module's scaling rules applied to ``robot``'s spec.
+
+    The spec's ``[walking]`` gait fields (:class:`~udewalk.robots.spec.GaitSpec`),
+    then ``overrides`` (e.g. a :class:`~udewalk.robots.spec.GaitOverrides` from an
+    experiment file or the command line), replace the rules' values; the rules
+    then scale from the resulting CoM height.
+
+    Raises:
+        InvalidParameterError: A gait parameter out of its range, named with its value.
+    """
     spec = robot.spec
-    com_height = spec.com_height
+    gait_spec = spec.gait.merged(overrides if overrides is not None else GaitSpec())
+    com_height = _given(gait_spec.com_height, spec.com_height)
+    max_step_length = _given(gait_spec.max_step_length, spec.max_step_length)
     omega = math.sqrt(GRAVITY / com_height)
     foot = spec.foot
     # PlaCo's sole polygon is centred on the sole frame: keep the part of the
     # spec's rectangle that is symmetric about it.
     length = foot.length - 2.0 * abs(foot.offset[0])
     width = foot.width - 2.0 * abs(foot.offset[1])
-    spacing = max(feet_spacing(robot), width + 3.0 * FOOTSTEP_OVERLAP_MARGIN)
-    margin = round(0.2 * min(length, width), 4)
-    ratio = 0.5
-    timesteps = max(16, 4 * math.ceil(spacing / (margin * ratio) / 4.0))
+    spacing = _given(
+        gait_spec.feet_spacing,
+        max(feet_spacing(robot), width + 3.0 * FOOTSTEP_OVERLAP_MARGIN),
+    )
+    margin = _given(gait_spec.zmp_margin, round(0.2 * min(length, width), 4))
+    single = _given(gait_spec.single_support_duration, round(2.5 / omega, 2))
+    ratio = _ratio(gait_spec.double_support_duration, single, 0.5)
+    startend_ratio = _ratio(gait_spec.startend_double_support_duration, single, 1.5)
+    swing_height = _given(gait_spec.swing_height, round(0.06 * com_height, 3))
+    if swing_height >= com_height:
+        raise InvalidParameterError(
+            "swing_height", swing_height, f"must be below the CoM height of {com_height} m"
+        )
+    # (a zero margin asks for no room: PlaCo's samples then need not be finer)
+    shortest = max(16, 4 * math.ceil(spacing / (margin * ratio) / 4.0)) if margin > 0.0 else 16
     gait = GaitParameters(
         com_height=com_height,
         feet_spacing=spacing,
         foot_length=length,
         foot_width=width,
-        max_step_length=spec.max_step_length,
-        single_support_duration=round(2.5 / omega, 2),
-        single_support_timesteps=timesteps,
+        max_step_length=max_step_length,
+        single_support_duration=single,
+        single_support_timesteps=_timesteps(
+            min(shortest, MAX_SINGLE_SUPPORT_TIMESTEPS), ratio, startend_ratio, gait_spec
+        ),
         double_support_ratio=ratio,
-        startend_double_support_ratio=1.5,
-        foot_height=round(0.06 * com_height, 3),
+        startend_double_support_ratio=startend_ratio,
+        foot_height=swing_height,
+        trunk_pitch=_given(gait_spec.trunk_pitch, 0.0),
+        max_lateral_step=_given(gait_spec.max_lateral_step, DEFAULT_MAX_LATERAL_STEP),
         zmp_margin=margin,
     )
     return WalkTuning(gait=gait, settling_time=round(4.0 / (KAPPA * omega), 3))
+
+
+def _given(value: float | None, default: float) -> float:
+    return default if value is None else value
+
+
+def _ratio(duration: float | None, single: float, default: float) -> float:
+    """A double support's duration over the single support's (``default`` when not given)."""
+    return default if duration is None else duration / single
+
+
+def _timesteps(shortest: int, ratio: float, startend_ratio: float, gait: GaitSpec) -> int:
+    """Generator samples per single support: at least ``shortest``, and so many that
+    both double supports last a whole number of samples."""
+    for n in range(shortest, MAX_SINGLE_SUPPORT_TIMESTEPS + 1):
+        if all(abs(r * n - round(r * n)) < 1e-6 for r in (ratio, startend_ratio)):
+            return n
+    given = gait.given()
+    name = (
+        "double_support_duration"
+        if "double_support_duration" in given
+        else "startend_double_support_duration"
+    )
+    raise InvalidParameterError(
+        name,
+        given.get(name),
+        f"must be a multiple of single_support_duration / n for some n from {shortest} to "
+        f"{MAX_SINGLE_SUPPORT_TIMESTEPS} (the generator's samples per single support; "
+        "both double supports must last whole samples), e.g. a quarter or a fifth of it",
+    )

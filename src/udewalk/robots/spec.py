@@ -2,13 +2,14 @@
 
 A spec names the URDF, the sole and trunk frames PlaCo needs, the foot rectangle
 the balance controllers use, the foot collision shape a simulator should use, the
-nominal CoM height, the step-length limit and the initial posture. It is pure
-data: :func:`udewalk.robots.load_spec` reads and validates it, and
-:func:`udewalk.robots.load_robot` turns it into models.
+nominal CoM height, the step-length limit, the gait (:class:`GaitSpec`, every field
+optional) and the initial posture. It is pure data: :func:`udewalk.robots.load_spec`
+reads and validates it, and :func:`udewalk.robots.load_robot` turns it into models.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from collections.abc import Mapping
@@ -16,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from udewalk.errors import RobotSpecError
+from udewalk._validation import finite, non_negative, positive
+from udewalk.errors import InvalidParameterError, RobotSpecError
 
 Vec3 = tuple[float, float, float]
 
@@ -138,6 +140,132 @@ class FootSpec:
         object.__setattr__(self, "offset", _vec("offset", self.offset, 2))
 
 
+#: Longest single or double support a gait may ask for [s] (bounds a walk's size).
+MAX_PHASE_DURATION = 5.0
+#: Largest trunk pitch a gait may ask for [rad].
+MAX_TRUNK_PITCH = math.pi / 4.0
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """The gait of a robot's walks, as its spec's ``[walking]`` table gives it.
+
+    Every field is optional: None takes the default the walk derives from the
+    robot (:func:`udewalk.experiments.walk_tuning.default_tuning`: durations
+    scaled by the pendulum's time constant, the feet at their initial spacing,
+    the swing apex at 6 % of the CoM height).
+
+    Attributes:
+        single_support_duration: Duration of a single support [s]; default
+            ``2.5 / omega`` rounded to 10 ms.
+        double_support_duration: Duration of a double support between two steps
+            [s]; default half a single support.
+        startend_double_support_duration: Duration of the first and the last
+            double supports [s]; default one and a half single supports.
+        feet_spacing: Lateral distance between the sole centres, the step width
+            [m]; default the initial posture's, widened to keep 1 cm between
+            the soles grown by PlaCo's 1 cm overlap margin.
+        swing_height: Apex height of the swing sole above the floor [m];
+            default 6 % of the CoM height.
+        trunk_pitch: Trunk pitch during the walk [rad], forward positive;
+            default 0.
+        max_lateral_step: Largest lateral step offset [m]; default 0.05.
+        zmp_margin: Distance the planned ZMP keeps from the sole's edges [m];
+            default 20 % of the narrower sole dimension.
+
+    Raises:
+        InvalidParameterError: A value out of its range (named with its value).
+    """
+
+    single_support_duration: float | None = None
+    double_support_duration: float | None = None
+    startend_double_support_duration: float | None = None
+    feet_spacing: float | None = None
+    swing_height: float | None = None
+    trunk_pitch: float | None = None
+    max_lateral_step: float | None = None
+    zmp_margin: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, value in self.given().items():
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InvalidParameterError(name, value, "must be a number")
+        for name in (
+            "single_support_duration",
+            "double_support_duration",
+            "startend_double_support_duration",
+        ):
+            value = getattr(self, name)
+            if value is not None:
+                duration = positive(name, value)
+                if duration > MAX_PHASE_DURATION:
+                    raise InvalidParameterError(name, value, f"must be <= {MAX_PHASE_DURATION} s")
+                object.__setattr__(self, name, duration)
+        for name in ("feet_spacing", "swing_height"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in ("max_lateral_step", "zmp_margin"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+        if self.trunk_pitch is not None:
+            pitch = finite("trunk_pitch", self.trunk_pitch)
+            if abs(pitch) >= MAX_TRUNK_PITCH:
+                raise InvalidParameterError(
+                    "trunk_pitch", self.trunk_pitch, f"must be within +-{MAX_TRUNK_PITCH:.4f} rad"
+                )
+            object.__setattr__(self, "trunk_pitch", pitch)
+
+    @classmethod
+    def fields(cls) -> tuple[str, ...]:
+        """Names of the gait parameters, in their documented order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def given(self) -> dict[str, float]:
+        """The fields that are set (not None), by name."""
+        return {name: value for name in self.fields() if (value := getattr(self, name)) is not None}
+
+    def merged(self, overrides: GaitSpec) -> GaitOverrides:
+        """This gait with the fields ``overrides`` sets replaced."""
+        return GaitOverrides(**{**self.given(), **overrides.given()})
+
+
+@dataclass(frozen=True)
+class GaitOverrides(GaitSpec):
+    """A gait for one experiment: the :class:`GaitSpec` fields plus the spec's own
+    CoM height and step-length limit, each None to keep the robot's.
+
+    Attributes:
+        com_height: CoM height of the walk [m] (the LIPM's ``z_c``); default the
+            spec's ``walking.com_height``.
+        max_step_length: Longest step a user may ask for [m]; default the spec's
+            ``walking.max_step_length``.
+    """
+
+    com_height: float | None = None
+    max_step_length: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("com_height", "max_step_length"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, positive(name, getattr(self, name)))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], where: str = "gait") -> GaitOverrides:
+        """Build from a parsed TOML table, refusing unknown keys.
+
+        Raises:
+            InvalidParameterError: An unknown key (named ``where.key``) or a bad value.
+        """
+        known = cls.fields()
+        for key in data:
+            if key not in known:
+                raise InvalidParameterError(
+                    f"{where}.{key}", data[key], f"unknown gait parameter; known: {list(known)}"
+                )
+        return cls(**dict(data))
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """Everything udewalk needs to know about one humanoid besides its URDF.
@@ -153,6 +281,8 @@ class RobotSpec:
         max_step_length: Longest step a user may ask for [m].
         initial_posture: ``(joint name, angle [rad])`` pairs; joints not listed
             start at 0 (or at the middle of their range if 0 is outside it).
+        gait: Gait parameters of the ``[walking]`` table (None fields take the
+            walk's defaults).
         description: One line for humans.
         source: The spec file, or None for a spec built in code.
     """
@@ -166,6 +296,7 @@ class RobotSpec:
     com_height: float
     max_step_length: float
     initial_posture: tuple[tuple[str, float], ...] = ()
+    gait: GaitSpec = GaitSpec()
     description: str = ""
     source: Path | None = None
 
@@ -176,6 +307,8 @@ class RobotSpec:
         object.__setattr__(
             self, "max_step_length", _positive("walking.max_step_length", self.max_step_length)
         )
+        if not isinstance(self.gait, GaitSpec) or isinstance(self.gait, GaitOverrides):
+            raise RobotSpecError(f"gait: expected a GaitSpec, got {self.gait!r}")
         names = [joint for joint, _ in self.initial_posture]
         if len(set(names)) != len(names):
             raise RobotSpecError(f"initial_posture: repeated joint names in {names}")
@@ -263,6 +396,7 @@ class RobotSpec:
         walking = fields.table("walking")
         com_height = walking.required("com_height", (int, float))
         max_step_length = walking.required("max_step_length", (int, float))
+        gait = _gait(walking)
         walking.reject_unknown()
         posture = fields.optional("initial_posture", dict) or {}
         name = fields.required("name", str)
@@ -280,12 +414,26 @@ class RobotSpec:
             foot=foot,
             com_height=com_height,
             max_step_length=max_step_length,
+            gait=gait,
             initial_posture=tuple(
                 (joint, _number(f"initial_posture.{joint}", angle))
                 for joint, angle in posture.items()
             ),
             source=source,
         )
+
+
+def _gait(walking: _Table) -> GaitSpec:
+    """The optional gait fields of the ``[walking]`` table."""
+    values = {
+        name: value
+        for name in GaitSpec.fields()
+        if (value := walking.optional(name, (int, float))) is not None
+    }
+    try:
+        return GaitSpec(**values)
+    except InvalidParameterError as exc:
+        raise RobotSpecError(f"walking.{exc.name}: {exc.reason}, got {exc.value!r}") from None
 
 
 def _collision(table: _Table) -> FootCollision:
