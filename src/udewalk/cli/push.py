@@ -22,7 +22,9 @@ def register(subparsers: Any) -> None:
             "the ankle-strategy capture-point bound m*omega*d/T beside it."
         ),
     )
-    p.add_argument("--robot", default="talos", help="robot name (default: talos)")
+    p.add_argument(
+        "--robot", default="talos", help="robot name or a spec file's path (default: talos)"
+    )
     p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
     p.add_argument("--force", type=float, default=100.0, help="push magnitude [N]")
     p.add_argument(
