@@ -118,3 +118,16 @@ def test_merged_takes_the_overrides_field_by_field() -> None:
     merged = spec_gait.merged(GaitOverrides(swing_height=0.02, com_height=0.3))
     assert merged == GaitOverrides(single_support_duration=0.6, swing_height=0.02, com_height=0.3)
     assert spec_gait.merged(GaitSpec()) == GaitOverrides(**spec_gait.given())
+
+
+def test_robots_readme_documents_every_gait_field() -> None:
+    """The [walking] block of robots/README.md lists exactly the spec's walking fields."""
+    import re
+    import tomllib
+
+    readme = (Path(__file__).parents[2] / "robots" / "README.md").read_text()
+    block = re.search(r"^\[walking\]\n(.*?)\n\n", readme, re.S | re.M)
+    assert block is not None
+    walking = tomllib.loads(block.group(1))
+    assert set(walking) == {"com_height", "max_step_length", *GaitSpec.fields()}
+    GaitSpec(**{k: v for k, v in walking.items() if k in GaitSpec.fields()})  # valid values
