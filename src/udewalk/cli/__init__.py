@@ -2,13 +2,21 @@
 
 Bad input (a :class:`~udewalk.errors.InvalidParameterError` or any other
 :class:`~udewalk.errors.UdewalkError` raised before the run starts) prints one
-line on stderr and exits with status 2.
+line on stderr and exits with status 2. An ``--out`` folder is checked before
+any work (:meth:`udewalk.io.RunFolder.check`: an existing file, a path inside a
+file, a folder that cannot be written are bad input). An interrupt (SIGINT, or
+SIGTERM during a run) prints ``interrupted`` and exits with status 130; further
+signals are then ignored while the process exits. A closed stdout (``--json |
+head``) ends the command quietly with status 0.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -45,14 +53,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``udewalk`` console script."""
     args = build_parser().parse_args(argv)
     try:
+        _check_out(args)
         status: int = args.func(args)
     except UdewalkError as exc:
         sys.stderr.write(f"udewalk {args.command}: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
+        # A second Ctrl-C must not turn the orderly exit into a traceback.
+        with contextlib.suppress(ValueError):  # ValueError: not the main thread
+            for name in ("SIGINT", "SIGTERM"):
+                signal.signal(getattr(signal, name), signal.SIG_IGN)
         sys.stderr.write(f"udewalk {args.command}: interrupted\n")
         return 130
+    except BrokenPipeError:
+        # The reader of stdout went away (``| head``): nothing more to say, no
+        # "Exception ignored" at exit either.
+        with contextlib.suppress(OSError, ValueError):  # no real stdout (captured)
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     return status
+
+
+def _check_out(args: argparse.Namespace) -> None:
+    """Refuse an unusable ``--out`` before the command does any work."""
+    out = getattr(args, "out", None)
+    if out is not None:
+        from udewalk.io import RunFolder
+
+        RunFolder(out).check()
 
 
 if __name__ == "__main__":

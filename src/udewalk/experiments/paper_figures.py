@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from udewalk.experiments.paper import PaperResult
+from udewalk.io import atomic_path
 
 _LABELS = {"sfc": "SFC", "ude_sfc": "UDE+SFC"}
 
@@ -42,7 +43,8 @@ def write_paper_figures(result: PaperResult, out_dir: Path) -> list[Path]:
         ax.grid(alpha=0.3)
     fig.suptitle(f"Fig. 3: CoM trajectory tracking of the 3D-LIP ({tag})")
     paths.append(out_dir / "fig3_trajectory.png")
-    fig.savefig(paths[-1], dpi=120)
+    with atomic_path(paths[-1]) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
     def position(ax: Any, axis: str) -> str:
@@ -72,6 +74,7 @@ def write_paper_figures(result: PaperResult, out_dir: Path) -> list[Path]:
         axes[-1].set_xlabel("t [s]")
         fig.suptitle(f"{suptitle} ({tag})")
         paths.append(out_dir / name)
-        fig.savefig(paths[-1], dpi=120)
+        with atomic_path(paths[-1]) as tmp:
+            fig.savefig(tmp, dpi=120)
         plt.close(fig)
     return paths

@@ -28,6 +28,7 @@ fails.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -55,11 +56,10 @@ from udewalk.experiments.walk_record import (
     WalkRecorder,
     joint_feasibility,
     rms,
-    write_json_atomic,
-    write_npz_atomic,
     zmp_margins,
 )
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
+from udewalk.io import RunFolder
 from udewalk.model import LipmParameters
 from udewalk.planning.base import STANCE_CODES, WalkReference
 from udewalk.planning.placo_planner import PlacoWalkPlanner
@@ -68,6 +68,21 @@ from udewalk.robots import Robot, list_specs, load_robot
 from udewalk.robots.spec import GaitOverrides
 from udewalk.viewers.base import Viewer
 from udewalk.wholebody.ik import IkSettings, WalkIk
+
+#: The files a walk writes into its folder (older ones a run does not rewrite are
+#: removed when it starts: :class:`~udewalk.io.RunFolder`'s "remove-stale" policy).
+WALK_OUTPUTS = (
+    "summary.json",
+    "trajectory.npz",
+    "com.png",
+    "zmp.png",
+    "zmp_top.png",
+    "disturbance.png",
+    "contact_forces.png",
+    "cop.png",
+    "torques.png",
+    "replay.html",
+)
 
 #: Default step length as a fraction of the robot's step-length limit.
 DEFAULT_STEP_FRACTION = 2.0 / 3.0
@@ -321,12 +336,25 @@ def run_walk(
         InvalidParameterError: Bad input (see :func:`prepare_walk`).
         PlanningError: The plan is not feasible.
     """
+    folder = None if out_dir is None else RunFolder(out_dir, outputs=WALK_OUTPUTS)
+    if folder is not None:
+        folder.check()  # an unusable folder is bad input: refuse it before planning
     prepared = prepare_walk(config)
-    out = None if out_dir is None else Path(out_dir)
     summary = _summary_header(prepared)
-    if out is not None:
-        write_json_atomic(out / "summary.json", {**summary, "outcome": "running"})
+    # summary.json first ("running") and last (a final outcome, whatever ends the run)
+    with contextlib.nullcontext() if folder is None else folder.running(summary):
+        return _run_prepared(prepared, summary, folder, progress=progress, viewer=viewer)
 
+
+def _run_prepared(
+    prepared: PreparedWalk,
+    summary: dict[str, Any],
+    folder: RunFolder | None,
+    *,
+    progress: Callable[[WalkProgress], None] | None,
+    viewer: Viewer | None,
+) -> WalkResult:
+    config = prepared.config
     setup = prepared.setup
     reference = setup.reference
     controller = prepared.controller
@@ -394,7 +422,7 @@ def run_walk(
     except KeyboardInterrupt:
         outcome = "interrupted"
         wall = time.perf_counter() - wall_start
-        _finish(prepared, recorder, dynamics, summary, outcome, None, wall, out)
+        _finish(prepared, recorder, dynamics, summary, outcome, None, wall, folder)
         raise
     if progress is not None:
         progress(
@@ -405,7 +433,7 @@ def run_walk(
             )
         )
     wall = time.perf_counter() - wall_start
-    return _finish(prepared, recorder, dynamics, summary, outcome, failure, wall, out)
+    return _finish(prepared, recorder, dynamics, summary, outcome, failure, wall, folder)
 
 
 def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
@@ -457,7 +485,7 @@ def _finish(
     outcome: str,
     failure: dict[str, Any] | None,
     wall: float,
-    out: Path | None,
+    folder: RunFolder | None,
 ) -> WalkResult:
     config, robot = prepared.config, prepared.robot
     reference = prepared.setup.reference
@@ -523,23 +551,25 @@ def _finish(
         )
         data.update(dynamics_data)
     files: dict[str, Path] = {}
-    if out is not None:
-        files = _write_outputs(prepared, data, out, replay=outcome != "interrupted")
-        summary["files"] = {k: str(v) for k, v in files.items()}
-        write_json_atomic(out / "summary.json", summary)
+    if folder is not None:
+        with folder.finalizing():  # signals wait: the trajectory and summary are complete
+            files = _write_trajectory(prepared, data, folder)
+            summary["files"] = {k: str(v) for k, v in files.items()}
+            folder.finish(summary)
+        try:
+            files.update(_write_figures(prepared, data, folder, replay=outcome != "interrupted"))
+        finally:  # the summary lists what was written, also when a signal cut the figures
+            summary["files"] = {k: str(v) for k, v in files.items()}
+            folder.finish(summary)
     return WalkResult(summary=summary, data=data, reference=reference, files=files)
 
 
-def _write_outputs(
-    prepared: PreparedWalk,
-    data: dict[str, Any],
-    out: Path,
-    *,
-    replay: bool,
+def _write_trajectory(
+    prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder
 ) -> dict[str, Path]:
     config, robot = prepared.config, prepared.robot
     reference = prepared.setup.reference
-    files: dict[str, Path] = {"summary": out / "summary.json"}
+    files: dict[str, Path] = {"summary": folder.summary_path}
     arrays = dict(data)
     arrays["footsteps"] = reference.footstep_plan.T_world_soles
     arrays["phases"] = np.array(
@@ -547,8 +577,17 @@ def _write_outputs(
     )
     arrays["joint_names"] = np.array(robot.joint_names if config.whole_body else ())
     arrays["support_codes"] = np.array([f"{v}={k}" for k, v in STANCE_CODES.items()])
-    write_npz_atomic(out / "trajectory.npz", arrays)
-    files["trajectory"] = out / "trajectory.npz"
+    files["trajectory"] = folder.write_npz("trajectory.npz", arrays)
+    return files
+
+
+def _write_figures(
+    prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder, *, replay: bool
+) -> dict[str, Path]:
+    config, robot = prepared.config, prepared.robot
+    reference = prepared.setup.reference
+    out = folder.path
+    files: dict[str, Path] = {}
     if len(data["t"]) < 2:
         return files
     title = f"{robot.name} {config.controller} ({config.plant})"

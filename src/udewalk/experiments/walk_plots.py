@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from udewalk.io import atomic_path
 from udewalk.planning.base import WalkReference
 from udewalk.plants.push import Push
 
@@ -229,6 +230,7 @@ def write_dynamics_plots(
 
 def _save(fig: Any, path: Path, plt: Any) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path

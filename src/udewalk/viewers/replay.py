@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
+from udewalk.io import write_text_atomic
 from udewalk.plants.push import Push
 from udewalk.viewers._transforms import (
     check_times,
@@ -234,7 +235,7 @@ def write_replay_html(
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     camera = _camera(com[:, idx] if com is not None else qs[:3, idx])
-    out.write_text(static_html(window.commands(), title=title, camera=camera), encoding="utf-8")
+    write_text_atomic(out, static_html(window.commands(), title=title, camera=camera))
     return ReplayFile(out, out.stat().st_size, int(idx.size), float(fps), float(t_frames[-1]))
 
 
