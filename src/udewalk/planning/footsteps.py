@@ -59,9 +59,9 @@ class FootstepPlan:
     step_length: float
 
     def __post_init__(self) -> None:
-        if len(self.footsteps) < 3:
+        if len(self.footsteps) < 2:  # two: standing, a plan of zero steps
             raise InvalidParameterError(
-                "footsteps", len(self.footsteps), "needs the two initial soles and one step"
+                "footsteps", len(self.footsteps), "needs at least the two initial soles"
             )
         object.__setattr__(self, "step_length", finite("step_length", self.step_length))
 

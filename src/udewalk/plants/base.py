@@ -54,3 +54,37 @@ class Plant(ABC):
     def push_force(self) -> NDArray[np.float64]:
         """True total push force [N] in world acting now (for logging)."""
         return self.pushes.force_at(self.t)
+
+
+@dataclass(frozen=True, eq=False)
+class PlantTruth:
+    """What a joint-level plant knows and a controller does not (for the recorder).
+
+    The state fields (CoM, soles) are those after the last tick; the push, the
+    ZMP, the contacts and their forces those during it.
+
+    Attributes:
+        t: Time after the tick [s].
+        p_world_com: True CoM [m], shape (3,).
+        v_world_com: True CoM velocity [m/s], shape (3,).
+        push_force_in_world: Total push force applied over the tick [N], shape (3,).
+        feet_in_contact: Whether the left and right soles touch the floor, shape (2,).
+        T_world_soles: Left and right sole frames, shape (2, 4, 4).
+        foot_force_in_world: Contact force on each foot [N], shape (2, 3)
+            (NaN where the plant does not model forces).
+        cop_in_world: Centre of pressure of each foot [m], shape (2, 3) (NaN
+            when unloaded or not modelled).
+        p_world_zmp: ZMP the contacts applied [m], shape (2,) (NaN when not known).
+        non_foot_contact: Whether a body other than the soles touches the floor.
+    """
+
+    t: float
+    p_world_com: NDArray[np.float64]
+    v_world_com: NDArray[np.float64]
+    push_force_in_world: NDArray[np.float64]
+    feet_in_contact: NDArray[np.bool_]
+    T_world_soles: NDArray[np.float64]
+    foot_force_in_world: NDArray[np.float64]
+    cop_in_world: NDArray[np.float64]
+    p_world_zmp: NDArray[np.float64]
+    non_foot_contact: bool

@@ -1,0 +1,417 @@
+"""The online walking controller: measured ``(q, v)`` in, :class:`JointCommand` out.
+
+Each tick :meth:`WalkingController.step` reads only the measured state (the
+robot model's conventions: base position and quaternion ``(x, y, z, w)``,
+velocities in the base frame, joints in the model's order) and runs three
+layers:
+
+1. the reference: the footsteps and the CoM/ZMP plan of
+   :mod:`udewalk.planning` (PlaCo), or a plan of zero steps (standing,
+   :class:`~udewalk.walking.StandingReference`), sampled at ``t``;
+   :meth:`WalkingController.replan` swaps it for another one;
+2. the CoM loop: the SFC or UDE+SFC (:class:`~udewalk.control.ComController`)
+   on the measured CoM, with the acceleration the whole-body layer actually
+   produces fed back (anti-windup);
+3. the whole-body layer: in ``"dynamics"`` mode the inverse dynamics
+   (:class:`~udewalk.wholebody.id.InverseDynamicsController`) turns the CoM
+   command, the soles and the trunk into joint torques; in ``"kinematic"``
+   mode the CoM command (its ZMP saturated to the support polygon) is
+   integrated over the tick on the LIPM and the inverse kinematics
+   (:class:`~udewalk.wholebody.ik.WalkIk`) places the joints for it.
+
+Usage, with any simulator or robot that gives ``(q, v)``::
+
+    controller = WalkingController(robot, WalkingConfig(
+        steps=4, step_length=0.1, gait=gait, settling_time=0.4))
+    q, v = controller.initial_q, np.zeros(robot.nv)   # start the robot there
+    controller.reset(q, v)
+    while t < controller.reference.t_end:
+        command = controller.step(t, q, v)            # command.tau, command.q ...
+        q, v = my_simulator(command.tau)               # measured state
+        t += controller.dt
+
+:attr:`WalkingController.status` holds the tick's internals (d_hat, phase and
+support, commanded and achieved CoM acceleration, QP status).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite_array
+from udewalk.control import ComController
+from udewalk.errors import InvalidParameterError, SolverError
+from udewalk.model import LipmParameters
+from udewalk.planning.base import ReferenceSample, WalkReference
+from udewalk.planning.placo_planner import PlacoWalkPlanner
+from udewalk.robots import Robot
+from udewalk.walking.joint_command import JointCommand
+from udewalk.walking.standing_reference import StandingReference
+from udewalk.walking.walking_config import WalkingConfig
+from udewalk.walking.walking_status import WalkingStatus
+from udewalk.wholebody.base import WholeBodyTargets
+from udewalk.wholebody.configuration_map import ConfigurationMap
+from udewalk.wholebody.id import InverseDynamicsController, SoleRectangle, WholeBodyReference
+from udewalk.wholebody.ik import WalkIk
+
+
+class WalkingController:
+    """Walks (or stands) a humanoid from its measured state, one tick at a time.
+
+    Building a walking controller plans the walk: the IK brings PlaCo's robot
+    to the start pose (soles side by side, CoM at the gait's height),
+    :attr:`initial_q` is that pose, and the plan starts there at ``t = 0``. A
+    standing controller (``config.steps == 0``) holds the pose that
+    :meth:`reset` is given.
+
+    Args:
+        robot: The robot.
+        config: Reference, CoM loop and whole-body settings.
+        reference: A plan to follow instead of planning one (its start pose
+            must be the robot's, e.g. a replanned walk).
+
+    Raises:
+        InvalidParameterError: A step longer than the robot's limit.
+        PlanningError: The planned ZMP leaves the support polygon.
+        SolverError: The IK cannot reach the start pose.
+    """
+
+    def __init__(
+        self, robot: Robot, config: WalkingConfig, *, reference: WalkReference | None = None
+    ) -> None:
+        import placo
+
+        self.robot = robot
+        self.config = config
+        self.dt = config.dt
+        placo_robot = robot.make_placo_robot()
+        self.configuration_map = ConfigurationMap(robot.model, placo_robot.model)
+        self._pin_data = robot.model.createData()
+        self._ik: WalkIk | None = None
+        self._reference: WalkReference | None = reference
+        if config.walking:
+            gait = config.gait
+            assert gait is not None  # checked by WalkingConfig
+            length = float(config.step_length or 0.0)
+            if length > gait.max_step_length:
+                raise InvalidParameterError(
+                    "step_length",
+                    length,
+                    f"longer than {robot.name}'s step-length limit of {gait.max_step_length} m "
+                    "(walking.max_step_length of its spec)",
+                )
+            placo.seed(0)  # reach_initial_pose adds random noise: runs repeat bit for bit
+            self._ik = WalkIk(placo_robot, config.ik_settings())
+            T_world_left = placo.flatten_on_floor(placo_robot.get_T_world_left())
+            self._ik.reach_initial_pose(
+                T_world_left, gait.feet_spacing, gait.com_height, gait.trunk_pitch
+            )
+            if reference is None:
+                planner = PlacoWalkPlanner(
+                    placo_robot, gait, config.footstep_planner, check_dt=config.dt
+                )
+                self._reference = planner.plan(config.steps, length)
+            self.initial_q = self.configuration_map.q_from_placo(placo_robot.state.q)
+            com_height = gait.com_height
+        else:
+            if config.mode == "kinematic":
+                self._ik = WalkIk(placo_robot, config.ik_settings())
+            self.initial_q = np.array(robot.q0, dtype=float)
+            com_height = robot.com_height
+        if config.com_height is not None:
+            com_height = config.com_height
+        self.params = LipmParameters(mass=robot.mass, com_height=com_height)
+        self.com_controller = ComController.create(
+            config.controller,
+            self.params,
+            settling_time=config.settling_time,
+            damping_ratio=config.damping_ratio,
+            filter_time_constant=config.filter_time_constant,
+            dt=config.dt,
+        )
+        self._id: InverseDynamicsController | None = None
+        if config.mode == "dynamics":
+            sole = SoleRectangle.inside(robot.foot_length, robot.foot_width, robot.spec.foot.offset)
+            self._id = InverseDynamicsController(
+                robot.make_placo_robot(),
+                robot.model,
+                self.com_controller,
+                sole,
+                self.initial_q,
+                gains=config.whole_body_gains(),
+                dt=config.dt,
+                report_achieved=config.anti_windup,
+            )
+        self._status: WalkingStatus | None = None
+        self._failed: JointCommand | None = None
+        self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
+
+    # ----------------------------------------------------------------- access
+    @property
+    def reference(self) -> WalkReference:
+        """The plan being followed (a standing one once :meth:`reset` ran)."""
+        if self._reference is None:
+            raise InvalidParameterError("reference", None, "call reset() first (standing)")
+        return self._reference
+
+    @property
+    def status(self) -> WalkingStatus | None:
+        """Internals of the last tick (None before the first)."""
+        return self._status
+
+    @property
+    def inverse_dynamics(self) -> InverseDynamicsController | None:
+        """The inverse-dynamics layer (dynamics mode), for its settings and diagnosis."""
+        return self._id
+
+    @property
+    def inverse_kinematics(self) -> WalkIk | None:
+        """The inverse-kinematics layer (kinematic mode)."""
+        return self._ik
+
+    def replan(self, reference: WalkReference) -> None:
+        """Follow ``reference`` from the next tick on (same clock as :meth:`step`'s ``t``)."""
+        self._reference = reference
+
+    # ----------------------------------------------------------------- loop
+    def reset(self, q: ArrayLike, v: ArrayLike) -> None:
+        """Start from the measured ``(q, v)``: CoM loop reset, standing plan made here.
+
+        Args:
+            q: Measured configuration, shape (nq,).
+            v: Measured velocity, shape (nv,).
+        """
+        model = self.robot.model
+        q = finite_array("q", q, (model.nq,))
+        v = finite_array("v", v, (model.nv,))
+        self.com_controller.reset()
+        self._status = None
+        self._failed = None
+        if not self.config.walking:
+            pin.centerOfMass(model, self._pin_data, q)
+            pin.updateFramePlacements(model, self._pin_data)
+            foot = self.robot.spec.foot
+            sole = SoleRectangle.inside(foot.length, foot.width, foot.offset)
+            self._reference = StandingReference(
+                self._pin_data.com[0],
+                self._frame(model, "left_foot"),
+                self._frame(model, "right_foot"),
+                self._frame(model, "trunk")[:3, :3],
+                sole.length,
+                sole.width,
+            )
+        if self._ik is not None and not np.array_equal(q, self.initial_q):
+            self._ik.robot.state.q = self.configuration_map.q_to_placo(q)
+            self._ik.robot.update_kinematics()
+
+    def _frame(self, model: pin.Model, name: str) -> NDArray[np.float64]:
+        return np.asarray(self._pin_data.oMf[model.getFrameId(name)].homogeneous)
+
+    def step(self, t: float, q: ArrayLike, v: ArrayLike) -> JointCommand:
+        """One control tick from the measured state at time ``t`` [s].
+
+        A failure of the whole-body layer (infeasible QP, diverged IK) does
+        not raise: the command has ``ok`` False, its ``failure`` and
+        ``message``, and every later tick returns it again.
+
+        Args:
+            t: Time since the start of the plan [s].
+            q: Measured configuration, shape (nq,).
+            v: Measured velocity, shape (nv,).
+        """
+        if self._failed is not None:
+            return self._failed
+        sample = self._sample(t)
+        if self._id is not None:
+            command = self._step_dynamics(t, q, v, sample)
+        else:
+            command = self._step_kinematic(t, q, v, sample)
+        if not command.ok:
+            self._failed = command
+        return command
+
+    def _sample(self, t: float) -> ReferenceSample:
+        """The reference at ``t``; the last two samples are kept (a tick asks for ``t`` and
+        ``t + dt``, the next tick for ``t + dt`` again)."""
+        cache = self._samples
+        if cache and abs(cache[-1][0] - t) < 1e-12 and cache[-1][1] is self._reference:
+            return cache[-1][2]
+        sample = self.reference.sample(t)
+        self._samples = [(t, self._reference, sample)]
+        return sample
+
+    def _wholebody_reference(self, t: float, sample: ReferenceSample) -> WholeBodyReference:
+        reference = self.reference
+        t_next = min(t + self.dt, reference.t_end)
+        h = t_next - t
+        if h > 0:
+            later = self._sample(t_next)
+            v_left = (later.T_world_left[:3, 3] - sample.T_world_left[:3, 3]) / h
+            v_right = (later.T_world_right[:3, 3] - sample.T_world_right[:3, 3]) / h
+        else:
+            v_left = v_right = np.zeros(3)
+        return WholeBodyReference(
+            p_world_com=sample.p_world_com,
+            v_world_com=sample.v_world_com,
+            a_world_com=sample.a_world_com,
+            T_world_left_foot=sample.T_world_left,
+            T_world_right_foot=sample.T_world_right,
+            v_world_left_foot=v_left,
+            v_world_right_foot=v_right,
+            R_world_trunk=sample.R_world_trunk,
+            support=sample.phase.stance,
+        )
+
+    def _step_dynamics(
+        self, t: float, q_in: ArrayLike, v_in: ArrayLike, sample: ReferenceSample
+    ) -> JointCommand:
+        id_ = self._id
+        assert id_ is not None
+        model = self.robot.model
+        q = np.asarray(q_in, dtype=float)
+        v = np.asarray(v_in, dtype=float)
+        failure_message = ""
+        try:
+            cmd = id_.step(q, v, self._wholebody_reference(t, sample))
+            ok = cmd.success
+        except SolverError as exc:  # a QP failure with its diagnosis
+            ok, cmd, failure_message = False, None, str(exc)
+        if cmd is None or not ok:
+            if not failure_message:
+                failure_message = "the inverse-dynamics QP failed"
+            nan2 = np.full(2, np.nan)
+            self._status = WalkingStatus(
+                t=t,
+                sample=sample,
+                p_world_com=np.full(3, np.nan) if cmd is None else cmd.p_world_com,
+                v_world_com=np.full(3, np.nan) if cmd is None else cmd.v_world_com,
+                d_hat=nan2 if cmd is None else cmd.com.d_hat,
+                zmp_commanded=nan2 if cmd is None else cmd.com.zmp,
+                zmp_applied=nan2,
+                a_commanded=nan2 if cmd is None else cmd.a_world_com_commanded[:2],
+                a_achieved=nan2,
+                clamped=False if cmd is None else cmd.clipped,
+                qp_ok=False,
+                wholebody_com_error=math.nan,
+                wholebody_solve_time=math.nan if cmd is None else cmd.solve_time,
+            )
+            return JointCommand(
+                ok=False,
+                tau=np.zeros(model.nv - 6),
+                q=q.copy(),
+                v=np.zeros(model.nv),
+                a=None,
+                p_world_zmp=nan2,
+                failure="qp_failed",
+                message=failure_message,
+            )
+        omega2 = id_.lipm_omega2(cmd.p_world_com)
+        zmp_applied = cmd.p_world_com[:2] - cmd.a_world_com_achieved[:2] / omega2
+        v_next = v + cmd.qdd * self.dt
+        self._status = WalkingStatus(
+            t=t,
+            sample=sample,
+            p_world_com=cmd.p_world_com,
+            v_world_com=cmd.v_world_com,
+            d_hat=cmd.com.d_hat,
+            zmp_commanded=cmd.com.zmp,
+            zmp_applied=zmp_applied,
+            a_commanded=cmd.a_world_com_commanded[:2],
+            a_achieved=cmd.a_world_com_achieved[:2],
+            clamped=cmd.clipped,
+            qp_ok=True,
+            wholebody_com_error=float(np.linalg.norm(cmd.p_world_com - sample.p_world_com)),
+            wholebody_solve_time=cmd.solve_time,
+        )
+        return JointCommand(
+            ok=True,
+            tau=cmd.tau,
+            q=pin.integrate(model, q, v_next * self.dt),
+            v=v_next,
+            a=cmd.qdd,
+            p_world_zmp=zmp_applied,
+        )
+
+    def _step_kinematic(
+        self, t: float, q_in: ArrayLike, v_in: ArrayLike, sample: ReferenceSample
+    ) -> JointCommand:
+        ik = self._ik
+        assert ik is not None
+        model, data = self.robot.model, self._pin_data
+        q = np.asarray(q_in, dtype=float)
+        pin.centerOfMass(model, data, q, np.asarray(v_in, dtype=float))
+        c, cd = data.com[0].copy(), data.vcom[0].copy()
+        com = self.com_controller.step(
+            c[:2], cd[:2], sample.p_world_com[:2], sample.v_world_com[:2], sample.a_world_com[:2]
+        )
+        polygon = sample.phase.polygon
+        clamped = not polygon.contains(com.zmp, tolerance=0.0)
+        zmp = polygon.clamp(com.zmp) if clamped else com.zmp
+        # The LIPM over the tick with the ZMP held (the motion the IK is asked for).
+        w = self.params.omega
+        ch, sh = math.cosh(w * self.dt), math.sinh(w * self.dt)
+        c_next = zmp + (c[:2] - zmp) * ch + cd[:2] / w * sh
+        cd_next = (c[:2] - zmp) * w * sh + cd[:2] * ch
+        a_applied = (cd_next - cd[:2]) / self.dt
+        if self.config.anti_windup:
+            self.com_controller.report_applied(a_applied)
+        t_next = t + self.dt
+        later = self._sample(min(t_next, self.reference.t_end))
+        targets = WholeBodyTargets(
+            p_world_com=np.array([c_next[0], c_next[1], later.p_world_com[2]]),
+            T_world_left=later.T_world_left,
+            T_world_right=later.T_world_right,
+            R_world_trunk=later.R_world_trunk,
+            stance=later.phase.stance,
+        )
+        failure, message = None, ""
+        try:
+            solution: Any = ik.step(targets)
+        except SolverError as exc:
+            failure, message, solution = "qp_failed", str(exc), None
+        if solution is not None and ik.diverged(solution):
+            failure = "ik_diverged"
+            message = (
+                f"CoM error {solution.com_error:.4f} m, sole error {solution.foot_error:.4f} m "
+                f"(threshold {ik.settings.divergence_threshold} m)"
+            )
+        self._status = WalkingStatus(
+            t=t,
+            sample=sample,
+            p_world_com=c,
+            v_world_com=cd,
+            d_hat=com.d_hat,
+            zmp_commanded=com.zmp,
+            zmp_applied=zmp,
+            a_commanded=com.acceleration,
+            a_achieved=a_applied,
+            clamped=clamped,
+            qp_ok=failure is None,
+            wholebody_com_error=math.nan if solution is None else solution.com_error,
+            wholebody_solve_time=math.nan if solution is None else solution.solve_time,
+        )
+        if failure is not None:
+            return JointCommand(
+                ok=False,
+                tau=None,
+                q=q.copy(),
+                v=np.zeros(model.nv),
+                a=None,
+                p_world_zmp=zmp,
+                failure=failure,
+                message=message,
+            )
+        mapping = self.configuration_map
+        return JointCommand(
+            ok=True,
+            tau=None,
+            q=mapping.q_from_placo(solution.q),
+            v=mapping.v_from_placo(solution.dq),
+            a=None,
+            p_world_zmp=zmp,
+        )
