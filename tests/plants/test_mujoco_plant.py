@@ -188,3 +188,88 @@ def test_talos_mass_and_conventions():
     com = plant.measure_com()
     np.testing.assert_allclose(com.p_world_com, p_mj, atol=1e-9)
     np.testing.assert_allclose(com.v_world_com, v_mj, atol=1e-9)
+
+
+def _legs_driven_together(robot, self_collisions):
+    """Zero gravity, base held in the air: both hip rolls pushed inward for 0.3 s.
+
+    Returns the ground truth of every tick.
+    """
+    plant = MujocoPlant(robot, options=MujocoPlantOptions(self_collisions=self_collisions))
+    plant.model.opt.gravity[:] = 0.0
+    q = np.array(robot.q0, dtype=float)
+    q[2] += 0.3
+    plant.set_state(q, np.zeros(robot.nv))
+    tau = np.zeros(plant.nu)
+    # Negative left / positive right hip roll moves the legs toward each other.
+    tau[robot.joint_names.index("left_hip_roll_joint")] = -2.0
+    tau[robot.joint_names.index("right_hip_roll_joint")] = 2.0
+    truths = []
+    for _ in range(300):
+        plant.step(tau)
+        truths.append(plant.ground_truth())
+    return truths
+
+
+def test_legs_driven_into_each_other_are_stopped_and_reported(small):
+    """With self-collisions (the default) the legs stop where they meet and the contact
+    is reported leg-leg with its penetration; without, they pass through each other."""
+    assert MujocoPlantOptions().self_collisions
+    on = _legs_driven_together(small, self_collisions=True)
+    touching = [gt for gt in on if gt.self_contacts]
+    assert touching
+    first = touching[0]
+    assert first.leg_contact
+    for a, b in first.self_contacts:
+        assert {small_plant_limb(a), small_plant_limb(b)} == {"left", "right"}
+    deepest = max(gt.self_penetration_max_m for gt in on)
+    assert 0.0 < deepest < 0.005  # [m] soft contact, a few mm at most
+    assert min(gt.min_leg_distance_m for gt in on) > -0.005
+    off = _legs_driven_together(small, self_collisions=False)
+    assert not any(gt.self_contacts for gt in off)
+    assert min(gt.min_leg_distance_m for gt in off) < -0.03
+
+
+def small_plant_limb(body):
+    return "left" if body.startswith("left_") else "right" if body.startswith("right_") else ""
+
+
+def test_crossed_legs_penetration_matches_the_leg_distance(small):
+    """Thighs placed 39 mm into each other: the contact's depth and the distance query
+    (two independent MuJoCo paths) agree, and the thighs are named."""
+    plant = MujocoPlant(small)
+    q = np.array(small.q0, dtype=float)
+    q[2] += 0.3
+    q[7 + small.joint_names.index("left_hip_roll_joint")] = -0.4
+    q[7 + small.joint_names.index("right_hip_roll_joint")] = 0.4
+    plant.set_state(q, np.zeros(small.nv))  # runs mj_forward: contacts of this pose
+    gt = plant.ground_truth()
+    assert gt.leg_contact
+    assert ("left_thigh_link", "right_thigh_link") in gt.self_contacts
+    assert gt.self_penetration_max_m > 0.03
+    np.testing.assert_allclose(-gt.min_leg_distance_m, gt.self_penetration_max_m, atol=1e-6)
+
+
+def test_collision_groups(small, small_plant):
+    """Legs and arms are limbs; the torso (carrying several limbs) is in none."""
+    limbs = small_plant.limb_of_body
+    assert limbs["left_thigh_link"] == "left" and limbs["right_shin_link"] == "right"
+    assert limbs["left_forearm_link"] == "upper"
+    assert "torso" not in limbs
+    assert small_plant.excluded_body_pairs == ()  # nothing overlaps at the start posture
+
+
+def test_ground_truth_com_and_base(small, small_plant):
+    """CoM from MuJoCo's subtree matches Pinocchio; base height and tilt of a known pose."""
+    q, v = _random_state(small, np.random.default_rng(5))
+    tilt = 0.3
+    q[3:7] = pin.Quaternion(
+        pin.rpy.rpyToMatrix(0.0, 0.0, 0.7) @ pin.utils.rotate("x", tilt)
+    ).coeffs()
+    small_plant.set_state(q, v)
+    gt = small_plant.ground_truth()
+    com = small_plant.measure_com()
+    np.testing.assert_allclose(gt.p_world_com, com.p_world_com, atol=1e-9)
+    np.testing.assert_allclose(gt.v_world_com, com.v_world_com, atol=1e-9)
+    np.testing.assert_allclose(gt.base_height, q[2], atol=1e-12)
+    np.testing.assert_allclose(gt.base_tilt, tilt, atol=1e-9)

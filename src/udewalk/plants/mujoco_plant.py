@@ -35,9 +35,13 @@ FOOT_FRAMES: Mapping[str, str] = {"left": "left_foot", "right": "right_foot"}
 #: Name of the trunk frame (PlaCo's convention); a push on ``"trunk"`` acts on it.
 TRUNK_FRAME = "trunk"
 
-# Collision bits: robot geoms touch the floor, not each other.
-_ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
-_FLOOR_CONTYPE, _FLOOR_CONAFFINITY = 1, 2
+# Collision bits. MuJoCo makes a contact between two geoms when the contype of
+# either meets the conaffinity of the other: contype says what a geom is,
+# conaffinity what it touches. Every robot geom touches the floor; with
+# self-collisions, each leg touches the other leg and the upper limbs.
+_FLOOR_BIT = 1
+_LEG_BITS = {"left": 2, "right": 4}
+_UPPER_LIMB_BIT = 8
 
 
 class MujocoRobot(Protocol):
@@ -136,17 +140,40 @@ class FootContact:
 class GroundTruth:
     """What the simulator knows and a controller does not (for logging).
 
+    Contacts (``feet``, ``bodies_touching_floor``, ``self_contacts``) are those
+    MuJoCo's last step acted with; the other fields are of the current state.
+
     Attributes:
         t: Time [s].
         push_force_in_world: Total push force applied over the last step [N].
         feet: Contact of each foot, keyed ``"left"`` / ``"right"``.
         bodies_touching_floor: Names of the bodies in contact with the floor.
+        p_world_com: CoM [m], shape (3,), MuJoCo's ``subtree_com`` of the world.
+        v_world_com: CoM velocity [m/s], shape (3,), MuJoCo's ``subtree_linvel``.
+        base_height: Height of the base (free-flyer body) origin [m].
+        base_tilt: Angle between the base z axis and the world z axis [rad].
+        self_contacts: Pairs of robot bodies in contact with each other (sorted
+            names; only pairs that may not touch collide: leg-leg, leg-arm).
+        self_penetration_max_m: Deepest penetration among ``self_contacts`` [m]
+            (0 without any).
+        leg_contact: Whether one of ``self_contacts`` is between the two legs.
+        min_leg_distance_m: Smallest distance between a left-leg and a right-leg
+            collision geom [m] (negative: penetration), whether or not
+            self-collisions are simulated.
     """
 
     t: float
     push_force_in_world: NDArray[np.float64]
     feet: Mapping[str, FootContact]
     bodies_touching_floor: tuple[str, ...]
+    p_world_com: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    v_world_com: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    base_height: float = math.nan
+    base_tilt: float = math.nan
+    self_contacts: tuple[tuple[str, str], ...] = ()
+    self_penetration_max_m: float = 0.0
+    leg_contact: bool = False
+    min_leg_distance_m: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -156,7 +183,13 @@ class MujocoPlantOptions:
     Attributes:
         dt: Integration period [s].
         friction: Sliding friction coefficient of the floor.
-        self_collisions: Whether robot bodies collide with each other.
+        self_collisions: Whether the legs collide with each other and with the
+            upper limbs (arms, head: bodies off the legs whose subtree is one
+            chain). The collision geometry is the URDF's (MuJoCo collides a mesh
+            by its convex hull; the soles are the spec's boxes or spheres). Body
+            pairs that already overlap at the initial posture are excluded, as
+            MuJoCo excludes parent and child. Other pairs (arm-arm, arm-torso)
+            never collide.
         noslip_iterations: Iterations of MuJoCo's no-slip solver. MuJoCo's soft
             friction lets a loaded foot creep (~2 mm/s on Talos under a 30 N
             lateral push); the no-slip pass removes the creep, as a real sole
@@ -172,7 +205,7 @@ class MujocoPlantOptions:
 
     dt: float = 1e-3
     friction: float = 1.0
-    self_collisions: bool = False
+    self_collisions: bool = True
     noslip_iterations: int = 5
     contact_time_constant: float = 0.005
     fall: FallCriteria = field(default_factory=FallCriteria)
@@ -202,6 +235,16 @@ class _PushTarget:
 
 
 _LOG = logging.getLogger("udewalk.mujoco")
+
+
+def _collision_bits(limb: str | None) -> tuple[int, int]:
+    """``(contype, conaffinity)`` of a robot geom on ``limb`` (None: floor only)."""
+    if limb in _LEG_BITS:
+        other = _LEG_BITS["right" if limb == "left" else "left"]
+        return _LEG_BITS[limb], _FLOOR_BIT | other | _UPPER_LIMB_BIT
+    if limb == "upper":
+        return _UPPER_LIMB_BIT, _FLOOR_BIT
+    return 0, _FLOOR_BIT
 
 
 def _log_mujoco_warning(message: str) -> None:
@@ -259,6 +302,11 @@ class MujocoPlant(Plant):
         self._map_joints()
         self._foot_bodies = {side: self._body_of_frame(name) for side, name in FOOT_FRAMES.items()}
         self._floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._index_limbs()
+        #: Body pairs excluded from self-collision (they overlap at ``robot.q0``).
+        self.excluded_body_pairs: tuple[tuple[str, str], ...] = ()
+        if self.options.self_collisions:
+            self._exclude_initial_overlaps()
         self._push_targets: dict[str, _PushTarget] = {}
         for push in self.pushes.pushes:
             self._push_target(push.body)
@@ -278,18 +326,18 @@ class MujocoPlant(Plant):
         spec.option.timestep = self.options.dt
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.option.noslip_iterations = self.options.noslip_iterations
+        self.limb_of_body = self._limbs(spec)
         for geom in spec.geoms:
             geom.solref = [self.options.contact_time_constant, 1.0]
-            geom.contype = 1 if self.options.self_collisions else _ROBOT_CONTYPE
-            geom.conaffinity = 1 if self.options.self_collisions else _ROBOT_CONAFFINITY
+            limb = self.limb_of_body.get(geom.parent.name) if self.options.self_collisions else None
+            geom.contype, geom.conaffinity = _collision_bits(limb)
         floor = spec.worldbody.add_geom()
         floor.name = "floor"
         floor.type = mujoco.mjtGeom.mjGEOM_PLANE
         floor.size = [0.0, 0.0, 1.0]  # infinite plane
         floor.friction = [self.options.friction, 0.005, 0.0001]
         floor.solref = [self.options.contact_time_constant, 1.0]
-        floor.contype = 1 if self.options.self_collisions else _FLOOR_CONTYPE
-        floor.conaffinity = 1 if self.options.self_collisions else _FLOOR_CONAFFINITY
+        floor.contype, floor.conaffinity = _FLOOR_BIT, 0
         effort = {
             self.pin_model.names[j]: self.pin_model.effortLimit[self.pin_model.joints[j].idx_v]
             for j in range(2, self.pin_model.njoints)
@@ -315,6 +363,66 @@ class MujocoPlant(Plant):
         except Exception as exc:
             raise RobotSpecError(f"MuJoCo cannot compile {urdf}: {exc}") from exc
         return model, spec
+
+    def _limbs(self, spec: Any) -> dict[str, str]:
+        """Limb of each MuJoCo body: ``"left"``/``"right"`` leg or ``"upper"`` limb.
+
+        A leg is the chain of bodies from the base to a sole frame; an upper limb
+        is a body off the legs whose subtree is one chain (an arm, the head), so
+        the base and the torso (which carry several limbs) are in none. Bodies
+        without a joint (MuJoCo fuses them into their parent) count as part of
+        their parent, so every spec body, fused or not, is in the map.
+        """
+        pm = self.pin_model
+        body_of_joint = {joint.name: joint.parent.name for joint in spec.joints}
+        limbs: dict[str, str] = {}
+        for side, frame in FOOT_FRAMES.items():
+            if not pm.existFrame(frame):
+                raise RobotSpecError(f"the model has no {frame!r} frame")
+            j = pm.frames[pm.getFrameId(frame)].parentJoint
+            while j > 1:  # 0 is the universe, 1 the free flyer
+                limbs[body_of_joint[pm.names[j]]] = side
+                j = pm.parents[j]
+
+        def moving_children(body: Any) -> list[Any]:
+            """The nearest bodies with a joint below ``body``."""
+            out = []
+            for child in body.bodies:
+                out.extend([child] if list(child.joints) else moving_children(child))
+            return out
+
+        def is_chain(body: Any) -> bool:
+            children = moving_children(body)
+            return len(children) == 0 or (len(children) == 1 and is_chain(children[0]))
+
+        def classify(body: Any, limb: str | None) -> None:
+            if list(body.joints):  # a moving body: its own limb (fixed ones inherit)
+                limb = limbs.get(body.name) or (limb or ("upper" if is_chain(body) else None))
+            if limb is not None:
+                limbs[body.name] = limb
+            for child in body.bodies:
+                classify(child, limb)
+
+        for root in spec.worldbody.bodies:  # the free-flyer body: in no limb
+            for child in root.bodies:
+                classify(child, None)
+        return limbs
+
+    def _exclude_initial_overlaps(self) -> None:
+        """Exclude the colliding body pairs that overlap at ``robot.q0`` (always touching)."""
+        mujoco = self._mj
+        self.set_state(self.robot.q0, np.zeros(self.pin_model.nv))
+        pairs = self._self_contact_body_pairs(self.data.contact.dist[: self.data.ncon] < 0.0)
+        self.excluded_body_pairs = tuple((self._body_name(a), self._body_name(b)) for a, b in pairs)
+        if not self.excluded_body_pairs:
+            return
+        for a, b in self.excluded_body_pairs:
+            self.spec.add_exclude(bodyname1=a, bodyname2=b)
+        try:
+            self.model = self.spec.compile()
+        except Exception as exc:
+            raise RobotSpecError(f"MuJoCo cannot compile the excluded pairs: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
 
     def _map_joints(self) -> None:
         mujoco, m, pm = self._mj, self.model, self.pin_model
@@ -359,6 +467,33 @@ class MujocoPlant(Plant):
         self.tau_limit = np.array(
             [self.model.actuator_ctrlrange[a, 1] for a in self._act_idx], dtype=float
         )
+
+    def _index_limbs(self) -> None:
+        """Body and geom index arrays of the legs (for self contacts and leg distance)."""
+        m = self.model
+        names = [self._body_name(b) for b in range(m.nbody)]
+        # 0: neither leg, 1: left leg, 2: right leg
+        self._leg_of_body = np.array(
+            [{"left": 1, "right": 2}.get(self.limb_of_body.get(n, ""), 0) for n in names]
+        )
+        leg_of_geom = self._leg_of_body[m.geom_bodyid]
+        left, right = np.flatnonzero(leg_of_geom == 1), np.flatnonzero(leg_of_geom == 2)
+        self._leg_pairs = np.array([(a, b) for a in left for b in right], dtype=int).reshape(-1, 2)
+        self._closest_leg_pair = 0
+
+    def _self_contact_body_pairs(
+        self, mask: NDArray[np.bool_] | None = None
+    ) -> list[tuple[int, int]]:
+        """Distinct ``(body, body)`` pairs of the robot-robot contacts (where ``mask``)."""
+        d, m = self.data, self.model
+        geom = d.contact.geom[: d.ncon]
+        robot = np.all(geom != self._floor_geom, axis=1)
+        if mask is not None:
+            robot &= mask
+        if not np.any(robot):
+            return []
+        bodies = np.sort(m.geom_bodyid[geom[robot]], axis=1)
+        return [(int(a), int(b)) for a, b in np.unique(bodies, axis=0)]
 
     def _body_of_frame(self, frame: str) -> int:
         pm, mujoco = self.pin_model, self._mj
@@ -500,14 +635,56 @@ class MujocoPlant(Plant):
     def bodies_touching_floor(self) -> tuple[str, ...]:
         """Names of the bodies touching the floor now (sorted)."""
         d, m = self.data, self.model
-        bodies = set()
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 == self._floor_geom:
-                bodies.add(int(m.geom_bodyid[c.geom2]))
-            elif c.geom2 == self._floor_geom:
-                bodies.add(int(m.geom_bodyid[c.geom1]))
-        return tuple(sorted(self._body_name(b) for b in bodies))
+        geom = d.contact.geom[: d.ncon]
+        on_floor = geom == self._floor_geom
+        other = np.where(on_floor[:, 0], geom[:, 1], geom[:, 0])[np.any(on_floor, axis=1)]
+        return tuple(sorted(self._body_name(int(b)) for b in np.unique(m.geom_bodyid[other])))
+
+    def self_contacts(self) -> tuple[tuple[tuple[str, str], ...], float, bool]:
+        """Robot-robot contacts now: body name pairs, deepest penetration [m], leg-leg or not."""
+        d = self.data
+        pairs = self._self_contact_body_pairs()
+        if not pairs:
+            return (), 0.0, False
+        geom = d.contact.geom[: d.ncon]
+        robot = np.all(geom != self._floor_geom, axis=1)
+        penetration = max(0.0, -float(np.min(d.contact.dist[: d.ncon][robot])))
+        legs = self._leg_of_body
+        leg_contact = any({int(legs[a]), int(legs[b])} == {1, 2} for a, b in pairs)
+        names = tuple(tuple(sorted((self._body_name(a), self._body_name(b)))) for a, b in pairs)
+        return names, penetration, leg_contact  # type: ignore[return-value]
+
+    def min_leg_distance(self, max_distance: float = 1.0) -> float:
+        """Smallest distance between a left-leg and a right-leg collision geom [m].
+
+        Negative when they penetrate; ``max_distance`` when all are farther. Pairs
+        are tried in the order of a lower bound (bounding spheres), and the search
+        stops once that bound exceeds the best distance found (the closest pair of
+        the previous call goes first, as a cut-off). Uses the geom poses of the last
+        kinematics pass (:meth:`ground_truth` updates them).
+        """
+        mujoco, m, d = self._mj, self.model, self.data
+        if self._leg_pairs.size == 0:
+            return math.nan
+        a, b = self._leg_pairs[:, 0], self._leg_pairs[:, 1]
+        lower = (
+            np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1)
+            - m.geom_rbound[a]
+            - m.geom_rbound[b]
+        )
+        fromto = np.zeros(6)
+        # The closest pair changes slowly: its distance first gives a tight cut-off.
+        last = self._closest_leg_pair
+        best = float(mujoco.mj_geomDistance(m, d, int(a[last]), int(b[last]), max_distance, fromto))
+        for k in np.argsort(lower):
+            if lower[k] >= best:
+                break
+            if k == last:
+                continue
+            dist = float(mujoco.mj_geomDistance(m, d, int(a[k]), int(b[k]), best, fromto))
+            if dist < best:
+                best, self._closest_leg_pair = dist, int(k)
+        return best
 
     def foot_contacts(self) -> dict[str, FootContact]:
         """Contact force and CoP of each foot, from MuJoCo's contact solver."""
@@ -542,12 +719,34 @@ class MujocoPlant(Plant):
         return out
 
     def ground_truth(self) -> GroundTruth:
-        """Push, foot contacts and touching bodies at the current state."""
+        """Push, contacts, CoM, base and leg distance at the current state.
+
+        Runs MuJoCo's kinematics and CoM passes (``mj_kinematics``,
+        ``mj_comPos``, ``mj_comVel``, ``mj_subtreeVel``) on the current state:
+        ``mj_step`` leaves them at the state before its integration.
+        """
+        mujoco, m, d = self._mj, self.model, self.data
+        feet = self.foot_contacts()
+        touching = self.bodies_touching_floor()
+        pairs, penetration, leg_contact = self.self_contacts()
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        R_world_base = d.xmat[self._base_body].reshape(3, 3)
         return GroundTruth(
             t=self.t,
             push_force_in_world=self._last_push.copy(),
-            feet=self.foot_contacts(),
-            bodies_touching_floor=self.bodies_touching_floor(),
+            feet=feet,
+            bodies_touching_floor=touching,
+            p_world_com=d.subtree_com[0].copy(),
+            v_world_com=d.subtree_linvel[0].copy(),
+            base_height=float(d.xpos[self._base_body, 2]),
+            base_tilt=float(np.arccos(np.clip(R_world_base[2, 2], -1.0, 1.0))),
+            self_contacts=pairs,
+            self_penetration_max_m=penetration,
+            leg_contact=leg_contact,
+            min_leg_distance_m=self.min_leg_distance(),
         )
 
     @property
