@@ -51,6 +51,22 @@ class SolverError(UdewalkError):
     """A QP of the whole-body layer failed (infeasible or numerically broken)."""
 
 
+class QpInfeasibleError(SolverError):
+    """The inverse-dynamics QP has no solution; ``constraint_group`` says which made it so.
+
+    Attributes:
+        constraint_group: The constraint group whose relaxation alone makes the QP
+            feasible: ``"contact_wrench"``, ``"friction"``, ``"cop"``, ``"torque"``,
+            ``"joint_position"``, ``"joint_velocity"``, or ``"unknown"``.
+        t: Time of the failed tick [s] (NaN when not known).
+    """
+
+    def __init__(self, constraint_group: str, message: str, t: float = float("nan")) -> None:
+        super().__init__(message)
+        self.constraint_group = constraint_group
+        self.t = t
+
+
 class MissingOptionalDependencyError(UdewalkError, ImportError):
     """An optional dependency is needed for a feature and is not installed."""
 

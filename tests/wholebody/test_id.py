@@ -40,7 +40,7 @@ def _standing_reference(robot):
     )
 
 
-def _controller(robot, kind="ude-sfc", report_achieved=True):
+def _controller(robot, kind="ude-sfc", report_achieved=True, posture=None, **kwargs):
     com = ComController.create(
         kind,
         LipmParameters(mass=robot.mass, com_height=robot.com_height),
@@ -53,8 +53,9 @@ def _controller(robot, kind="ude-sfc", report_achieved=True):
         robot.model,
         com,
         SoleRectangle(robot.foot_length, robot.foot_width),
-        robot.q0,
+        robot.q0 if posture is None else posture,
         report_achieved=report_achieved,
+        **kwargs,
     )
 
 
@@ -188,20 +189,8 @@ def _elbow_pushed_past_its_limit(robot, joint_limits):
     k = robot.joint_names.index("left_elbow_joint")
     posture = np.array(robot.q0)
     posture[7 + k] = robot.position_upper[k] + 0.5
-    com = ComController.create(
-        "ude-sfc",
-        LipmParameters(mass=robot.mass, com_height=robot.com_height),
-        settling_time=0.5,
-        filter_time_constant=0.005,
-        dt=1e-3,
-    )
-    controller = InverseDynamicsController(
-        robot.make_placo_robot(),
-        robot.model,
-        com,
-        SoleRectangle(robot.foot_length, robot.foot_width),
-        posture,
-        gains=InverseDynamicsGains(joint_limits=joint_limits),
+    controller = _controller(
+        robot, posture=posture, gains=InverseDynamicsGains(joint_limits=joint_limits)
     )
     plant = MujocoPlant(robot)
     reference = _standing_reference(robot)
@@ -223,3 +212,76 @@ def test_joint_limits_hold_a_joint_driven_past_its_limit(small):
     overshoot = InverseDynamicsGains().joint_limit_overshoot
     assert _elbow_pushed_past_its_limit(small, joint_limits=True) <= overshoot
     assert _elbow_pushed_past_its_limit(small, joint_limits=False) > 5 * overshoot
+
+
+def test_infeasible_velocity_limit_is_named(small):
+    """The elbow at 5 v_max with a 0.01 N m torque limit: the next tick's velocity cannot
+    get back under v_max (24000 rad/s^2 needed). Relaxing the velocity limits (or the
+    torques) solves it; the failure names the velocity limits."""
+    controller = _controller(small)
+    k = small.joint_names.index("left_elbow_joint")
+    v = np.zeros(small.nv)
+    v[6 + k] = 5.0 * small.velocity_limit[k]
+    controller.solver.set_torque_limit("left_elbow_joint", 0.01)
+    command = controller.step(small.q0, v, _standing_reference(small))
+    assert not command.success
+    assert command.failure is not None
+    assert command.failure.constraint_group == "joint_velocity"
+    assert "joint_velocity constraints" in str(command.failure)
+    assert "torque" in str(command.failure)  # relaxing the torque limit alone also works
+    # The relaxations were undone: the same state with a sane torque limit solves.
+    controller.solver.set_torque_limit("left_elbow_joint", float(small.effort_limit[k]))
+    assert controller.step(small.q0, v, _standing_reference(small)).success
+
+
+def test_infeasible_position_limit_is_named_and_raised(small):
+    """The elbow 0.05 rad past its upper limit, returning at 0.9 v_max: PlaCo's braking
+    rule asks qdd <= -a (a = 3000 rad/s^2) while the velocity limit allows qdd >= -600."""
+    from udewalk.errors import QpInfeasibleError, SolverError
+
+    controller = _controller(small, raise_on_failure=True)
+    k = small.joint_names.index("left_elbow_joint")
+    np.testing.assert_allclose(
+        controller.joint_braking[k], 0.5 * small.velocity_limit[k] / 1e-3, rtol=1e-12
+    )
+    q = np.array(small.q0)
+    q[7 + k] = small.position_upper[k] + 0.05
+    v = np.zeros(small.nv)
+    v[6 + k] = -0.9 * small.velocity_limit[k]
+    with pytest.raises(QpInfeasibleError, match="joint_position constraints") as info:
+        controller.step(q, v, _standing_reference(small))
+    assert info.value.constraint_group == "joint_position"
+    assert isinstance(info.value, SolverError)
+    # Without the velocity limits the same state is feasible.
+    loose = _controller(small, gains=InverseDynamicsGains(velocity_limits=False))
+    assert loose.step(q, v, _standing_reference(small)).success
+
+
+def _elbow_swing_peak_velocity(robot, velocity_limits):
+    """Stand with the posture task swinging the left elbow over 2 rad (kp = 400):
+    return the largest |elbow velocity| MuJoCo reached and the elbow's v_max."""
+    k = robot.joint_names.index("left_elbow_joint")
+    posture = np.array(robot.q0)
+    posture[7 + k] = robot.position_lower[k] + 0.1
+    gains = InverseDynamicsGains(velocity_limits=velocity_limits, posture_kp=400.0)
+    controller = _controller(robot, posture=posture, gains=gains)
+    plant = MujocoPlant(robot)
+    reference = _standing_reference(robot)
+    peak = 0.0
+    for _ in range(500):
+        state = plant.measure()
+        command = controller.step(state.q, state.v, reference)
+        assert command.success
+        plant.step(command.tau)
+        peak = max(peak, abs(float(plant.measure().v[6 + k])))
+    assert not plant.fall.fallen
+    return peak, float(robot.velocity_limit[k])
+
+
+def test_velocity_limits_hold_a_fast_joint(small):
+    """The elbow swung by a stiff posture task: with the velocity limits it stays within
+    0.5 % of v_max in MuJoCo; without them it passes it."""
+    peak, v_max = _elbow_swing_peak_velocity(small, velocity_limits=True)
+    assert peak <= 1.005 * v_max
+    peak_free, _ = _elbow_swing_peak_velocity(small, velocity_limits=False)
+    assert peak_free > 1.1 * v_max

@@ -15,7 +15,13 @@ One PlaCo ``DynamicsSolver`` QP per tick over ``x = [qdd, f_1, f_2, ...]``:
   whose LIPM ZMP ``c - a / omega^2`` lies outside the support polygon is first
   saturated to its edge (``clip_to_support``); inside, it passes unchanged;
 - the swing foot, the trunk orientation and the posture as soft PD tasks;
-- torque limits as constraints.
+- torque limits, joint position limits (a braking constraint) and joint
+  velocity limits on the next tick's velocity, ``|v + qdd dt| <= v_max``, as
+  constraints.
+
+A QP without a solution is diagnosed: each constraint group is relaxed alone
+and the problem solved again; the first group whose relaxation makes it
+feasible names the failure (:class:`~udewalk.errors.QpInfeasibleError`).
 
 When the contacts cannot produce the commanded CoM acceleration (CoP at the
 sole edge, friction, torque limits) the QP returns the closest feasible one.
@@ -31,6 +37,7 @@ estimate does not wind up.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -42,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.control import ComCommand, ComController
-from udewalk.errors import InvalidParameterError, RobotSpecError
+from udewalk.errors import InvalidParameterError, QpInfeasibleError, RobotSpecError
 from udewalk.planning.support_polygon import SupportPolygon
 
 #: Which feet carry the robot: both, or only the named one.
@@ -51,6 +58,19 @@ SUPPORTS: tuple[str, ...] = ("double", "left", "right")
 _SIDES = ("left", "right")
 #: Gravity acceleration [m/s^2] of the ZMP saturation (PlaCo's and MuJoCo's default).
 GRAVITY = 9.81
+#: Constraint groups of the QP, in the order a failure diagnosis relaxes them.
+#: The limits that demand an acceleration come before the torque limits that may
+#: not deliver it: a joint braking toward its limit names the limit.
+CONSTRAINT_GROUPS: tuple[str, ...] = (
+    "joint_position",
+    "joint_velocity",
+    "cop",
+    "friction",
+    "contact_wrench",
+    "torque",
+)
+#: Relaxed CoP rectangle [m] and friction coefficient of the diagnosis.
+_RELAXED_SOLE, _RELAXED_MU = 1e3, 1e6
 
 
 def _stance_sides(support: str) -> tuple[str, ...]:
@@ -270,6 +290,10 @@ class InverseDynamicsGains:
         joint_limit_overshoot: Largest one-tick overshoot of a joint limit the
             discrete braking constraint may allow [rad]; it caps the braking
             deceleration at ``2 overshoot / dt^2``.
+        velocity_limits: Keep the next tick's joint velocities inside the URDF
+            velocity limits, ``-v_max <= v + dt qdd <= v_max`` (PlaCo's velocity
+            limits). A joint the plant carried past its limit is brought back
+            within one tick, as far as the torque limits allow.
     """
 
     com_height_kp: float = 400.0
@@ -295,6 +319,7 @@ class InverseDynamicsGains:
     joint_limits: bool = True
     joint_limit_braking: float = 1.0
     joint_limit_overshoot: float = 2e-3
+    velocity_limits: bool = True
 
     def __post_init__(self) -> None:
         for name in (
@@ -376,6 +401,8 @@ class WholeBodyCommand:
             ``(f, m)`` [N, N m], shape (6,).
         cop_in_world: CoP of each stance foot [m], shape (3,).
         solve_time: Wall time of this tick [s].
+        failure: When ``success`` is False, the diagnosed failure (its
+            ``constraint_group`` and message); None otherwise.
     """
 
     success: bool
@@ -390,6 +417,7 @@ class WholeBodyCommand:
     wrenches: Mapping[str, NDArray[np.float64]]
     cop_in_world: Mapping[str, NDArray[np.float64]]
     solve_time: float
+    failure: QpInfeasibleError | None = None
 
 
 class InverseDynamicsController:
@@ -413,6 +441,10 @@ class InverseDynamicsController:
         dt: Control period [s].
         report_achieved: Report the achieved CoM acceleration to the CoM
             controller (anti-windup). False only to show the wind-up.
+        raise_on_failure: Raise the diagnosed
+            :class:`~udewalk.errors.QpInfeasibleError` when the QP fails; by
+            default the failure is returned in ``WholeBodyCommand.failure``
+            (with ``success`` False).
     """
 
     def __init__(
@@ -426,6 +458,7 @@ class InverseDynamicsController:
         gains: InverseDynamicsGains | None = None,
         dt: float = 1e-3,
         report_achieved: bool = True,
+        raise_on_failure: bool = False,
     ) -> None:
         import placo
 
@@ -436,6 +469,7 @@ class InverseDynamicsController:
         self.gains = gains if gains is not None else InverseDynamicsGains()
         self.dt = positive("dt", dt)
         self.report_achieved = bool(report_achieved)
+        self.raise_on_failure = bool(raise_on_failure)
         posture = finite_array("posture", posture, (model.nq,))
         self._map_joints()
         g = self.gains
@@ -445,9 +479,28 @@ class InverseDynamicsController:
         solver.torque_cost = g.torque_cost
         solver.enable_torque_limits(True)
         solver.enable_joint_limits(g.joint_limits)
+        self.velocity_limit = np.asarray(placo_robot.model.velocityLimit, dtype=float)[
+            self._placo_v_idx
+        ]
+        if g.velocity_limits:
+            bad = [
+                n
+                for n, lim in zip(self._joint_names, self.velocity_limit, strict=True)
+                if not (math.isfinite(lim) and lim > 0.0)
+            ]
+            if bad:
+                raise RobotSpecError(
+                    f"joints {bad} have no velocity limit in the URDF (set velocity_limits=False)"
+                )
+        solver.enable_velocity_limits(g.velocity_limits)
         self.joint_braking = joint_braking_decelerations(
             model, posture, g.joint_limit_braking, self.dt, g.joint_limit_overshoot
         )
+        if g.velocity_limits:
+            # PlaCo demands qdd <= -a of a joint past its limit, and the velocity
+            # limit qdd >= -(v_max + v) / dt: a <= v_max / (2 dt) keeps the two
+            # compatible unless the joint already returns faster than v_max / 2.
+            self.joint_braking = np.minimum(self.joint_braking, 0.5 * self.velocity_limit / self.dt)
         for name, qdd_safe in zip(self._joint_names, self.joint_braking, strict=True):
             solver.set_qdd_safe(name, qdd_safe)
         self.solver = solver
@@ -654,6 +707,64 @@ class InverseDynamicsController:
         p_com, v_com = self._load_state(q, v)
         return self._solve_loaded(p_com, v_com, reference, com, start)
 
+    def _try_solve(self) -> tuple[Any, str]:
+        """PlaCo's solve: ``(result, "")``, or ``(None, why)`` when it failed."""
+        try:
+            result = self.solver.solve(False)
+        except RuntimeError as exc:  # PlaCo raises on a broken problem (e.g. NaN in the state)
+            return None, str(exc)
+        return (result, "") if result.success else (None, "")
+
+    def _relaxed(self, group: str, relax: bool) -> None:
+        """Relax (or restore) one constraint group of the QP."""
+        g, solver = self.gains, self.solver
+        if group == "torque":
+            solver.enable_torque_limits(not relax)
+        elif group == "joint_position":
+            solver.enable_joint_limits(g.joint_limits and not relax)
+        elif group == "joint_velocity":
+            solver.enable_velocity_limits(g.velocity_limits and not relax)
+        else:
+            for contact in self.contacts.values():
+                if group == "cop":
+                    contact.length = _RELAXED_SOLE if relax else g.cop_scale * self.sole.length
+                    contact.width = _RELAXED_SOLE if relax else g.cop_scale * self.sole.width
+                elif group == "friction":
+                    contact.mu = _RELAXED_MU if relax else g.friction
+                else:  # contact_wrench: a bilateral contact (f_z < 0, any CoP, no cone)
+                    contact.unilateral = not relax
+
+    def _diagnose(self, broken: str) -> QpInfeasibleError:
+        """Relax each constraint group alone; the first that makes the QP feasible is named."""
+        t = math.nan
+        if broken:
+            return QpInfeasibleError(
+                "unknown", f"the inverse-dynamics QP failed: PlaCo: {broken}", t
+            )
+        fixes = []
+        for group in CONSTRAINT_GROUPS:
+            self._relaxed(group, True)
+            try:
+                result, _ = self._try_solve()
+            finally:
+                self._relaxed(group, False)
+            if result is not None:
+                fixes.append(group)
+        if not fixes:
+            return QpInfeasibleError(
+                "unknown",
+                "the inverse-dynamics QP is infeasible and stays so with any one of the"
+                f" constraint groups {', '.join(CONSTRAINT_GROUPS)} relaxed",
+                t,
+            )
+        others = f" (relaxing {', '.join(fixes[1:])} alone also solves it)" if fixes[1:] else ""
+        return QpInfeasibleError(
+            fixes[0],
+            f"the inverse-dynamics QP is infeasible because of its {fixes[0]} constraints:"
+            f" it solves with them relaxed{others}",
+            t,
+        )
+
     def _solve_loaded(
         self,
         p_com: NDArray[np.float64],
@@ -692,13 +803,12 @@ class InverseDynamicsController:
                 task.position().dtarget_world = ref.v_world_foot(side)
         self.trunk_task.R_world_frame = ref.R_world_trunk
 
-        try:
-            result = self.solver.solve(False)
-            success = bool(result.success)
-        except RuntimeError:  # PlaCo raises on a broken problem (e.g. NaN in the state)
-            success = False
+        result, broken = self._try_solve()
         nu = self.model.nv - 6
-        if not success:
+        if result is None:
+            failure = self._diagnose(broken)
+            if self.raise_on_failure:
+                raise failure
             return WholeBodyCommand(
                 success=False,
                 tau=np.zeros(nu),
@@ -712,6 +822,7 @@ class InverseDynamicsController:
                 wrenches={},
                 cop_in_world={},
                 solve_time=time.perf_counter() - start,
+                failure=failure,
             )
         rqdd = np.asarray(result.qdd, dtype=float)
         a_achieved = J_com @ rqdd + robot.com_jacobian_time_variation() @ rv
