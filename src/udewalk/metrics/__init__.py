@@ -21,6 +21,7 @@ from udewalk.metrics.capture_bounds import (
     push_bounds,
     standing_push_bounds,
 )
+from udewalk.metrics.limits import LimitCheck, position_limit_check, velocity_limit_check
 
 __all__ = [
     "BalanceCriteria",
@@ -28,6 +29,7 @@ __all__ = [
     "BalanceSignals",
     "BalanceWatch",
     "FootTrack",
+    "LimitCheck",
     "PushBounds",
     "StaticContactCheck",
     "balance_summary",
@@ -38,6 +40,8 @@ __all__ = [
     "distance_to_edge",
     "exact_push_bound",
     "impulsive_push_bound",
+    "position_limit_check",
     "push_bounds",
     "standing_push_bounds",
+    "velocity_limit_check",
 ]
