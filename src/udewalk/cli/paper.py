@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 from typing import Any
+
+from udewalk.io import dumps_strict
 
 
 def register(sub: Any) -> None:
@@ -68,8 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         out = result.to_json()
         out["figures"] = [str(f) for f in figures]
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        sys.stdout.write(dumps_strict(out) + "\n")
         return 0
     g = result.gains
     print(f"udewalk paper: Section 5, reading '{result.reading.name}'")

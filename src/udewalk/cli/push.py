@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from typing import Any
 
 from udewalk.control import CONTROLLER_KINDS
+from udewalk.io import dumps_strict
 
 
 def register(subparsers: Any) -> None:
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     if args.find_max:
         found = find_max_push(setup, resolution=args.resolution)
         if args.json:
-            print(json.dumps(found.to_dict(), indent=2))
+            print(dumps_strict(found.to_dict()))
         else:
             b = found.bound
             upper = "not reached" if math.isinf(found.min_fallen) else f"{found.min_fallen:.1f} N"
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     result = run_push(setup)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(dumps_strict(result.to_dict()))
     else:
         t = result.timing
         fall = f" at t={result.fall.t:.3f} s ({result.fall.reason})" if result.fall.fallen else ""

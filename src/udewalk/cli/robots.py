@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
+
+from udewalk.io import dumps_strict
 
 
 def register(sub: Any) -> None:
@@ -31,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     specs = [load_spec(name) for name in names]  # bad names fail before any loading
     rows = [_row(load_robot(spec)) for spec in specs]
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(dumps_strict(rows))
         return 0
     header = (
         f"{'robot':<16}{'mass [kg]':>11}{'nq/nv':>8}{'CoM z spec [m]':>16}"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import signal
 import sys
 import time
@@ -12,6 +11,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any, TextIO
 
 from udewalk.control import CONTROLLER_KINDS
+from udewalk.io import dumps_strict
 from udewalk.viewers.base import Viewer
 
 if TYPE_CHECKING:
@@ -223,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
             viewer.close()
     summary = result.summary
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps_strict(summary))
     else:
         print(f"udewalk walk: {summary['robot']}, {summary['controller']}, {summary['plant']}")
         report = _REPORT + (_REPORT_MUJOCO if summary["plant"] == "mujoco" else ())
