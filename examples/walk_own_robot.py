@@ -24,30 +24,24 @@ from udewalk.robots import load_robot, load_spec
 
 SPEC = """\
 name = "my_bot"
-[urdf]
-file = "my_bot.urdf"                  # next to this file
-[frames.left_foot]                    # sole centre, z up, x forward
-parent = "left_foot_link"
-xyz = [0.01, 0.0, -0.035]
-[frames.right_foot]
-parent = "right_foot_link"
-xyz = [0.01, 0.0, -0.035]
-[frames.trunk]
-parent = "torso"
-xyz = [0.0, 0.0, 0.0]
-[foot]                                # support rectangle [m]
+urdf = { file = "my_bot.urdf" }  # next to this file
+# sole frames (sole centre, z up, x forward) and the trunk frame, in URDF links [m]
+frames.left_foot = { parent = "left_foot_link", xyz = [0.01, 0.0, -0.035] }
+frames.right_foot = { parent = "right_foot_link", xyz = [0.01, 0.0, -0.035] }
+frames.trunk = { parent = "torso", xyz = [0.0, 0.0, 0.0] }
+
+[foot]  # support rectangle [m] and what MuJoCo's feet are
 length = 0.13
 width = 0.07
-[foot.collision]                      # what MuJoCo's feet are
-shape = "box"
-size = [0.13, 0.07, 0.015]
-offset = [0.0, 0.0, 0.0075]
+collision = { shape = "box", size = [0.13, 0.07, 0.015], offset = [0.0, 0.0, 0.0075] }
+
 [walking]
-com_height = 0.35289                  # [m] at the initial posture
-max_step_length = 0.10                # [m]
-single_support_duration = 0.5         # [s] (default 2.5 / omega = 0.47 s)
-swing_height = 0.025                  # [m] (default 6 % of com_height)
-[initial_posture]                     # bent knees, soles parallel to the torso
+com_height = 0.35289  # [m] at the initial posture
+max_step_length = 0.1  # [m]
+single_support_duration = 0.5  # [s] a gait of its own (default 2.5 / omega = 0.47 s)
+swing_height = 0.025  # [m] (default 6 % of com_height)
+
+[initial_posture]  # [rad] bent knees, soles parallel to the torso; others at 0
 left_hip_pitch_joint = -0.3
 left_knee_joint = 0.6
 left_ankle_pitch_joint = -0.3
