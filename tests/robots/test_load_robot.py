@@ -208,6 +208,7 @@ def test_cache_dir_is_keyed_and_overridable(isolated_cache: Path) -> None:
     assert generate(robot.spec, robot.source_urdf, robot.package_dirs) == paths
     assert paths.urdf_path.stat().st_mtime_ns == stamp  # reused, not rewritten
     assert sorted(p.name for p in paths.urdf_path.parent.iterdir()) == [
+        "sha256sums",  # digests of the two files: a damaged cached file is remade
         "small_humanoid.urdf",
         "small_humanoid_mujoco.urdf",
     ]  # no temporary file left behind

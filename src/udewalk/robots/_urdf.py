@@ -72,7 +72,7 @@ def generate(spec: RobotSpec, source_urdf: Path, package_dirs: list[str]) -> Gen
     digest.update(source_bytes)
     folder = cache_root() / f"{spec.name}-{digest.hexdigest()[:16]}"
     paths = GeneratedUrdfs(folder / f"{spec.name}.urdf", folder / f"{spec.name}_mujoco.urdf")
-    if paths.urdf_path.is_file() and paths.mujoco_urdf_path.is_file():
+    if _cache_intact(paths):
         return paths
 
     robot = _parse(source_bytes, source_urdf)
@@ -82,14 +82,42 @@ def generate(spec: RobotSpec, source_urdf: Path, package_dirs: list[str]) -> Gen
     _make_mujoco(robot, spec, source_urdf)
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        mujoco_text = _to_text(robot)
         _write_atomic(paths.urdf_path, main_text)
-        _write_atomic(paths.mujoco_urdf_path, _to_text(robot))
+        _write_atomic(paths.mujoco_urdf_path, mujoco_text)
+        # Written last: a cached file whose digest differs (truncated, edited) is remade.
+        _write_atomic(_manifest(paths), _manifest_text(paths, (main_text, mujoco_text)))
     except OSError as exc:
         raise RobotSpecError(
             f"cannot write generated URDFs to {folder} (set UDEWALK_CACHE to a writable "
             f"folder): {exc}"
         ) from None
     return paths
+
+
+def _manifest(paths: GeneratedUrdfs) -> Path:
+    return paths.urdf_path.parent / "sha256sums"
+
+
+def _manifest_text(paths: GeneratedUrdfs, texts: tuple[str, str]) -> str:
+    files = (paths.urdf_path, paths.mujoco_urdf_path)
+    return "".join(
+        f"{hashlib.sha256(text.encode()).hexdigest()}  {path.name}\n"
+        for path, text in zip(files, texts, strict=True)
+    )
+
+
+def _cache_intact(paths: GeneratedUrdfs) -> bool:
+    """Both generated files exist and match the digests written with them."""
+    try:
+        expected = _manifest(paths).read_text(encoding="utf-8")
+        texts = (
+            paths.urdf_path.read_text(encoding="utf-8"),
+            paths.mujoco_urdf_path.read_text(encoding="utf-8"),
+        )
+    except (OSError, UnicodeDecodeError):
+        return False
+    return expected == _manifest_text(paths, texts)
 
 
 def _parse(text: bytes, path: Path) -> ET.Element:

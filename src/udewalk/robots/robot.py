@@ -11,6 +11,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from udewalk.errors import RobotSpecError
+from udewalk.robots._model_checks import check_com_height, check_inertials
 from udewalk.robots._urdf import MUJOCO_FREE_JOINT, foot_geom_names, generate
 from udewalk.robots.spec import RobotSpec
 
@@ -81,6 +82,7 @@ class Robot:
             self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as exc:
             raise RobotSpecError(f"Pinocchio cannot load {self.urdf_path}: {exc}") from None
+        check_inertials(self.urdf_path, self.model, source_urdf)
 
         joints = list(self.model.joints)[2:]  # universe, then the free flyer
         names = list(self.model.names)[2:]
@@ -104,6 +106,8 @@ class Robot:
         self.mass = float(pin.computeTotalMass(self.model))
         p_world_com = pin.centerOfMass(self.model, self.model.createData(), self.q0)
         self.com_height = float(p_world_com[2])
+        where = f"{spec.source}: " if spec.source else ""
+        check_com_height(spec.com_height, self.com_height, where)
 
     # --- properties -------------------------------------------------------------
 
