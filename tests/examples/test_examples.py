@@ -37,7 +37,7 @@ def test_examples_folder_is_flat_and_every_script_is_tested() -> None:
     scripts = {p.name for p in EXAMPLES.glob("*.py")}
     assert all(p.is_file() for p in EXAMPLES.iterdir() if not p.name.startswith(".")), "flat"
     tested = {"lipm_controller.py", "walk_own_robot.py", "push_experiment.py", "mujoco_loop.py"}
-    assert scripts <= tested, scripts - tested
+    assert scripts == tested, scripts ^ tested
 
 
 def test_lipm_controller_sfc_offset_and_ude_rejection() -> None:
@@ -73,3 +73,13 @@ def test_push_experiment_estimates_the_push_and_plots(tmp_path: Path) -> None:
     assert float(ude["force_estimate_y_n"]) == pytest.approx(float(ude["push_y_n"]), rel=0.1)
     plot = tmp_path / "push_experiment.png"
     assert plot.is_file() and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_mujoco_loop_walks_under_a_push_in_the_users_own_loop() -> None:
+    """The controller in a hand-written MuJoCo loop: the plan's distance is walked,
+    the base stays up, the CoM follows the plan, and m d_hat meets the push."""
+    walk = _run("mujoco_loop.py")[""]
+    assert float(walk["distance_m"]) == pytest.approx(float(walk["planned_m"]), abs=0.01)
+    assert float(walk["base_height_m"]) > 0.9 * float(walk["initial_base_height_m"])
+    assert float(walk["com_error_max_m"]) < 5e-3
+    assert float(walk["push_estimate_n"]) == pytest.approx(float(walk["push_n"]), rel=0.1)
