@@ -215,13 +215,14 @@ def test_joint_limits_hold_a_joint_driven_past_its_limit(small):
 
 
 def test_infeasible_velocity_limit_is_named(small):
-    """The elbow at 5 v_max with a 0.01 N m torque limit: the next tick's velocity cannot
-    get back under v_max (24000 rad/s^2 needed). Relaxing the velocity limits (or the
-    torques) solves it; the failure names the velocity limits."""
+    """The elbow at 5 v_max, to be braked back under v_max within a tick (a braking
+    deceleration of 1e5 rad/s^2, 24000 needed) with a 0.01 N m torque limit: relaxing
+    the velocity limits (or the torques) solves it; the failure names the velocity limits."""
     controller = _controller(small)
     k = small.joint_names.index("left_elbow_joint")
     v = np.zeros(small.nv)
     v[6 + k] = 5.0 * small.velocity_limit[k]
+    controller.joint_braking[k] = 1e5
     controller.solver.set_torque_limit("left_elbow_joint", 0.01)
     command = controller.step(small.q0, v, _standing_reference(small))
     assert not command.success
@@ -234,27 +235,49 @@ def test_infeasible_velocity_limit_is_named(small):
     assert controller.step(small.q0, v, _standing_reference(small)).success
 
 
+def test_velocity_bound_brakes_a_joint_past_its_limit_at_its_braking_deceleration(small):
+    """The bound of the next tick's velocity: v_max, or |v| - a dt for a joint already
+    faster; |v| + a dt for a joint past a position limit (PlaCo pushes it back at a)."""
+    controller = _controller(small)
+    dt, a = controller.dt, controller.joint_braking
+    v_max = controller.velocity_limit
+    k = small.joint_names.index("left_elbow_joint")
+    j = small.joint_names.index("left_knee_joint")
+    q = np.array(small.q0)
+    v = np.zeros(small.nv)
+    v[6 + k] = -3.0 * v_max[k]
+    q[7 + j] = small.position_lower[j] - 0.01  # knee past its lower limit, returning
+    v[6 + j] = 0.9 * v_max[j]
+    controller.step(q, v, _standing_reference(small))
+    bound = np.asarray(controller.robot.model.velocityLimit)[controller._placo_v_idx]
+    np.testing.assert_allclose(bound[k], 3.0 * v_max[k] - a[k] * dt, rtol=1e-12)
+    np.testing.assert_allclose(bound[j], 0.9 * v_max[j] + a[j] * dt, rtol=1e-12)
+    others = np.ones(len(bound), dtype=bool)
+    others[[k, j]] = False
+    np.testing.assert_allclose(bound[others], v_max[others], rtol=1e-12)
+
+
 def test_infeasible_position_limit_is_named_and_raised(small):
-    """The elbow 0.05 rad past its upper limit, returning at 0.9 v_max: PlaCo's braking
-    rule asks qdd <= -a (a = 3000 rad/s^2) while the velocity limit allows qdd >= -600."""
+    """The elbow 0.05 rad past its upper limit, with PlaCo's rule to accelerate it back
+    at 1e5 rad/s^2 and a 0.1 N m torque limit: the position limits make it infeasible
+    (relaxing the torque limit also solves it); ``raise_on_failure`` raises it."""
     from udewalk.errors import QpInfeasibleError, SolverError
 
     controller = _controller(small, raise_on_failure=True)
     k = small.joint_names.index("left_elbow_joint")
-    np.testing.assert_allclose(
-        controller.joint_braking[k], 0.5 * small.velocity_limit[k] / 1e-3, rtol=1e-12
-    )
     q = np.array(small.q0)
     q[7 + k] = small.position_upper[k] + 0.05
     v = np.zeros(small.nv)
-    v[6 + k] = -0.9 * small.velocity_limit[k]
+    controller.joint_braking[k] = 1e5
+    controller.solver.set_qdd_safe("left_elbow_joint", 1e5)
+    controller.solver.set_torque_limit("left_elbow_joint", 0.1)
     with pytest.raises(QpInfeasibleError, match="joint_position constraints") as info:
         controller.step(q, v, _standing_reference(small))
     assert info.value.constraint_group == "joint_position"
+    assert "torque" in str(info.value)
     assert isinstance(info.value, SolverError)
-    # Without the velocity limits the same state is feasible.
-    loose = _controller(small, gains=InverseDynamicsGains(velocity_limits=False))
-    assert loose.step(q, v, _standing_reference(small)).success
+    # With the default braking (what the torque can give) the same state is feasible.
+    assert _controller(small).step(q, v, _standing_reference(small)).success
 
 
 def _elbow_swing_peak_velocity(robot, velocity_limits):

@@ -501,6 +501,11 @@ class InverseDynamicsController:
             # limit qdd >= -(v_max + v) / dt: a <= v_max / (2 dt) keeps the two
             # compatible unless the joint already returns faster than v_max / 2.
             self.joint_braking = np.minimum(self.joint_braking, 0.5 * self.velocity_limit / self.dt)
+        # PlaCo reads the velocity limits from its model at every solve: a view of
+        # them is rewritten each tick (see _set_velocity_limits).
+        self._placo_velocity_limit = placo_robot.model.velocityLimit
+        self._placo_lower = np.asarray(placo_robot.model.lowerPositionLimit)[self._placo_q_idx]
+        self._placo_upper = np.asarray(placo_robot.model.upperPositionLimit)[self._placo_q_idx]
         for name, qdd_safe in zip(self._joint_names, self.joint_braking, strict=True):
             solver.set_qdd_safe(name, qdd_safe)
         self.solver = solver
@@ -707,6 +712,30 @@ class InverseDynamicsController:
         p_com, v_com = self._load_state(q, v)
         return self._solve_loaded(p_com, v_com, reference, com, start)
 
+    def _set_velocity_limits(self, rq: NDArray[np.float64], rv: NDArray[np.float64]) -> None:
+        """This tick's velocity bound of each joint (PlaCo order), so the QP stays feasible.
+
+        .. math::
+
+            \\bar v_j = \\max(v_{max,j}, \\; |v_j| - a_j dt)
+
+        A joint the plant carried past ``v_max`` (an impact, a sole slapping
+        flat) is braked back at its braking deceleration ``a_j`` rather than
+        within one tick (PlaCo's ``|v + dt qdd| <= v_max`` would ask for
+        ``(|v| - v_max) / dt``, thousands of rad/s^2, and the QP turns infeasible
+        or whips the light links). A joint past a position limit, which PlaCo
+        makes accelerate back at ``a_j``, may do so: ``|v_j| + a_j dt``.
+        """
+        v = np.abs(rv[self._placo_v_idx])
+        step = self.joint_braking * self.dt
+        bound = np.maximum(self.velocity_limit, v - step)
+        if self.gains.joint_limits:
+            q = rq[self._placo_q_idx]
+            past = (q > self._placo_upper) | (q < self._placo_lower)
+            if np.any(past):
+                bound = np.where(past, np.maximum(bound, v + step), bound)
+        self._placo_velocity_limit[self._placo_v_idx] = bound
+
     def _try_solve(self) -> tuple[Any, str]:
         """PlaCo's solve: ``(result, "")``, or ``(None, why)`` when it failed."""
         try:
@@ -803,6 +832,8 @@ class InverseDynamicsController:
                 task.position().dtarget_world = ref.v_world_foot(side)
         self.trunk_task.R_world_frame = ref.R_world_trunk
 
+        if self.gains.velocity_limits:
+            self._set_velocity_limits(robot.state.q, rv)
         result, broken = self._try_solve()
         nu = self.model.nv - 6
         if result is None:
