@@ -1,0 +1,250 @@
+"""ZMP of a full multibody motion, and its margins to the support polygons of a walk.
+
+The ground must supply the rate of change of the centroidal momentum: with ``c``
+the CoM, ``m c''`` and ``L'`` the rates of linear and angular momentum about the
+CoM (Pinocchio's ``computeCentroidalMomentumTimeVariation``), the contact force is
+``f = m (c'' + g e_z)``, and at the ZMP ``p`` on the ground ``z = z_g`` the contact
+moment has no horizontal part, ``(p - c) x f + tau_z e_z = L'``, so
+
+.. math::
+
+    p_x = c_x - \\frac{(c_z - z_g) f_x + L'_y}{f_z}, \\qquad
+    p_y = c_y - \\frac{(c_z - z_g) f_y - L'_x}{f_z}.
+
+For a point mass (``L' = 0``) at constant height this is the LIPM's
+``p = c - z_c c'' / g``. A kinematic walk (joint positions from the IK) gives
+``q``; :func:`finite_difference_motion` derives ``v`` and ``a`` on the
+configuration manifold (``pinocchio.difference``), so they are Pinocchio's
+(local-frame) velocities of the free flyer.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import non_negative, positive
+from udewalk.errors import InvalidParameterError, ShapeError
+from udewalk.planning.base import WalkReference
+from udewalk.planning.support_polygon import SupportPolygon
+
+GRAVITY = 9.81  # [m/s^2]
+#: How far outside [m] still counts as inside (numerical noise of the differences).
+ZMP_MULTIBODY_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class MultibodyMotion:
+    """A sampled motion of a Pinocchio model.
+
+    Attributes:
+        t: Times [s], shape (n,).
+        q: Configurations, shape (n, nq).
+        v: Velocities, shape (n, nv).
+        a: Accelerations, shape (n, nv).
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+
+
+def finite_difference_motion(model: pin.Model, q: ArrayLike, dt: float) -> MultibodyMotion:
+    """Velocities and accelerations of sampled configurations by central differences.
+
+    ``v_k = (dq_{k-1} + dq_k) / (2 dt)``, ``a_k = (dq_k - dq_{k-1}) / dt^2`` with
+    ``dq_k = difference(q_k, q_{k+1})``; the ends repeat their neighbour's
+    acceleration and use the one-sided velocity.
+
+    Args:
+        model: The Pinocchio model.
+        q: Configurations every ``dt``, shape (n, nq), n >= 3.
+        dt: Sample period [s].
+    """
+    qs = np.asarray(q, dtype=float)
+    if qs.ndim != 2 or qs.shape[1] != model.nq:
+        raise ShapeError("q", (-1, model.nq), qs.shape)
+    if len(qs) < 3:
+        raise InvalidParameterError("q", f"{len(qs)} samples", "needs at least 3 samples")
+    h = positive("dt", dt)
+    dq = np.array([pin.difference(model, qs[k], qs[k + 1]) for k in range(len(qs) - 1)]) / h
+    v = np.empty((len(qs), model.nv))
+    v[1:-1] = 0.5 * (dq[:-1] + dq[1:])
+    v[0], v[-1] = dq[0], dq[-1]
+    a = np.empty_like(v)
+    a[1:-1] = (dq[1:] - dq[:-1]) / h
+    a[0], a[-1] = a[1], a[-2]
+    return MultibodyMotion(np.arange(len(qs), dtype=float) * h, qs, v, a)
+
+
+def multibody_zmp(
+    model: pin.Model,
+    q: ArrayLike,
+    v: ArrayLike,
+    a: ArrayLike,
+    ground_height: float | ArrayLike = 0.0,
+    *,
+    gravity: float = GRAVITY,
+) -> NDArray[np.float64]:
+    """ZMP [m] of each sample of a multibody motion on the ground ``z = ground_height``.
+
+    Args:
+        model: The Pinocchio model (free flyer first).
+        q: Configurations, shape (n, nq).
+        v: Velocities, shape (n, nv).
+        a: Accelerations, shape (n, nv).
+        ground_height: Ground height [m], a scalar or shape (n,).
+        gravity: [m/s^2].
+
+    Returns:
+        The ZMP ``(x, y)`` of each sample [m], shape (n, 2) (NaN where the contact
+        force would pull, ``f_z <= 0``).
+    """
+    qs, vs, as_ = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+    n = len(qs)
+    for name, arr, width in (("q", qs, model.nq), ("v", vs, model.nv), ("a", as_, model.nv)):
+        if arr.shape != (n, width):
+            raise ShapeError(name, (n, width), arr.shape)
+    z_g = np.broadcast_to(np.asarray(ground_height, dtype=float), (n,))
+    data = model.createData()
+    mass = float(sum(inertia.mass for inertia in model.inertias))
+    zmp = np.empty((n, 2))
+    for k in range(n):
+        dh = pin.computeCentroidalMomentumTimeVariation(model, data, qs[k], vs[k], as_[k])
+        c = data.com[0]
+        f = np.asarray(dh.linear) + np.array([0.0, 0.0, mass * gravity])
+        dL = np.asarray(dh.angular)
+        if f[2] <= 0.0:
+            zmp[k] = math.nan
+            continue
+        height = c[2] - z_g[k]
+        zmp[k, 0] = c[0] - (height * f[0] + dL[1]) / f[2]
+        zmp[k, 1] = c[1] - (height * f[1] - dL[0]) / f[2]
+    return zmp
+
+
+@dataclass(frozen=True)
+class ZmpMargins:
+    """Margins of a sampled ZMP to the support polygons (:func:`zmp_margins_to_support`).
+
+    Attributes:
+        margins: Signed distance of each sample to its polygon [m], > 0 inside, shape (n,).
+        outside_s: Time spent outside [s] (samples outside times ``dt``).
+        min_margin: Smallest margin [m] (negative: outside).
+        t_worst: Time of ``min_margin`` [s].
+        outside_fraction: Fraction of the samples outside.
+    """
+
+    margins: NDArray[np.float64]
+    outside_s: float
+    min_margin: float
+    t_worst: float
+    outside_fraction: float
+
+
+def zmp_margins_to_support(
+    t: ArrayLike,
+    zmp: ArrayLike,
+    support: WalkReference | Sequence[SupportPolygon],
+    dt: float,
+    tolerance: float = ZMP_MULTIBODY_TOLERANCE,
+) -> ZmpMargins:
+    """Signed distance of each ZMP sample to the support polygon of its instant.
+
+    Args:
+        t: Sample times [s], shape (n,).
+        zmp: ZMP samples [m], shape (n, 2); NaN counts as outside.
+        support: The walk (each sample takes the polygon of its phase) or one
+            polygon per sample.
+        dt: Sample period [s] (for the time outside).
+        tolerance: How far outside [m] still counts as inside.
+    """
+    times = np.asarray(t, dtype=float)
+    p = np.asarray(zmp, dtype=float)
+    if p.shape != (len(times), 2):
+        raise ShapeError("zmp", (len(times), 2), p.shape)
+    if len(times) == 0:
+        raise InvalidParameterError("t", "empty", "needs at least one sample")
+    margins = np.empty(len(times))
+    if isinstance(support, WalkReference):
+        starts = np.array([phase.t_start for phase in support.phases])
+        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+        for i, phase in enumerate(support.phases):
+            mask = index == i
+            if np.any(mask):
+                margins[mask] = phase.polygon.margins(p[mask])
+    else:
+        if len(support) != len(times):
+            raise InvalidParameterError(
+                "support", f"{len(support)} polygons", f"needs one per sample ({len(times)})"
+            )
+        margins[:] = [polygon.margin(point) for polygon, point in zip(support, p, strict=True)]
+    margins = np.where(np.isfinite(margins), margins, -math.inf)
+    outside = margins < -non_negative("tolerance", tolerance)
+    k = int(np.argmin(margins))
+    return ZmpMargins(
+        margins=margins,
+        outside_s=float(np.count_nonzero(outside)) * positive("dt", dt),
+        min_margin=float(margins[k]),
+        t_worst=float(times[k]),
+        outside_fraction=float(np.count_nonzero(outside)) / len(times),
+    )
+
+
+def ground_heights(
+    support: WalkReference | Sequence[SupportPolygon], t: ArrayLike
+) -> NDArray[np.float64]:
+    """Mean height of the soles on the ground at each time [m], shape (n,) (0 for polygons)."""
+    times = np.asarray(t, dtype=float)
+    if not isinstance(support, WalkReference):
+        return np.zeros(len(times))
+    heights = np.array(
+        [
+            float(np.mean([f.T_world_sole[2, 3] for f in phase.footsteps]))
+            for phase in support.phases
+        ]
+    )
+    starts = np.array([phase.t_start for phase in support.phases])
+    index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+    return np.asarray(heights[index])
+
+
+def kinematic_walk_zmp_metrics(
+    model: pin.Model,
+    t: ArrayLike,
+    q: ArrayLike,
+    support: WalkReference | Sequence[SupportPolygon],
+    dt: float,
+) -> dict[str, float]:
+    """Multibody-ZMP summary keys of a kinematic walk (IK joint positions ``q``).
+
+    ``v`` and ``a`` come from central differences of ``q``
+    (:func:`finite_difference_motion`); the ground is at the soles' height of each
+    support phase (0 for a list of polygons).
+
+    Args:
+        model: The Pinocchio model of the robot.
+        t: Sample times [s], shape (n,), every ``dt``.
+        q: Configurations, shape (n, nq).
+        support: The walk reference or one polygon per sample.
+        dt: Sample period [s].
+
+    Returns:
+        ``zmp_multibody_outside_s``, ``zmp_multibody_min_margin_m`` and the time of the
+        minimum, ``zmp_multibody_t_worst_s``.
+    """
+    times = np.asarray(t, dtype=float)
+    motion = finite_difference_motion(model, q, dt)
+    zmp = multibody_zmp(model, motion.q, motion.v, motion.a, ground_heights(support, times))
+    margins = zmp_margins_to_support(times, zmp, support, dt)
+    return {
+        "zmp_multibody_outside_s": margins.outside_s,
+        "zmp_multibody_min_margin_m": margins.min_margin,
+        "zmp_multibody_t_worst_s": margins.t_worst,
+    }
