@@ -140,7 +140,11 @@ def test_double_supports_get_whole_generator_samples() -> None:
         ({"feet_spacing": 0.08}, "feet_spacing", "must exceed foot_width"),
         ({"zmp_margin": 0.04}, "zmp_margin", "leaves no room"),
         ({"double_support_duration": 0.1234}, "double_support_duration", "must be a multiple"),
-        ({"startend_double_support_duration": 0.4321}, "startend_double_support_duration", ""),
+        (
+            {"startend_double_support_duration": 0.4321},
+            "startend_double_support_duration",
+            "must be a multiple",
+        ),
     ],
 )
 def test_inconsistent_gait_names_the_parameter(overrides, name, message) -> None:
