@@ -51,3 +51,41 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> NDArray[np.fl
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(name, arr.tolist(), "must be finite (no NaN or inf)")
     return arr
+
+
+# --- bounds on sizes, checked before anything is allocated ----------------------
+
+#: Most steps of one walk. PlaCo's walk pattern generator solves one jerk QP over
+#: the whole walk (no moving horizon), whose memory grows about with the square of
+#: its length and its time faster still: measured on the small humanoid, 25 steps
+#: plan in 1.2 s using 0.29 GB, 50 steps in 6.3 s using 0.75 GB; on Talos 100 steps
+#: took 47 s and 2.6 GB and 400 failed. 100 steps keep a plan within a minute and
+#: 3 GB on the 2-core machines this runs on.
+MAX_STEPS = 100
+#: Longest simulated run [s] (walk, push start, recovery): the logs are
+#: preallocated per tick (at 1 kHz, 600 s are 6e5 ticks, ~200 MB for Talos' q).
+MAX_RUN_DURATION = 600.0
+#: Longest control period [s]: the loop samples a plan whose phases last 0.1-0.8 s
+#: and a LIPM whose time constant ``1/omega`` is 0.2-0.3 s; 10 ms still resolves both.
+MAX_DT = 0.01
+#: Finest force resolution [N] of a push search: below it the bisection costs a
+#: run per halving for nothing a force sensor could tell apart.
+MIN_FORCE_RESOLUTION = 0.01
+
+
+def count(name: str, value: Any, *, maximum: int, why: str = "") -> int:
+    """Return ``value`` as an int, raising unless it is an integer in [1, maximum]."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+        raise InvalidParameterError(name, value, "must be a positive integer")
+    if value > maximum:
+        reason = f"must be <= {maximum}" + (f" ({why})" if why else "")
+        raise InvalidParameterError(name, value, reason)
+    return int(value)
+
+
+def at_most(name: str, value: float, maximum: float, why: str = "") -> float:
+    """Return ``value``, raising when it exceeds ``maximum`` (``value`` already finite)."""
+    if value > maximum:
+        reason = f"must be <= {maximum:g}" + (f" ({why})" if why else "")
+        raise InvalidParameterError(name, value, reason)
+    return value

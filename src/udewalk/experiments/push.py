@@ -30,7 +30,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from udewalk._validation import finite, non_negative, positive
+from udewalk._validation import (
+    MAX_RUN_DURATION,
+    MAX_STEPS,
+    MIN_FORCE_RESOLUTION,
+    at_most,
+    count,
+    finite,
+    non_negative,
+    positive,
+)
 from udewalk.control import CONTROLLER_KINDS, ComController
 from udewalk.errors import InvalidParameterError
 from udewalk.model import LipmParameters
@@ -134,10 +143,16 @@ class PushSetup:
         if self.start is not None:
             object.__setattr__(self, "start", non_negative("start", self.start))
         object.__setattr__(self, "recovery", non_negative("recovery", self.recovery))
+        # The run's logs are preallocated per tick: bound its simulated time first.
+        for name in ("start", "duration", "recovery"):
+            if getattr(self, name) is not None:
+                at_most(name, getattr(self, name), MAX_RUN_DURATION, "[s] simulated")
+        horizon = (0.0 if self.start is None else self.start) + self.duration + self.recovery
+        at_most("start + duration + recovery", horizon, MAX_RUN_DURATION, "[s] simulated")
         if self.settling_time is not None:
             object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps <= 0:
-            raise InvalidParameterError("steps", self.steps, "must be a positive integer")
+        steps = count("steps", self.steps, maximum=MAX_STEPS, why="the plan is one QP per walk")
+        object.__setattr__(self, "steps", steps)
         object.__setattr__(self, "damping_ratio", positive("damping_ratio", self.damping_ratio))
         object.__setattr__(
             self,
@@ -673,6 +688,10 @@ def find_max_push(
     """
     robot = robot if robot is not None else _load(setup.robot)
     res = positive("resolution", resolution)
+    if res < MIN_FORCE_RESOLUTION:
+        raise InvalidParameterError(
+            "resolution", resolution, f"must be >= {MIN_FORCE_RESOLUTION:g} N"
+        )
     trials: list[tuple[float, str]] = []
     bounds: list[CapturePointBound] = []
 

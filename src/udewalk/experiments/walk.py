@@ -40,7 +40,15 @@ from typing import Any
 import numpy as np
 import placo
 
-from udewalk._validation import finite, positive
+from udewalk._validation import (
+    MAX_DT,
+    MAX_RUN_DURATION,
+    MAX_STEPS,
+    at_most,
+    count,
+    finite,
+    positive,
+)
 from udewalk.control import CONTROLLER_KINDS, ComController
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.walk_dynamics import DynamicsRecorder, dynamics_summary
@@ -142,19 +150,20 @@ class WalkConfig:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
             )
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps <= 0:
-            raise InvalidParameterError("steps", self.steps, "must be a positive integer")
+        steps = count("steps", self.steps, maximum=MAX_STEPS, why="the plan is one QP per walk")
+        object.__setattr__(self, "steps", steps)
         if self.step_length is not None:
             length = finite("step_length", self.step_length)
             if length < 0.0:
                 raise InvalidParameterError("step_length", self.step_length, "must be >= 0")
             object.__setattr__(self, "step_length", length)
-        object.__setattr__(self, "pushes", tuple(self.pushes))
+        object.__setattr__(self, "pushes", PushSchedule.of(self.pushes).pushes)
         for i, push in enumerate(self.pushes):
             if not isinstance(push, Push):
                 raise InvalidParameterError(f"pushes[{i}]", push, "must be a Push")
         check_plant(self.plant)
-        object.__setattr__(self, "dt", positive("dt", self.dt))
+        dt = at_most("dt", positive("dt", self.dt), MAX_DT, "the plan's phases need finer ticks")
+        object.__setattr__(self, "dt", dt)
         if self.settling_time is not None:
             object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
         object.__setattr__(self, "damping_ratio", positive("damping_ratio", self.damping_ratio))
@@ -274,6 +283,12 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             "(walking.max_step_length of its spec)",
         )
     duration = gait.walk_duration(config.steps)
+    if not duration <= MAX_RUN_DURATION:  # the logs are preallocated per tick
+        raise InvalidParameterError(
+            "steps",
+            config.steps,
+            f"the walk would last {duration:g} s, more than {MAX_RUN_DURATION:g} s",
+        )
     PushSchedule.of(config.pushes).check_within(duration)
     tuning = WalkTuning(
         gait,

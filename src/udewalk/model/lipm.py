@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite, finite_array
+from udewalk.errors import InvalidParameterError
 from udewalk.model.lipm_parameters import LipmParameters
 
 Vec2 = NDArray[np.float64]
@@ -55,6 +56,8 @@ class Lipm:
     """
 
     def __init__(self, params: LipmParameters | None = None) -> None:
+        if params is not None and not isinstance(params, LipmParameters):
+            raise InvalidParameterError("params", params, "must be LipmParameters")
         self.params = params if params is not None else LipmParameters()
 
     def acceleration_from_torque(self, position: ArrayLike, torque: ArrayLike) -> Vec2:
@@ -110,6 +113,10 @@ class Lipm:
 
         Returns:
             The state at each time, shape (2,) for a scalar ``t``, else (T, 2).
+
+        Raises:
+            InvalidParameterError: ``t`` not finite, or so long that the state
+                (which grows as ``exp(omega t)``) overflows a float.
         """
         c0 = finite_array("position", position, (2,))
         v0 = finite_array("velocity", velocity, (2,))
@@ -117,8 +124,25 @@ class Lipm:
         if not np.all(np.isfinite(times)):
             finite("t", float("nan"))
         w = self.params.omega
-        ch = np.cosh(w * times)[..., None]
-        sh = np.sinh(w * times)[..., None]
-        pos = c0 * ch + v0 / w * sh
-        vel = c0 * w * sh + v0 * ch
-        return LipmState(pos, vel, w * w * pos)
+        with np.errstate(over="ignore", invalid="ignore"):
+            ch = np.cosh(w * times)[..., None]
+            sh = np.sinh(w * times)[..., None]
+            # A zero initial component stays 0 exactly (0 * inf would be NaN).
+            pos = _times(c0, ch) + _times(v0 / w, sh)
+            vel = _times(c0 * w, sh) + _times(v0, ch)
+            acc = w * w * pos
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)) and np.all(np.isfinite(acc))):
+            t_max = float(np.max(np.abs(times)))
+            raise InvalidParameterError(
+                "t",
+                t_max if times.ndim else float(times),
+                f"the state grows as exp(omega t) (omega = {w:.4g} 1/s) and overflows a float "
+                "at this time; ask for shorter times",
+            )
+        return LipmState(pos, vel, acc)
+
+
+def _times(coefficient: Vec2, growth: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``coefficient * growth``, 0 where the coefficient is 0 (also when growth is inf)."""
+    result: NDArray[np.float64] = np.where(coefficient == 0.0, 0.0, coefficient * growth)
+    return result

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from udewalk._validation import positive
+from udewalk.errors import InvalidParameterError
 
 #: Table 1 of the paper: mass of the robot [kg].
 PAPER_MASS = 4.39964
@@ -36,6 +37,19 @@ class LipmParameters:
         object.__setattr__(self, "mass", positive("mass", self.mass))
         object.__setattr__(self, "com_height", positive("com_height", self.com_height))
         object.__setattr__(self, "gravity", positive("gravity", self.gravity))
+        # The derived coefficients must be numbers too (1e-300 * 1e-300 underflows to 0).
+        product = self.mass * self.com_height
+        if not (product > 0.0 and math.isfinite(1.0 / product)):
+            raise InvalidParameterError(
+                "mass",
+                self.mass,
+                f"with com_height={self.com_height!r}, m z_c = {product!r} "
+                "leaves the input gain b = 1/(m z_c) of eq. (5) without a finite value",
+            )
+        if not math.isfinite(self.gravity / self.com_height):
+            raise InvalidParameterError(
+                "com_height", self.com_height, "too small: g / z_c is not a finite number"
+            )
 
     @property
     def omega(self) -> float:

@@ -41,7 +41,7 @@ class Push:
         object.__setattr__(
             self, "point_in_body", finite_array("point_in_body", self.point_in_body, (3,))
         )
-        if not self.body:
+        if not isinstance(self.body, str) or not self.body:
             raise InvalidParameterError("body", self.body, "must name a body")
 
     @property
@@ -64,6 +64,8 @@ class Push:
             key, sep, val = item.partition("=")
             if not sep:
                 raise InvalidParameterError("push", text, f"item {item!r} is not key=value")
+            if key.strip() in values:
+                raise InvalidParameterError("push", text, f"{key.strip()} is given twice")
             values[key.strip()] = val.strip()
         known = {"t", "fx", "fy", "fz", "duration", "body"}
         unknown = set(values) - known
@@ -90,10 +92,25 @@ class PushSchedule:
 
     pushes: tuple[Push, ...] = ()
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.pushes, tuple):
+            raise InvalidParameterError("pushes", self.pushes, "must be a tuple of Push")
+        for i, push in enumerate(self.pushes):
+            if not isinstance(push, Push):
+                raise InvalidParameterError(f"pushes[{i}]", push, "must be a Push")
+
     @classmethod
     def of(cls, pushes: Iterable[Push]) -> PushSchedule:
-        """Build a schedule from any iterable of pushes."""
-        return cls(tuple(pushes))
+        """Build a schedule from any iterable of pushes.
+
+        Raises:
+            InvalidParameterError: ``pushes`` is not an iterable of :class:`Push`.
+        """
+        try:
+            items = tuple(pushes)
+        except TypeError:
+            raise InvalidParameterError("pushes", pushes, "must be an iterable of Push") from None
+        return cls(items)
 
     def force_at(self, t: float, body: str | None = None) -> NDArray[np.float64]:
         """Total force [N] in world acting at time ``t`` (on ``body`` if given)."""

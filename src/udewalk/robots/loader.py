@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 
-from udewalk.errors import RobotSpecError
+from udewalk.errors import InvalidParameterError, RobotSpecError
 from udewalk.robots._data import example_robot_data_path, robots_dir
 from udewalk.robots.robot import Robot
 from udewalk.robots.spec import RobotSpec
@@ -30,7 +31,14 @@ def load_spec(name_or_path: str | Path) -> RobotSpec:
     Raises:
         RobotSpecError: Unknown name (the message lists the known ones), missing
             file, or a missing or bad field (the message names file and field).
+        InvalidParameterError: ``name_or_path`` is neither a string nor a path.
     """
+    if isinstance(name_or_path, os.PathLike) and not isinstance(name_or_path, Path):
+        name_or_path = Path(os.fspath(name_or_path))
+    if not isinstance(name_or_path, (str, Path)) or not str(name_or_path):
+        raise InvalidParameterError(
+            "robot", name_or_path, "must be a robot's name or the path of a .toml spec file"
+        )
     if isinstance(name_or_path, Path) or _looks_like_path(name_or_path):
         return RobotSpec.from_toml(Path(name_or_path))
     known = list_specs()
@@ -53,6 +61,7 @@ def load_robot(name_or_spec: str | Path | RobotSpec) -> Robot:
 
     Raises:
         RobotSpecError: Bad spec, URDF not found, or Pinocchio cannot load it.
+        InvalidParameterError: ``name_or_spec`` is none of the three.
     """
     spec = name_or_spec if isinstance(name_or_spec, RobotSpec) else load_spec(name_or_spec)
     source_urdf, package_dirs = _resolve_urdf(spec)
