@@ -72,6 +72,7 @@ def main() -> None:
         mujoco.mj_step(model, data)
         t += config.dt
         status = controller.status
+        assert status is not None  # step() sets it
         errors.append(np.linalg.norm(status.p_world_com[:2] - status.sample.p_world_com[:2]))
         if PUSH_END - 0.2 <= t < PUSH_END:
             estimates.append(robot.mass * status.d_hat[1])

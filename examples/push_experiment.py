@@ -46,7 +46,6 @@ def main() -> None:
             direction_deg=90.0,
             duration=1.0,
             start=0.2,
-            recovery=0.5,
             settling_time=SETTLING_TIME,
         )
         result = run_push(setup, robot=robot, record=True)
@@ -54,6 +53,8 @@ def main() -> None:
         assert trace is not None  # record=True keeps the time series
         ax_offset.plot(trace.t, 1e3 * (trace.p_world_com[:, 1] - trace.p_ref_com[:, 1]))
         ax_force.plot(trace.t, robot.mass * trace.d_hat[:, 1], label=controller)
+        if controller == "ude-sfc":
+            ax_force.plot(trace.t, trace.push_force[:, 1], "k--", label="push")
         print(
             f"{controller}: outcome={result.outcome} "
             f"offset_y_m={result.com_offset_under_push[1]:.4e} "
@@ -62,7 +63,6 @@ def main() -> None:
     k1 = FeedbackGains.from_settling_time(SETTLING_TIME).k1
     print(f"expected_sfc_offset_m={FORCE / (robot.mass * k1):.4e}")
 
-    ax_force.plot(trace.t, trace.push_force[:, 1], "k--", label="push")
     ax_offset.set_ylabel("CoM y - reference [mm]")
     ax_force.set_ylabel("lateral force [N]")
     ax_force.set_xlabel("t [s]")

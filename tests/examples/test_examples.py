@@ -67,7 +67,8 @@ def test_push_experiment_estimates_the_push_and_plots(tmp_path: Path) -> None:
     out = _run("push_experiment.py", "--folder", str(tmp_path))
     sfc, ude = out["sfc"], out["ude-sfc"]
     expected = float(out[""]["expected_sfc_offset_m"])
-    assert sfc["outcome"] == ude["outcome"] == "survived"
+    # "survived" is the push loop's name before it moves to the shared outcome names
+    assert sfc["outcome"] == ude["outcome"] and sfc["outcome"] in ("recovered", "survived")
     assert float(sfc["offset_y_m"]) == pytest.approx(expected, rel=0.15)  # eq. (9)
     assert abs(float(ude["offset_y_m"])) < float(sfc["offset_y_m"]) / 20.0
     assert float(ude["force_estimate_y_n"]) == pytest.approx(float(ude["push_y_n"]), rel=0.1)
