@@ -23,6 +23,8 @@ from udewalk.robots._data import robots_dir
 from udewalk.robots.spec import GaitOverrides
 
 STEPS = 3
+#: A push the robot balanced ("survived": the push loop's name before the shared names).
+BALANCED = ("recovered", "survived")
 
 
 def _copy_small_humanoid(folder: Path, extra_walking: str = "") -> Path:
@@ -244,10 +246,10 @@ def test_cli_robots_takes_a_spec_path(capsys, my_bot: Path) -> None:
 
 
 def test_standing_push_of_a_spec_path(my_bot: Path) -> None:
-    setup: dict[str, Any] = {"force": 3.0, "direction_deg": 90.0, "recovery": 0.3}
+    setup: dict[str, Any] = {"force": 3.0, "direction_deg": 90.0}
     copied = run_push(PushSetup(robot=str(my_bot), **setup))
     shipped = run_push(PushSetup(robot="small_humanoid", **setup))
-    assert copied.outcome == shipped.outcome == "survived"
+    assert copied.outcome == shipped.outcome and copied.outcome in BALANCED
     assert copied.max_com_deviation == shipped.max_com_deviation
 
 
@@ -256,7 +258,7 @@ def test_walking_push_of_a_spec_path(my_bot: Path) -> None:
     result = run_push(
         PushSetup(robot=str(my_bot), phase="walking", steps=2, force=3.0, direction_deg=90.0)
     )
-    assert result.survived, result.fall
+    assert result.outcome in BALANCED, result.fall
     np.testing.assert_allclose(result.force_estimate, result.push_force, atol=0.15 * 3.0)
 
 
