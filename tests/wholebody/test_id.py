@@ -85,6 +85,12 @@ def test_quiet_standing(small):
     assert set(gt.bodies_touching_floor) == {"left_foot_link", "right_foot_link"}
     weight = sum(f.force_in_world[2] for f in gt.feet.values())
     np.testing.assert_allclose(weight, small.mass * GRAVITY, rtol=0.01)
+    # At rest the centre of pressure of both feet is under the CoM (MuJoCo's own CoM).
+    cop = sum(f.force_in_world[2] * f.cop_in_world for f in gt.feet.values()) / weight
+    np.testing.assert_allclose(cop[:2], gt.p_world_com[:2], atol=1e-3)
+    np.testing.assert_allclose(np.linalg.norm(gt.v_world_com), 0.0, atol=1e-3)
+    assert gt.base_tilt < 0.01
+    assert gt.self_contacts == () and gt.min_leg_distance_m > 0.0
     late = [c for t, c in log if t > 0.5]
     for cmd in late:
         np.testing.assert_allclose(

@@ -19,7 +19,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -27,8 +27,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite_array, positive
 from udewalk.errors import InvalidParameterError, RobotSpecError
-from udewalk.plants.base import ComMeasurement, Plant
+from udewalk.plants.base import ComMeasurement, Plant, PlantTruth
 from udewalk.plants.push import PushSchedule
+
+if TYPE_CHECKING:
+    from udewalk.walking.joint_command import JointCommand
 
 #: Names of the sole frames every robot's URDF carries (PlaCo's convention).
 FOOT_FRAMES: Mapping[str, str] = {"left": "left_foot", "right": "right_foot"}
@@ -412,7 +415,8 @@ class MujocoPlant(Plant):
         """Exclude the colliding body pairs that overlap at ``robot.q0`` (always touching)."""
         mujoco = self._mj
         self.set_state(self.robot.q0, np.zeros(self.pin_model.nv))
-        pairs = self._self_contact_body_pairs(self.data.contact.dist[: self.data.ncon] < 0.0)
+        contact, n = self.data.contact, self.data.ncon
+        pairs = self._self_contact_body_pairs(contact.geom[:n], contact.dist[:n] < 0.0)
         self.excluded_body_pairs = tuple((self._body_name(a), self._body_name(b)) for a, b in pairs)
         if not self.excluded_body_pairs:
             return
@@ -482,17 +486,20 @@ class MujocoPlant(Plant):
         self._closest_leg_pair = 0
 
     def _self_contact_body_pairs(
-        self, mask: NDArray[np.bool_] | None = None
+        self, geom: NDArray[np.int_], mask: NDArray[np.bool_] | None = None
     ) -> list[tuple[int, int]]:
-        """Distinct ``(body, body)`` pairs of the robot-robot contacts (where ``mask``)."""
-        d, m = self.data, self.model
-        geom = d.contact.geom[: d.ncon]
+        """Distinct ``(body, body)`` pairs of the robot-robot contacts in ``geom`` (where ``mask``).
+
+        Args:
+            geom: The contacts' geom pairs, shape (ncon, 2).
+            mask: Which contacts to consider, shape (ncon,); all when None.
+        """
         robot = np.all(geom != self._floor_geom, axis=1)
         if mask is not None:
             robot &= mask
         if not np.any(robot):
             return []
-        bodies = np.sort(m.geom_bodyid[geom[robot]], axis=1)
+        bodies = np.sort(self.model.geom_bodyid[geom[robot]], axis=1)
         return [(int(a), int(b)) for a, b in np.unique(bodies, axis=0)]
 
     def _body_of_frame(self, frame: str) -> int:
@@ -635,20 +642,20 @@ class MujocoPlant(Plant):
     def bodies_touching_floor(self) -> tuple[str, ...]:
         """Names of the bodies touching the floor now (sorted)."""
         d, m = self.data, self.model
-        geom = d.contact.geom[: d.ncon]
+        geom = d.contact.geom[: d.ncon]  # one access: each builds a view
         on_floor = geom == self._floor_geom
         other = np.where(on_floor[:, 0], geom[:, 1], geom[:, 0])[np.any(on_floor, axis=1)]
         return tuple(sorted(self._body_name(int(b)) for b in np.unique(m.geom_bodyid[other])))
 
     def self_contacts(self) -> tuple[tuple[tuple[str, str], ...], float, bool]:
         """Robot-robot contacts now: body name pairs, deepest penetration [m], leg-leg or not."""
-        d = self.data
-        pairs = self._self_contact_body_pairs()
+        contact, n = self.data.contact, self.data.ncon  # one access: each builds a view
+        geom = contact.geom[:n]
+        pairs = self._self_contact_body_pairs(geom)
         if not pairs:
             return (), 0.0, False
-        geom = d.contact.geom[: d.ncon]
         robot = np.all(geom != self._floor_geom, axis=1)
-        penetration = max(0.0, -float(np.min(d.contact.dist[: d.ncon][robot])))
+        penetration = max(0.0, -float(np.min(contact.dist[:n][robot])))
         legs = self._leg_of_body
         leg_contact = any({int(legs[a]), int(legs[b])} == {1, 2} for a, b in pairs)
         names = tuple(tuple(sorted((self._body_name(a), self._body_name(b)))) for a, b in pairs)
@@ -689,33 +696,29 @@ class MujocoPlant(Plant):
     def foot_contacts(self) -> dict[str, FootContact]:
         """Contact force and CoP of each foot, from MuJoCo's contact solver."""
         mujoco, d, m = self._mj, self.data, self.model
+        contact, n = d.contact, d.ncon  # one access: each builds a view
+        geom = contact.geom[:n]
+        frame, pos = contact.frame[:n], contact.pos[:n]
+        floor_first = geom[:, 0] == self._floor_geom
+        on_floor = floor_first | (geom[:, 1] == self._floor_geom)
+        body = m.geom_bodyid[np.where(floor_first, geom[:, 1], geom[:, 0])]
         wrench = np.zeros(6)
-        side_of_body = {body: side for side, body in self._foot_bodies.items()}
-        force = {side: np.zeros(3) for side in self._foot_bodies}
-        moment = {side: np.zeros(3) for side in self._foot_bodies}  # sum of f_z * point
-        points = dict.fromkeys(self._foot_bodies, 0)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self._floor_geom not in (c.geom1, c.geom2):
-                continue
-            floor_first = c.geom1 == self._floor_geom
-            side = side_of_body.get(int(m.geom_bodyid[c.geom2 if floor_first else c.geom1]))
-            if side is None:
-                continue
-            mujoco.mj_contactForce(m, d, i, wrench)
+        out = {}
+        for side, foot in self._foot_bodies.items():
+            idx = np.flatnonzero(on_floor & (body == foot))
+            local = np.empty((idx.size, 3))
+            for row, i in enumerate(idx):
+                mujoco.mj_contactForce(m, d, int(i), wrench)
+                local[row] = wrench[:3]
             # Rows of the contact frame: normal (geom1 -> geom2), tangents. The
             # force acts on geom2; flip it when the foot is geom1.
-            f_world = c.frame.reshape(3, 3).T @ wrench[:3]
-            if not floor_first:
-                f_world = -f_world
-            force[side] += f_world
-            moment[side] += f_world[2] * c.pos
-            points[side] += 1
-        out = {}
-        for side in self._foot_bodies:
-            fz = force[side][2]
-            cop = moment[side] / fz if fz > 1e-9 else np.full(3, np.nan)
-            out[side] = FootContact(force[side], cop, points[side])
+            frames = frame[idx].reshape(-1, 3, 3)
+            f_world = np.einsum("kji,kj->ki", frames, local)
+            f_world[~floor_first[idx]] *= -1.0
+            force = f_world.sum(axis=0)
+            fz = force[2]
+            cop = (f_world[:, 2:3] * pos[idx]).sum(axis=0) / fz if fz > 1e-9 else np.full(3, np.nan)
+            out[side] = FootContact(force, cop, int(idx.size))
         return out
 
     def ground_truth(self) -> GroundTruth:
@@ -747,6 +750,54 @@ class MujocoPlant(Plant):
             self_penetration_max_m=penetration,
             leg_contact=leg_contact,
             min_leg_distance_m=self.min_leg_distance(),
+        )
+
+    # -------------------------------------------------- joint-level plant surface
+    def apply(self, command: JointCommand) -> None:
+        """One step with the torques of ``command`` (the run loop's plant interface)."""
+        if command.tau is None:
+            raise InvalidParameterError(
+                "command.tau", None, "the MuJoCo plant needs torques (a dynamics-mode controller)"
+            )
+        self.step(command.tau)
+
+    def truth(self) -> PlantTruth:
+        """:meth:`ground_truth` in the form the run loop records (sole frames by Pinocchio)."""
+        gt = self.ground_truth()
+        q = self.measure().q
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, q)
+        soles = np.stack(
+            [
+                self.pin_data.oMf[self.pin_model.getFrameId(FOOT_FRAMES[side])].homogeneous
+                for side in ("left", "right")
+            ]
+        )
+        feet = [gt.feet[side] for side in ("left", "right")]
+        force = np.stack([f.force_in_world for f in feet])
+        cop = np.stack([f.cop_in_world for f in feet])
+        loaded = np.isfinite(cop[:, 0])
+        fz = force[loaded, 2]
+        zmp = (
+            (fz @ cop[loaded, :2]) / fz.sum()
+            if np.any(loaded) and fz.sum() > 0
+            else np.full(2, np.nan)
+        )
+        allowed = {self._body_name(b) for b in self._foot_bodies.values()}
+        allowed.update(self.options.fall.allowed_bodies)
+        return PlantTruth(
+            t=gt.t,
+            p_world_com=gt.p_world_com,
+            v_world_com=gt.v_world_com,
+            push_force_in_world=gt.push_force_in_world,
+            feet_in_contact=np.array([f.n_points > 0 for f in feet]),
+            T_world_soles=soles,
+            foot_force_in_world=force,
+            cop_in_world=cop,
+            p_world_zmp=np.asarray(zmp, dtype=float),
+            non_foot_contact=any(b not in allowed for b in gt.bodies_touching_floor),
+            base_height=gt.base_height,
+            base_tilt=gt.base_tilt,
+            min_leg_distance=gt.min_leg_distance_m,
         )
 
     @property
