@@ -173,8 +173,7 @@ def zmp_margins_to_support(
         raise InvalidParameterError("t", "empty", "needs at least one sample")
     margins = np.empty(len(times))
     if isinstance(support, WalkReference):
-        starts = np.array([phase.t_start for phase in support.phases])
-        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+        index = support.phase_indices(times)
         for i, phase in enumerate(support.phases):
             mask = index == i
             if np.any(mask):
@@ -210,9 +209,7 @@ def ground_heights(
             for phase in support.phases
         ]
     )
-    starts = np.array([phase.t_start for phase in support.phases])
-    index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
-    return np.asarray(heights[index])
+    return np.asarray(heights[support.phase_indices(times)])
 
 
 def kinematic_walk_zmp_metrics(

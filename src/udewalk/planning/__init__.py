@@ -7,6 +7,17 @@ from udewalk.planning.base import (
     SupportPhase,
     WalkReference,
 )
+from udewalk.planning.dynamics_filter import (
+    ComCorrection,
+    CorrectedWalkReference,
+    DynamicsFilterResult,
+    DynamicsFilterSettings,
+    dynamics_filter,
+    placo_multibody_zmp_of,
+    shrink,
+    support_violation,
+    zmp_error_correction,
+)
 from udewalk.planning.footsteps import (
     FOOTSTEP_PLANNERS,
     Footstep,
@@ -29,6 +40,10 @@ from udewalk.planning.zmp_check import (
 )
 
 __all__ = [
+    "ComCorrection",
+    "CorrectedWalkReference",
+    "DynamicsFilterResult",
+    "DynamicsFilterSettings",
     "DEFAULT_CHECK_DT",
     "DEFAULT_ZMP_REFERENCE_WEIGHT",
     "FOOTSTEP_OVERLAP_MARGIN",
@@ -48,7 +63,12 @@ __all__ = [
     "ZmpSupportCheck",
     "check_zmp_in_support",
     "convex_hull",
+    "dynamics_filter",
     "foot_rectangle",
+    "placo_multibody_zmp_of",
     "plan_footsteps",
     "require_zmp_in_support",
+    "shrink",
+    "support_violation",
+    "zmp_error_correction",
 ]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side
@@ -145,6 +145,12 @@ class WalkReference(ABC):
         """The support phase containing ``t`` [s] (clamped to the walk)."""
         i = bisect.bisect_right(self._starts, t) - 1
         return self.phases[min(max(i, 0), len(self.phases) - 1)]
+
+    def phase_indices(self, t: ArrayLike) -> NDArray[np.intp]:
+        """Index in :attr:`phases` of the phase containing each time of ``t`` [s] (clamped)."""
+        starts = np.asarray(self._starts)
+        index = np.searchsorted(starts, np.asarray(t, dtype=float), side="right") - 1
+        return np.clip(index, 0, len(self.phases) - 1)
 
     def footstep_polygon(self, footstep: Footstep) -> SupportPolygon:
         """The sole rectangle of ``footstep``."""

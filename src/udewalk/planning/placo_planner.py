@@ -11,6 +11,13 @@ from numpy.typing import ArrayLike, NDArray
 from udewalk._validation import finite_array, positive
 from udewalk.errors import InvalidParameterError, PlanningError
 from udewalk.planning.base import ReferenceSample, Stance, SupportPhase, WalkReference
+from udewalk.planning.dynamics_filter import (
+    CorrectedWalkReference,
+    DynamicsFilterResult,
+    DynamicsFilterSettings,
+    dynamics_filter,
+    placo_multibody_zmp_of,
+)
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side, plan_footsteps, to_footsteps
 from udewalk.planning.gait import GaitParameters
 from udewalk.planning.support_polygon import SupportPolygon
@@ -21,6 +28,8 @@ if TYPE_CHECKING:
 
 #: Gravity used for the LIPM of the generator [m/s^2] (PlaCo's value).
 GRAVITY = 9.81
+#: The dynamics filter a planner runs unless told otherwise.
+DEFAULT_DYNAMICS_FILTER = DynamicsFilterSettings()
 
 
 class PlacoWalkReference(WalkReference):
@@ -52,6 +61,7 @@ class PlacoWalkReference(WalkReference):
             foot_width=gait.foot_width,
         )
         self.zmp_check: ZmpSupportCheck | None = None
+        self.filter_result: DynamicsFilterResult | None = None
 
     def _clamp(self, t: float) -> float:
         return min(max(t, self.t_start), self.t_end - 1e-9)
@@ -108,12 +118,18 @@ class PlacoWalkPlanner:
     The generator (``placo.WalkPatternGenerator``) solves one jerk QP over the
     whole support sequence; its ZMP is then checked densely against the support
     polygons (:func:`~udewalk.planning.zmp_check.require_zmp_in_support`).
+    Then the dynamics filter (:mod:`udewalk.planning.dynamics_filter`) runs the
+    plan through the walk's IK from the robot's pose, and where the whole body's
+    ZMP would leave the soles it corrects the CoM (a
+    :class:`~udewalk.planning.dynamics_filter.CorrectedWalkReference`, checked
+    densely again); a plan whose whole-body ZMP stays inside is returned as is.
 
     Args:
         robot: PlaCo robot in its initial pose (feet and CoM are read from it).
         gait: Gait parameters.
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         check_dt: Period of the dense ZMP check [s].
+        dynamics_filter: Settings of the dynamics filter; None plans the LIPM only.
     """
 
     def __init__(
@@ -122,11 +138,13 @@ class PlacoWalkPlanner:
         gait: GaitParameters,
         footstep_planner: str = "repetitive",
         check_dt: float = DEFAULT_CHECK_DT,
+        dynamics_filter: DynamicsFilterSettings | None = DEFAULT_DYNAMICS_FILTER,
     ) -> None:
         self.robot = robot
         self.gait = gait
         self.footstep_planner = footstep_planner
         self.check_dt = positive("check_dt", check_dt)
+        self.dynamics_filter = dynamics_filter
 
     def plan(
         self,
@@ -137,7 +155,7 @@ class PlacoWalkPlanner:
         T_world_right: ArrayLike | None = None,
         p_world_com: ArrayLike | None = None,
         first_swing: Side = "left",
-    ) -> PlacoWalkReference:
+    ) -> PlacoWalkReference | CorrectedWalkReference:
         """Plan ``steps`` steps of ``step_length`` [m], starting and ending in double support.
 
         Args:
@@ -151,6 +169,7 @@ class PlacoWalkPlanner:
         Raises:
             InvalidParameterError: Bad ``steps`` or ``step_length``.
             PlanningError: PlaCo fails, or the ZMP leaves the support polygon.
+            SolverError: The IK diverges on the dynamics filter's pass.
         """
         import placo
 
@@ -194,4 +213,18 @@ class PlacoWalkPlanner:
                 f"(horizon of {horizon} samples too short?)"
             )
         reference.zmp_check = require_zmp_in_support(reference, self.check_dt)
-        return reference
+        if self.dynamics_filter is None:
+            return reference
+        result = dynamics_filter(
+            reference,
+            placo_multibody_zmp_of(self.robot, self.dynamics_filter.pass_dt),
+            self.dynamics_filter.pass_dt,
+            settings=self.dynamics_filter,
+        )
+        reference.filter_result = result
+        corrected = result.reference
+        if not isinstance(corrected, CorrectedWalkReference):
+            return reference
+        corrected.zmp_check = require_zmp_in_support(corrected, self.check_dt)
+        corrected.filter_result = result
+        return corrected

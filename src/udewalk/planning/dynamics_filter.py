@@ -1,0 +1,443 @@
+"""Dynamics filter: correct the CoM reference from the multibody ZMP error (two-stage).
+
+The walk pattern generator plans the CoM of the LIPM, whose ZMP
+``p = c - c'' / omega^2`` stays in the support polygon. The whole body, moved by the
+IK along that CoM, has a different ZMP ``p_mb``: the swing leg and the upper body
+carry momentum the point mass does not. Kajita et al.'s two-stage scheme ("Biped
+walking pattern generation by using preview control of zero-moment point", ICRA
+2003, Sec. IV) moves the CoM by ``dc`` whose LIPM ZMP cancels the error
+``e = p_mb - p``:
+
+.. math::
+
+    \\Delta c - \\frac{\\Delta \\ddot c}{\\omega^2} = -e .
+
+To first order in ``dc`` the multibody ZMP moves with the LIPM's, so the corrected
+motion's multibody ZMP returns to the planned ``p``. Kajita solves the second stage
+with a preview controller; the whole walk is known here, so this module takes the
+bounded (non-causal) solution of the same equation, the convolution with its
+Green's function,
+
+.. math::
+
+    \\Delta c(t) = -\\frac{\\omega}{2} \\int e^{-\\omega |t - s|} \\, e(s) \\, ds,
+    \\qquad
+    \\Delta \\dot c(t) = -\\frac{\\omega^2}{2} \\int \\operatorname{sign}(s - t)
+        e^{-\\omega |t - s|} \\, e(s) \\, ds,
+
+computed by one forward and one backward exponential recursion; ``dc'' = omega^2 (dc
++ e)``. The fixed point is iterated: each pass runs the kinematic motion of the
+corrected reference again and adds the correction of the remaining error.
+
+Why a filter and not a wider planning margin: the error is up to 25 mm fore-aft
+on G1 while its 5 cm wide sole leaves at most 25 mm of isotropic margin in PlaCo's
+generator; and the filter measures the error of the actual gait (step length,
+timing, arm posture) instead of guessing a margin for the worst one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import non_negative, positive
+from udewalk.errors import InvalidParameterError, ShapeError
+from udewalk.planning.base import ReferenceSample, WalkReference
+from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.planning.zmp_check import ZmpSupportCheck
+
+if TYPE_CHECKING:
+    import placo
+
+#: Default smoothing time constant of the ZMP error [s] (the finite differences of
+#: the IK's 1 ms samples are noisy; the LIPM correction only needs the error's
+#: content below ``omega``).
+DEFAULT_ERROR_SMOOTHING = 0.01
+#: Default period of the whole-body pass [s].
+DEFAULT_PASS_DT = 0.004
+#: Default distance the multibody ZMP is to keep from the polygon edges [m].
+DEFAULT_FILTER_MARGIN = 0.005
+
+
+@dataclass(frozen=True)
+class DynamicsFilterSettings:
+    """Settings of :func:`dynamics_filter` as the planner runs it.
+
+    The defaults make one whole-body pass with an over-relaxed correction: on G1's
+    default ten-step walk the violation of the 5 mm-shrunk polygons drops from
+    20 mm to 1.4 mm in one pass (to 8.4 mm with ``gain`` 1, so over-relaxing saves
+    two more passes of the IK).
+
+    Attributes:
+        margin: Distance the multibody ZMP is to keep from the polygon edges [m].
+        iterations: Whole-body passes, each followed by a correction.
+        gain: Factor on each correction.
+        smoothing: Time constant of the zero-phase low-pass on the violation [s].
+        pass_dt: Period of the whole-body pass [s] (the IK tracks its targets
+            within a tick, so a coarser pass samples the same motion; the
+            planner's pass runs the IK at this period).
+    """
+
+    margin: float = DEFAULT_FILTER_MARGIN
+    iterations: int = 1
+    gain: float = 2.0
+    smoothing: float = DEFAULT_ERROR_SMOOTHING
+    pass_dt: float = DEFAULT_PASS_DT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "margin", non_negative("margin", self.margin))
+        if isinstance(self.iterations, bool) or not isinstance(self.iterations, int):
+            raise InvalidParameterError("iterations", self.iterations, "must be an integer >= 1")
+        if self.iterations < 1:
+            raise InvalidParameterError("iterations", self.iterations, "must be an integer >= 1")
+        object.__setattr__(self, "gain", positive("gain", self.gain))
+        object.__setattr__(self, "smoothing", non_negative("smoothing", self.smoothing))
+        object.__setattr__(self, "pass_dt", positive("pass_dt", self.pass_dt))
+
+
+@dataclass(frozen=True, eq=False)
+class ComCorrection:
+    """A horizontal CoM correction sampled every ``dt`` from ``t0``.
+
+    Attributes:
+        t0: First sample time [s].
+        dt: Sample period [s].
+        p: Position correction [m], shape (n, 2).
+        v: Velocity correction [m/s], shape (n, 2).
+        a: Acceleration correction [m/s^2], shape (n, 2).
+    """
+
+    t0: float
+    dt: float
+    p: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name in ("p", "v", "a"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2:
+                raise ShapeError(name, (-1, 2), arr.shape)
+            object.__setattr__(self, name, arr)
+        if not (len(self.p) == len(self.v) == len(self.a)):
+            raise InvalidParameterError("v", len(self.v), f"needs {len(self.p)} samples")
+
+    def __add__(self, other: ComCorrection) -> ComCorrection:
+        if other.p.shape != self.p.shape or other.t0 != self.t0 or other.dt != self.dt:
+            raise InvalidParameterError("other", "ComCorrection", "needs the same samples")
+        return ComCorrection(self.t0, self.dt, self.p + other.p, self.v + other.v, self.a + other.a)
+
+    def at(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Linearly interpolated ``(dp, dv, da)`` at ``t`` [s] (held at the ends)."""
+        x = (t - self.t0) / self.dt
+        i = int(min(max(math.floor(x), 0), len(self.p) - 2))
+        w = min(max(x - i, 0.0), 1.0)
+        p, v, a = self.p, self.v, self.a
+        return (
+            (1.0 - w) * p[i] + w * p[i + 1],
+            (1.0 - w) * v[i] + w * v[i + 1],
+            (1.0 - w) * a[i] + w * a[i + 1],
+        )
+
+
+def smooth(x: ArrayLike, dt: float, time_constant: float) -> NDArray[np.float64]:
+    """Zero-phase first-order low-pass (forward then backward), rows of shape (n, k)."""
+    arr = np.asarray(x, dtype=float)
+    if time_constant <= 0.0:
+        return arr.copy()
+    alpha = 1.0 - math.exp(-positive("dt", dt) / time_constant)
+    out = arr.copy()
+    for order in (range(1, len(out)), range(len(out) - 2, -1, -1)):
+        step = 1 if order.step == 1 else -1
+        for k in order:
+            out[k] = out[k - step] + alpha * (out[k] - out[k - step])
+    return out
+
+
+def zmp_error_correction(
+    zmp_error: ArrayLike, omega: float, dt: float, t0: float = 0.0
+) -> ComCorrection:
+    """The bounded solution ``dc`` of ``dc - dc'' / omega^2 = -e`` (module docstring).
+
+    The error is taken as zero before the first and after the last sample and
+    linear between samples.
+
+    Args:
+        zmp_error: Multibody ZMP minus planned ZMP ``e`` every ``dt`` [m], shape (n, 2).
+        omega: LIPM natural frequency [1/s].
+        dt: Sample period [s].
+        t0: Time of the first sample [s].
+    """
+    e = np.asarray(zmp_error, dtype=float)
+    if e.ndim != 2 or e.shape[1] != 2 or len(e) < 2:
+        raise ShapeError("zmp_error", (-1, 2), e.shape)
+    w = positive("omega", omega)
+    h = positive("dt", dt)
+    u = -e
+    n = len(u)
+    decay = math.exp(-w * h)
+    # Exact integrals of e^{-w (t_k - s)} u(s) over one interval, u linear in s:
+    # weight of the far end (u_{k-1}) and of the near end (u_k).
+    far = (1.0 - decay * (1.0 + w * h)) / (w * w * h)
+    near = (w * h - 1.0 + decay) / (w * w * h)
+    forward = np.zeros_like(u)  # int_{-inf}^{t_k} e^{-w (t_k - s)} u(s) ds
+    backward = np.zeros_like(u)  # int_{t_k}^{inf} e^{-w (s - t_k)} u(s) ds
+    for k in range(1, n):
+        forward[k] = decay * forward[k - 1] + far * u[k - 1] + near * u[k]
+    for k in range(n - 2, -1, -1):
+        backward[k] = decay * backward[k + 1] + far * u[k + 1] + near * u[k]
+    p = 0.5 * w * (forward + backward)
+    v = 0.5 * w * w * (backward - forward)
+    a = w * w * (p - u)
+    return ComCorrection(float(t0), h, p, v, a)
+
+
+class CorrectedWalkReference(WalkReference):
+    """A walk reference whose horizontal CoM is shifted by a :class:`ComCorrection`.
+
+    Phases, feet and trunk are the base reference's; the ZMP is the LIPM ZMP of the
+    corrected CoM, ``p + dc - dc'' / omega^2``.
+
+    Args:
+        base: The planned reference.
+        correction: The CoM correction.
+    """
+
+    def __init__(self, base: WalkReference, correction: ComCorrection) -> None:
+        super().__init__(
+            base.phases,
+            base.footstep_plan,
+            omega=base.omega,
+            sample_dt=base.sample_dt,
+            foot_length=base.foot_length,
+            foot_width=base.foot_width,
+        )
+        self.base = base
+        self.correction = correction
+        self.zmp_check: ZmpSupportCheck | None = None
+        self.filter_result: DynamicsFilterResult | None = None
+
+    def com(self, t: float) -> NDArray[np.float64]:
+        """CoM position [m], shape (3,)."""
+        c = np.array(self.base.com(t), dtype=float)
+        c[:2] += self.correction.at(t)[0]
+        return c
+
+    def zmp(self, t: float) -> NDArray[np.float64]:
+        """LIPM ZMP of the corrected CoM [m], shape (2,)."""
+        dp, _, da = self.correction.at(t)
+        return np.asarray(self.base.zmp(t) + dp - da / self.omega**2)
+
+    def sample(self, t: float) -> ReferenceSample:
+        """The base sample with the corrected CoM and its ZMP."""
+        s = self.base.sample(t)
+        dp, dv, da = self.correction.at(t)
+        p, v, a = (np.array(x, dtype=float) for x in (s.p_world_com, s.v_world_com, s.a_world_com))
+        p[:2] += dp
+        v[:2] += dv
+        a[:2] += da
+        return ReferenceSample(
+            t=s.t,
+            p_world_com=p,
+            v_world_com=v,
+            a_world_com=a,
+            p_world_zmp=np.asarray(s.p_world_zmp + dp - da / self.omega**2),
+            T_world_left=s.T_world_left,
+            T_world_right=s.T_world_right,
+            R_world_trunk=s.R_world_trunk,
+            phase=s.phase,
+        )
+
+
+def shrink(polygon: SupportPolygon, margin: float) -> SupportPolygon:
+    """``polygon`` with every edge moved inward by ``margin`` [m] (convex offset)."""
+    d = non_negative("margin", margin)
+    if d == 0.0:
+        return polygon
+    v = polygon.vertices
+    edges = np.roll(v, -1, axis=0) - v
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    offsets = np.einsum("ij,ij->i", normals, v) + d  # inside iff n_i . p >= b_i
+    # Vertex i of the shrunk polygon: intersection of edge lines i - 1 and i.
+    prev_n, prev_b = np.roll(normals, 1, axis=0), np.roll(offsets, 1)
+    vertices = np.array(
+        [
+            np.linalg.solve(np.stack([pn, n]), [pb, b])
+            for pn, pb, n, b in zip(prev_n, prev_b, normals, offsets, strict=True)
+        ]
+    )
+    try:
+        return SupportPolygon(vertices)
+    except InvalidParameterError:
+        raise InvalidParameterError(
+            "margin", margin, "leaves no room inside the support polygon"
+        ) from None
+
+
+def support_violation(
+    reference: WalkReference, t: ArrayLike, zmp: ArrayLike, margin: float = 0.0
+) -> NDArray[np.float64]:
+    """How far each ZMP sample lies outside its phase's polygon shrunk by ``margin``.
+
+    Returns ``p - nearest point of the shrunk polygon`` [m], shape (n, 2): zero
+    inside, pointing outward outside (NaN samples give zero).
+    """
+    times = np.asarray(t, dtype=float)
+    p = np.asarray(zmp, dtype=float)
+    out = np.zeros_like(p)
+    index = reference.phase_indices(times)
+    for i, phase in enumerate(reference.phases):
+        polygon = shrink(phase.polygon, margin)
+        for k in np.flatnonzero(index == i):
+            if np.all(np.isfinite(p[k])) and polygon.margin(p[k]) < 0.0:
+                out[k] = p[k] - polygon.clamp(p[k])
+    return out
+
+
+#: Maps a reference to the multibody ZMP of its whole-body motion, sampled every
+#: ``dt`` from ``reference.t_start`` to ``reference.t_end``: shape (n, 2).
+MultibodyZmpOf = Callable[[WalkReference], NDArray[np.float64]]
+
+
+@dataclass(frozen=True, eq=False)
+class DynamicsFilterResult:
+    """The corrected reference and how the violation went down.
+
+    Attributes:
+        reference: The corrected reference.
+        max_violation: Deepest multibody ZMP sample outside the polygons shrunk by
+            the margin [m], of the planned reference, then after each correction
+            pass but the last (and after the last with ``verify``).
+    """
+
+    reference: WalkReference
+    max_violation: tuple[float, ...]
+
+
+def dynamics_filter(
+    reference: WalkReference,
+    multibody_zmp_of: MultibodyZmpOf,
+    dt: float,
+    *,
+    settings: DynamicsFilterSettings | None = None,
+    verify: bool = False,
+) -> DynamicsFilterResult:
+    """Correct ``reference``'s CoM until its whole-body ZMP stays ``margin`` inside.
+
+    The error ``e`` of the module's equation is the multibody ZMP's violation of the
+    support polygons shrunk by ``margin`` (:func:`support_violation`), so the CoM
+    moves only around the instants where the whole body would tip, and the LIPM's
+    ZMP moves inward there (by ``-e``), never toward an edge.
+
+    Args:
+        reference: The planned walk.
+        multibody_zmp_of: Runs the whole-body motion of a reference and returns its
+            multibody ZMP every ``dt`` (e.g. the kinematic walk's IK, differentiated).
+        dt: Sample period of ``multibody_zmp_of`` [s].
+        settings: Margin, passes, gain and smoothing (a gain > 1 over-relaxes: the
+            low-pass spreads a short violation and lowers its peak).
+        verify: Measure the violation of the final reference too (one more run).
+    """
+    cfg = settings if settings is not None else DynamicsFilterSettings()
+    h = positive("dt", dt)
+    n = int(round((reference.t_end - reference.t_start) / h)) + 1
+    times = reference.t_start + h * np.arange(n)
+    current: WalkReference = reference
+    correction: ComCorrection | None = None
+    violations: list[float] = []
+
+    def violation_of(ref: WalkReference) -> NDArray[np.float64]:
+        zmp = np.asarray(multibody_zmp_of(ref), dtype=float)
+        if zmp.shape != (n, 2):
+            raise ShapeError("multibody ZMP", (n, 2), zmp.shape)
+        e = support_violation(reference, times, zmp, cfg.margin)
+        violations.append(float(np.max(np.linalg.norm(e, axis=1))))
+        return e
+
+    for _ in range(cfg.iterations):
+        e = violation_of(current)
+        if not np.any(e):
+            break
+        error = cfg.gain * smooth(e, h, cfg.smoothing)
+        step = zmp_error_correction(error, reference.omega, h, times[0])
+        correction = step if correction is None else correction + step
+        current = CorrectedWalkReference(reference, correction)
+    else:
+        if verify:
+            violation_of(current)
+    return DynamicsFilterResult(current, tuple(violations))
+
+
+def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZmpOf:
+    """The multibody ZMP of a reference's kinematic walk on PlaCo's ``robot``.
+
+    Each call runs the walk's IK (:class:`~udewalk.wholebody.ik.WalkIk`) open loop
+    along the reference (its CoM, soles and trunk every ``dt``) from the robot's
+    current pose, the walk's start pose, differentiates the configurations
+    (:func:`~udewalk.metrics.multibody_zmp.finite_difference_motion`) and takes
+    their ZMP on the ground of each phase; then puts the robot back in its start
+    state (configuration, velocities, support), so a walk planned afterwards
+    starts exactly where it would have. On the LIPM plant without pushes the
+    closed loop tracks the reference to a fraction of a millimetre, so this is
+    the kinematic walk's motion.
+
+    Raises:
+        SolverError: The IK fails or diverges along the reference.
+    """
+    from udewalk.errors import SolverError
+    from udewalk.metrics.multibody_zmp import (
+        finite_difference_motion,
+        ground_heights,
+        multibody_zmp,
+    )
+    from udewalk.wholebody.base import WholeBodyTargets
+    from udewalk.wholebody.ik import IkSettings, WalkIk
+
+    h = positive("dt", dt)
+
+    def zmp_of(reference: WalkReference) -> NDArray[np.float64]:
+        state = robot.state
+        saved = (np.array(state.q), np.array(state.qd), np.array(state.qdd))
+        side, both = robot.support_side, robot.support_is_both
+        T_support = np.array(robot.get_T_world_support())
+        try:
+            ik = WalkIk(robot, IkSettings(dt=h))
+            n = int(round((reference.t_end - reference.t_start) / h)) + 1
+            q = np.empty((n, robot.model.nq))
+            for k in range(n):
+                t = reference.t_start + k * h
+                s = reference.sample(t)
+                solution = ik.step(
+                    WholeBodyTargets(
+                        p_world_com=s.p_world_com,
+                        T_world_left=s.T_world_left,
+                        T_world_right=s.T_world_right,
+                        R_world_trunk=s.R_world_trunk,
+                        stance=s.phase.stance,
+                    )
+                )
+                if ik.diverged(solution):
+                    raise SolverError(
+                        f"IK diverged at t={t:.3f} s on the dynamics filter's pass "
+                        f"(CoM error {solution.com_error:.4f} m)"
+                    )
+                q[k] = solution.q
+        finally:
+            state.q, state.qd, state.qdd = saved
+            robot.update_support_side(side.name)
+            robot.support_is_both = both
+            robot.set_T_world_support(T_support)
+            robot.update_kinematics()
+        motion = finite_difference_motion(robot.model, q, h)
+        times = reference.t_start + h * np.arange(n)
+        return multibody_zmp(
+            robot.model, motion.q, motion.v, motion.a, ground_heights(reference, times)
+        )
+
+    return zmp_of

@@ -1,0 +1,157 @@
+"""Dynamics filter: the LIPM correction against analytic solutions, on a toy walk."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from udewalk.errors import InvalidParameterError
+from udewalk.planning import (
+    CorrectedWalkReference,
+    DynamicsFilterSettings,
+    Footstep,
+    FootstepPlan,
+    PlacoWalkPlanner,
+    ReferenceSample,
+    SupportPhase,
+    SupportPolygon,
+    WalkReference,
+    dynamics_filter,
+    shrink,
+    support_violation,
+    zmp_error_correction,
+)
+
+OMEGA = math.sqrt(9.81 / 0.8)
+DT = 1e-3
+
+
+def sole(x: float, y: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:2, 3] = (x, y)
+    return T
+
+
+class StandingToy(WalkReference):
+    """A 2 s double support on two 0.1 x 0.06 m soles at y = +-0.05, CoM at rest at 0."""
+
+    def __init__(self) -> None:
+        feet = (Footstep("left", sole(0.0, 0.05)), Footstep("right", sole(0.0, -0.05)))
+        polygon = SupportPolygon.of_feet([f.T_world_sole for f in feet], 0.1, 0.06)
+        phase = SupportPhase(0.0, 2.0, "double", feet, polygon)
+        plan = FootstepPlan((feet[0], feet[1], Footstep("left", sole(0.0, 0.05))), 0.0)
+        super().__init__((phase,), plan, OMEGA, 0.05, 0.1, 0.06)
+
+    def com(self, t: float) -> np.ndarray:
+        return np.array([0.0, 0.0, 0.8])
+
+    def zmp(self, t: float) -> np.ndarray:
+        return np.zeros(2)
+
+    def sample(self, t: float) -> ReferenceSample:
+        return ReferenceSample(
+            t, self.com(t), np.zeros(3), np.zeros(3), np.zeros(2), sole(0, 0.05), sole(0, -0.05),
+            np.eye(3), self.phases[0],
+        )  # fmt: skip
+
+
+def bump(t: np.ndarray, center: float, width: float) -> np.ndarray:
+    """A smooth bump of height 1 and support ``[center - width, center + width]``."""
+    s = np.clip((t - center) / width, -1.0, 1.0)
+    return np.cos(0.5 * math.pi * s) ** 2
+
+
+def test_correction_solves_the_lipm_equation_with_a_bounded_solution() -> None:
+    t = np.arange(0.0, 20.0, DT)
+    W = 2.0
+    # Ramped in over [0, 2] s and out over [18, 20] s, steady in between.
+    window = np.clip(np.minimum(t, 20.0 - t) / 2.0, 0.0, 1.0)
+    window = window * window * (3.0 - 2.0 * window)
+    e = np.stack([0.01 * np.sin(W * t) * window, np.zeros_like(t)], axis=1)
+    c = zmp_error_correction(e, OMEGA, DT)
+    # v and a are the derivatives of p (independent of the recursion's formulas).
+    np.testing.assert_allclose(np.gradient(c.p[:, 0], DT)[1:-1], c.v[1:-1, 0], atol=1e-7)
+    np.testing.assert_allclose(np.gradient(c.v[:, 0], DT)[1:-1], c.a[1:-1, 0], atol=2e-6)
+    # The LIPM ZMP of the correction cancels the error.
+    np.testing.assert_allclose(c.p - c.a / OMEGA**2, -e, atol=1e-9)
+    # Steady sinusoid: dc = -e / (1 + W^2 / omega^2), no divergent part.
+    middle = slice(8000, 12000)
+    np.testing.assert_allclose(c.p[middle, 0], -e[middle, 0] / (1 + W**2 / OMEGA**2), atol=2e-5)
+    # The kernel (omega / 2) exp(-omega |t|) has unit integral: |dc| <= max |e|.
+    assert np.abs(c.p).max() <= np.abs(e).max()
+
+
+def test_shrink_and_violation_of_a_rectangle() -> None:
+    square = SupportPolygon(np.array([[-0.1, -0.05], [0.1, -0.05], [0.1, 0.05], [-0.1, 0.05]]))
+    small = shrink(square, 0.01)
+    np.testing.assert_allclose(
+        np.sort(small.vertices, axis=0),
+        [[-0.09, -0.04], [-0.09, -0.04], [0.09, 0.04], [0.09, 0.04]],
+    )
+    with pytest.raises(InvalidParameterError, match="margin"):
+        shrink(square, 0.06)
+    toy = StandingToy()
+    zmp = np.array([[0.0, 0.0], [0.07, 0.0], [0.0, -0.09]])
+    violation = support_violation(toy, [0.1, 0.2, 0.3], zmp, margin=0.01)
+    # The toy's hull spans x in [-0.05, 0.05], y in [-0.08, 0.08]; shrunk by 10 mm.
+    np.testing.assert_allclose(violation, [[0, 0], [0.03, 0], [0, -0.02]], atol=1e-12)
+
+
+def biased_zmp(bias: np.ndarray):
+    """A linear 'whole body': its ZMP is the reference's LIPM ZMP plus a fixed bias."""
+
+    def zmp_of(reference: WalkReference) -> np.ndarray:
+        t = reference.t_start + DT * np.arange(len(bias))
+        return np.array([reference.zmp(float(s)) for s in t]) + bias
+
+    return zmp_of
+
+
+def test_filter_brings_a_biased_zmp_back_inside() -> None:
+    toy = StandingToy()
+    t = np.arange(0.0, 2.0 + DT / 2, DT)
+    # The whole body's ZMP swings 70 mm forward for 0.4 s: 20 mm past the 50 mm edge.
+    bias = np.stack([0.07 * bump(t, 1.0, 0.2), np.zeros_like(t)], axis=1)
+    zmp_of = biased_zmp(bias)
+    polygon = toy.phases[0].polygon
+    assert polygon.margins(zmp_of(toy)).min() == pytest.approx(-0.02, abs=1e-9)
+    for settings in (DynamicsFilterSettings(), DynamicsFilterSettings(gain=1.0, iterations=3)):
+        result = dynamics_filter(toy, zmp_of, DT, settings=settings, verify=True)
+        assert isinstance(result.reference, CorrectedWalkReference)
+        assert result.max_violation[0] == pytest.approx(0.025, abs=1e-9)
+        assert result.max_violation[-1] < 1e-3
+        corrected = zmp_of(result.reference)
+        assert polygon.margins(corrected).min() > settings.margin - 1e-3
+        # The corrected reference is still a LIPM trajectory: zmp = c - c'' / omega^2.
+        for s in (0.8, 1.0, 1.3):
+            sample = result.reference.sample(s)
+            np.testing.assert_allclose(
+                sample.p_world_zmp,
+                sample.p_world_com[:2] - sample.a_world_com[:2] / OMEGA**2,
+                atol=1e-12,
+            )
+
+
+def test_filter_leaves_a_feasible_reference_alone() -> None:
+    toy = StandingToy()
+    n = int(round(2.0 / DT)) + 1
+    result = dynamics_filter(toy, biased_zmp(np.zeros((n, 2))), DT)
+    assert result.reference is toy
+    assert result.max_violation == (0.0,)
+
+
+def test_planner_filter_pass_restores_the_robot_and_plans_the_same(small_start) -> None:
+    _, gait, placo_robot = small_start
+    q0 = np.array(placo_robot.state.q)
+    side = placo_robot.support_side.name
+    plain = PlacoWalkPlanner(placo_robot, gait, dynamics_filter=None).plan(2, 0.06)
+    filtered = PlacoWalkPlanner(placo_robot, gait).plan(2, 0.06)
+    np.testing.assert_array_equal(np.array(placo_robot.state.q), q0)
+    assert placo_robot.support_side.name == side
+    # The small humanoid's short steps keep its whole-body ZMP inside: no correction.
+    assert filtered.filter_result is not None
+    assert filtered.filter_result.max_violation == (0.0,)
+    for s in np.linspace(0.0, plain.t_end, 7):
+        np.testing.assert_array_equal(filtered.com(s), plain.com(s))
