@@ -19,6 +19,8 @@ import os
 import signal
 import sys
 from collections.abc import Sequence
+from types import FrameType
+from typing import Any
 
 from udewalk.errors import UdewalkError
 
@@ -52,6 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``udewalk`` console script."""
     args = build_parser().parse_args(argv)
+    previous_sigterm = _sigterm_interrupts()
     try:
         _check_out(args)
         status: int = args.func(args)
@@ -71,7 +74,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         with contextlib.suppress(OSError, ValueError):  # no real stdout (captured)
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        if previous_sigterm is not None and signal.getsignal(signal.SIGTERM) is _interrupt:
+            signal.signal(signal.SIGTERM, previous_sigterm)
     return status
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt  # SIGTERM unwinds like Ctrl-C: temporaries removed, summary final
+
+
+def _sigterm_interrupts() -> Any:
+    """Make SIGTERM raise KeyboardInterrupt (main thread only); the previous handler."""
+    try:
+        return signal.signal(signal.SIGTERM, _interrupt)
+    except ValueError:  # not the main thread
+        return None
 
 
 def _check_out(args: argparse.Namespace) -> None:
