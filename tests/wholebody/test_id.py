@@ -314,3 +314,66 @@ def test_velocity_limits_hold_a_fast_joint(small):
     assert peak <= 1.005 * v_max
     peak_free, _ = _elbow_swing_peak_velocity(small, velocity_limits=False)
     assert peak_free > 1.1 * v_max
+
+
+def _rigid_com_acceleration(model, q, v, tau, external=None):
+    """CoM acceleration [m/s^2] of Pinocchio's constraint dynamics with both soles
+    welded (6D contacts), joint torques ``tau`` and an optional generalized force."""
+    import pinocchio as pin
+
+    data = model.createData()
+    contacts = []
+    for side in ("left", "right"):
+        frame = model.frames[model.getFrameId(f"{side}_foot")]
+        contacts.append(
+            pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D, model, frame.parentJoint, frame.placement, pin.LOCAL
+            )
+        )
+    contact_datas = [c.createData() for c in contacts]
+    tau_full = np.zeros(model.nv)
+    tau_full[6:] = tau
+    if external is not None:
+        tau_full += external
+    pin.initConstraintDynamics(model, data, contacts)
+    ddq = pin.constraintDynamics(
+        model, data, q, v, tau_full, contacts, contact_datas, pin.ProximalSettings(1e-12, 1e-12, 20)
+    )
+    pin.centerOfMass(model, data, q, v, ddq)
+    return data.acom[0].copy()
+
+
+def test_predicted_com_acceleration_is_what_its_torques_produce(small):
+    """The QP's CoM acceleration J qdd + Jdot v for a lateral command equals the rigid-body
+    response (both soles welded) to the QP's torques: the ID's prediction is not biased.
+
+    The residual push-estimate bias (Talos: m d_hat = 31.6 N under a 30 N push) is the
+    push's own effect at fixed torques: a force on the pelvis also changes the contact
+    forces, so it moves the CoM like a larger force on the CoM (checked here: the push's
+    CoM effect differs from F / m)."""
+    import pinocchio as pin
+
+    from udewalk.control import ComCommand
+
+    controller = _controller(small)
+    q, v = np.array(small.q0), np.zeros(small.nv)
+    a_cmd = np.array([0.0, -0.3])  # [m/s^2]
+    zero = np.zeros(2)
+    command = ComCommand(nu=a_cmd, acceleration=a_cmd, zmp=zero, ankle_torque=zero, d_hat=zero)
+    result = controller.solve(q, v, _standing_reference(small), command)
+    assert result.success
+    np.testing.assert_allclose(result.a_world_com_achieved[:2], a_cmd, atol=0.01)
+    rigid = _rigid_com_acceleration(small.model, q, v, result.tau)
+    np.testing.assert_allclose(rigid, result.a_world_com_achieved, atol=0.01 * 0.3)
+    # A lateral push on the torso frame at the same torques: the CoM's response is
+    # not F / m (the contact forces change with it).
+    force = np.array([0.0, 1.5, 0.0])
+    data = small.model.createData()
+    pin.computeJointJacobians(small.model, data, q)
+    pin.updateFramePlacements(small.model, data)
+    J = pin.getFrameJacobian(
+        small.model, data, small.model.getFrameId("trunk"), pin.LOCAL_WORLD_ALIGNED
+    )
+    pushed = _rigid_com_acceleration(small.model, q, v, result.tau, J[:3].T @ force)
+    effect = small.mass * (pushed - rigid)[1]
+    assert abs(effect - force[1]) > 0.01 * force[1]

@@ -32,7 +32,15 @@ The CoM acceleration it actually produced,
     \\ddot c = J_{com} \\ddot q + \\dot J_{com} \\dot q,
 
 is reported to the controller (``ComController.report_applied``) so the UDE
-estimate does not wind up.
+estimate does not wind up. It is exactly what the QP's torques give a rigid
+robot with both soles welded (Pinocchio's constraint dynamics agree to 1e-7 on
+Talos). The UDE's estimate ``m d_hat`` of a steady push ``F`` nevertheless
+reads more than ``F`` (Talos, 30 N lateral on the pelvis: 31.6 N): at fixed
+joint torques a force on one body also changes the contact forces, so it moves
+the CoM like 32.0 N on the CoM in rigid dynamics (32.9 N when it acts at the
+CoM point of the pelvis), 31.3 N with MuJoCo's soft contacts. The UDE rejects
+that equivalent disturbance (the CoM stays within microns); reading ``F``
+itself from it would need the push point.
 """
 
 from __future__ import annotations
@@ -237,7 +245,7 @@ class InverseDynamicsGains:
             stays past it for 172 ticks (without joint limits and on MuJoCo's
             default 20 ms contact, the robot falls at t = 5.1 s); at 400 it
             stays within 0.13 rad (see
-            :data:`udewalk.experiments.push_walking.WALKING_GAINS`).
+            :data:`udewalk.walking.WALKING_GAINS`).
         upper_body_posture_weight: Weight of the posture task of the other
             joints (arms, head). A little above the legs' so a walk does
             not drift Talos' head into its limits (at 1e-2 it does); much
