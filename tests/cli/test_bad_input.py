@@ -180,3 +180,13 @@ def test_bad_input_as_a_user_types_it(args: list[str], message: str) -> None:
     assert result.stdout == ""
     assert "Traceback" not in result.stderr
     assert message in result.stderr.splitlines()[-1]
+
+
+def test_a_nan_inertial_is_one_line_without_urdfdoms_complaints(tmp_path: Path) -> None:
+    spec = _spec_with(tmp_path, urdf_old='xyz="0 0 0.0283759"', urdf_new='xyz="nan 0 0.0283759"')
+    result = run_cli("robots", spec)
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [
+        f"udewalk robots: error: urdf: {tmp_path / 'robot.urdf'}: link 'torso': inertial "
+        "origin xyz='nan 0 0.0283759' must be 3 finite numbers"
+    ]

@@ -36,6 +36,18 @@ def check_inertials(urdf: Path, model: pin.Model, source: Path) -> None:
         RobotSpecError: A link's mass or inertia is negative or not finite, its
             origin not finite, or a body of the model lacks the mass of its links.
     """
+    check_model_masses(model, urdf_masses(urdf, source), source)
+
+
+def urdf_masses(urdf: Path, source: Path) -> dict[str, float]:
+    """Mass [kg] of every link with an ``<inertial>``, each inertial checked first.
+
+    Run it before Pinocchio loads the file: urdfdom's own complaints then never show.
+
+    Raises:
+        RobotSpecError: A link's mass or inertia is negative or not finite, or
+            its origin not finite.
+    """
     try:
         root = ET.parse(urdf).getroot()
     except (OSError, ET.ParseError) as exc:
@@ -45,6 +57,15 @@ def check_inertials(urdf: Path, model: pin.Model, source: Path) -> None:
         inertial = link.find("inertial")
         if inertial is not None:
             masses[str(link.get("name"))] = _check_inertial(inertial, link.get("name"), source)
+    return masses
+
+
+def check_model_masses(model: pin.Model, masses: dict[str, float], source: Path) -> None:
+    """Refuse a model whose bodies lack the mass of their URDF links (``urdf_masses``).
+
+    Raises:
+        RobotSpecError: Naming the joint, its links and both masses.
+    """
     # Pinocchio lumps links joined by fixed joints into one body per joint.
     expected: dict[int, float] = defaultdict(float)
     links_of: dict[int, list[str]] = defaultdict(list)

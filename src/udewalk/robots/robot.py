@@ -11,7 +11,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from udewalk.errors import RobotSpecError
-from udewalk.robots._model_checks import check_com_height, check_inertials
+from udewalk.robots._model_checks import check_com_height, check_model_masses, urdf_masses
 from udewalk.robots._urdf import MUJOCO_FREE_JOINT, foot_geom_names, generate
 from udewalk.robots.spec import RobotSpec
 
@@ -78,11 +78,12 @@ class Robot:
         self.mujoco_free_joint = MUJOCO_FREE_JOINT
         self.mujoco_foot_geoms = foot_geom_names(spec)
         self.source_urdf = source_urdf
+        masses = urdf_masses(self.urdf_path, source_urdf)  # before urdfdom drops one
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as exc:
             raise RobotSpecError(f"Pinocchio cannot load {self.urdf_path}: {exc}") from None
-        check_inertials(self.urdf_path, self.model, source_urdf)
+        check_model_masses(self.model, masses, source_urdf)
 
         joints = list(self.model.joints)[2:]  # universe, then the free flyer
         names = list(self.model.names)[2:]
