@@ -93,6 +93,8 @@ class PushSchedule:
     pushes: tuple[Push, ...] = ()
 
     def __post_init__(self) -> None:
+        if isinstance(self.pushes, list):
+            object.__setattr__(self, "pushes", tuple(self.pushes))
         if not isinstance(self.pushes, tuple):
             raise InvalidParameterError("pushes", self.pushes, "must be a tuple of Push")
         for i, push in enumerate(self.pushes):
