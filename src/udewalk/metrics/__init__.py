@@ -20,6 +20,7 @@ from udewalk.metrics.capture_bounds import (
     impulsive_push_bound,
     push_bounds,
     standing_push_bounds,
+    walking_push_bounds,
 )
 from udewalk.metrics.limits import LimitCheck, position_limit_check, velocity_limit_check
 from udewalk.metrics.multibody_zmp import (
@@ -31,8 +32,26 @@ from udewalk.metrics.multibody_zmp import (
     multibody_zmp,
     zmp_margins_to_support,
 )
+from udewalk.metrics.push_search import (
+    LipmPushSetup,
+    PushSearchResult,
+    PushTrial,
+    default_jobs,
+    force_grid,
+    grid_search,
+    lipm_push_trial,
+    recorded_trial,
+)
 
 __all__ = [
+    "LipmPushSetup",
+    "PushSearchResult",
+    "PushTrial",
+    "default_jobs",
+    "force_grid",
+    "grid_search",
+    "lipm_push_trial",
+    "recorded_trial",
     "BalanceCriteria",
     "BalanceOutcome",
     "BalanceSignals",
@@ -58,6 +77,7 @@ __all__ = [
     "position_limit_check",
     "push_bounds",
     "standing_push_bounds",
+    "walking_push_bounds",
     "zmp_margins_to_support",
     "velocity_limit_check",
 ]

@@ -244,3 +244,41 @@ def standing_push_bounds(
         ground_height=ground,
         support="double",
     )
+
+
+def walking_push_bounds(
+    reference: Any,
+    mass: float,
+    t_push: float,
+    direction_deg: float,
+    duration: float,
+    push_height: float | None = None,
+) -> PushBounds:
+    """Bounds of a push at ``t_push`` [s] of a planned walk, on the support of that instant.
+
+    In single support the polygon is the stance sole and ``d`` is measured from the
+    planned capture point (CoM and velocity of the reference); in double support
+    the hull of both soles.
+
+    Args:
+        reference: The :class:`~udewalk.planning.WalkReference`.
+        mass: Robot mass [kg].
+        t_push: Push start [s].
+        direction_deg: Push direction [deg].
+        duration: Push duration [s].
+        push_height: Height of the push above the soles [m]; None: the CoM's.
+    """
+    sample = reference.sample(t_push)
+    phase = sample.phase
+    ground = float(np.mean([f.T_world_sole[2, 3] for f in phase.footsteps]))
+    return push_bounds(
+        mass=mass,
+        p_world_com=sample.p_world_com,
+        v_world_com=sample.v_world_com,
+        polygon=phase.polygon,
+        direction_deg=direction_deg,
+        duration=duration,
+        push_height=push_height,
+        ground_height=ground,
+        support="double" if phase.is_double else "single",
+    )
