@@ -111,3 +111,19 @@ def test_kinematic_walk_metrics_of_a_body_swaying_past_the_sole() -> None:
     expected = dt * np.count_nonzero(np.abs(peak * np.sin(W * t)) > 0.05)
     assert expected > 0.5
     assert metrics["zmp_multibody_outside_s"] == pytest.approx(expected, abs=8 * dt)
+
+
+def test_kinematic_walk_metrics_of_a_cut_short_walk_are_none() -> None:
+    model = free_body()
+    sole = SupportPolygon(np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]))
+    q = np.array([q_at([0.0, 0.0, 0.8])] * 2)
+    metrics = kinematic_walk_zmp_metrics(model, [0.0, 1e-3], q, [sole] * 2, 1e-3)
+    assert set(metrics.values()) == {None}
+    q3 = np.array([q_at([0.0, 0.0, 0.8])] * 3)
+    q3[1, 0] = np.nan
+    assert (
+        kinematic_walk_zmp_metrics(model, [0.0, 1e-3, 2e-3], q3, [sole] * 3, 1e-3)[
+            "zmp_multibody_outside_s"
+        ]
+        is None
+    )

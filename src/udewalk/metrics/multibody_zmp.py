@@ -34,6 +34,12 @@ from udewalk.planning.base import WalkReference
 from udewalk.planning.support_polygon import SupportPolygon
 
 GRAVITY = 9.81  # [m/s^2]
+#: The summary keys of :func:`kinematic_walk_zmp_metrics`.
+ZMP_MULTIBODY_KEYS = (
+    "zmp_multibody_outside_s",
+    "zmp_multibody_min_margin_m",
+    "zmp_multibody_t_worst_s",
+)
 #: How far outside [m] still counts as inside (numerical noise of the differences).
 ZMP_MULTIBODY_TOLERANCE = 1e-9
 
@@ -218,7 +224,7 @@ def kinematic_walk_zmp_metrics(
     q: ArrayLike,
     support: WalkReference | Sequence[SupportPolygon],
     dt: float,
-) -> dict[str, float]:
+) -> dict[str, float | None]:
     """Multibody-ZMP summary keys of a kinematic walk (IK joint positions ``q``).
 
     ``v`` and ``a`` come from central differences of ``q``
@@ -234,10 +240,14 @@ def kinematic_walk_zmp_metrics(
 
     Returns:
         ``zmp_multibody_outside_s``, ``zmp_multibody_min_margin_m`` and the time of the
-        minimum, ``zmp_multibody_t_worst_s``.
+        minimum, ``zmp_multibody_t_worst_s``; all None for fewer than 3 samples or a
+        non-finite configuration (a walk cut short).
     """
     times = np.asarray(t, dtype=float)
-    motion = finite_difference_motion(model, q, dt)
+    qs = np.asarray(q, dtype=float)
+    if len(times) < 3 or len(qs) != len(times) or not np.all(np.isfinite(qs)):
+        return dict.fromkeys(ZMP_MULTIBODY_KEYS)
+    motion = finite_difference_motion(model, qs, dt)
     zmp = multibody_zmp(model, motion.q, motion.v, motion.a, ground_heights(support, times))
     margins = zmp_margins_to_support(times, zmp, support, dt)
     return {
