@@ -1,4 +1,4 @@
-"""CoM controllers and estimators: SFC (eqs. (6)-(8)) and UDE+SFC (eqs. (12)-(21))."""
+"""CoM controllers and estimators: SFC (eqs. (6)-(8)), UDE+SFC (eqs. (12)-(21)), DCM-PI."""
 
 from udewalk.control.axis_controller import AxisCommand, AxisController, Feedforward
 from udewalk.control.com_controller import (
@@ -7,6 +7,7 @@ from udewalk.control.com_controller import (
     ComController,
     ControllerKind,
 )
+from udewalk.control.dcm_pi import DcmPiAxis
 from udewalk.control.gains import FeedbackGains
 from udewalk.control.sfc import SfcAxis
 from udewalk.control.ude_sfc import UdeSfcAxis
@@ -18,6 +19,7 @@ __all__ = [
     "ComCommand",
     "ComController",
     "ControllerKind",
+    "DcmPiAxis",
     "FeedbackGains",
     "Feedforward",
     "SfcAxis",

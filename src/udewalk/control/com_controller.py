@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite_array
 from udewalk.control.axis_controller import AxisController, Feedforward
+from udewalk.control.dcm_pi import DcmPiAxis
 from udewalk.control.gains import FeedbackGains
 from udewalk.control.sfc import SfcAxis
 from udewalk.control.ude_sfc import UdeSfcAxis
@@ -17,9 +18,9 @@ from udewalk.errors import InvalidParameterError
 from udewalk.model.lipm import Lipm
 from udewalk.model.lipm_parameters import LipmParameters
 
-ControllerKind = Literal["sfc", "ude-sfc"]
+ControllerKind = Literal["sfc", "ude-sfc", "dcm-pi"]
 #: The controller kinds :meth:`ComController.create` accepts.
-CONTROLLER_KINDS: tuple[str, ...] = ("sfc", "ude-sfc")
+CONTROLLER_KINDS: tuple[str, ...] = ("sfc", "ude-sfc", "dcm-pi")
 
 
 @dataclass(frozen=True)
@@ -73,10 +74,11 @@ class ComController:
         dt: float = 1e-3,
         feedforward: Feedforward = "acceleration",
     ) -> ComController:
-        """Build an SFC or UDE+SFC with gains from a settling time.
+        """Build an SFC, UDE+SFC or DCM-PI with gains from a settling time.
 
         Args:
-            kind: ``"sfc"`` or ``"ude-sfc"``.
+            kind: ``"sfc"``, ``"ude-sfc"`` or ``"dcm-pi"`` (its DCM error settles
+                like the others' CoM error: :meth:`DcmPiAxis.from_gains`).
             params: LIPM parameters (Table 1 by default).
             settling_time: 2 % settling time of the tracking error [s].
             damping_ratio: Damping ratio of the tracking error.
@@ -93,6 +95,15 @@ class ComController:
             axes = (
                 UdeSfcAxis(gains, filter_time_constant, dt, feedforward),
                 UdeSfcAxis(gains, filter_time_constant, dt, feedforward),
+            )
+        elif kind == "dcm-pi":
+            if feedforward != "acceleration":
+                raise InvalidParameterError(
+                    "feedforward", feedforward, "dcm-pi feeds the reference ZMP forward"
+                )
+            axes = (
+                DcmPiAxis.from_gains(gains, params.omega, dt),
+                DcmPiAxis.from_gains(gains, params.omega, dt),
             )
         else:
             raise InvalidParameterError("kind", kind, f"must be one of {list(CONTROLLER_KINDS)}")
