@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from udewalk.viewers import PushMarker, write_replay_html
+from udewalk.viewers import PushMarker, ReplayPhase, write_replay_html
 
 CHROMIUM = shutil.which("chromium")
 FLAGS = [
@@ -49,6 +49,7 @@ pytestmark = [
 ]
 
 _COUNT_MESHES_WHEN_STABLE = """() => {
+  if (typeof viewer === "undefined" || viewer === null) return false;
   let n = 0;
   viewer.scene.traverse(o => { if (o.isMesh) n++; });
   const s = window.__mesh_poll || {n: -1, same: 0};
@@ -60,8 +61,8 @@ _COUNT_MESHES_WHEN_STABLE = """() => {
 
 # Front view of the robot's start position (the base sways about y = 0).
 _CAPTURE = """([t, hidden]) => {
-  viewer.animator.pause();
-  viewer.animator.seek(t);
+  udewalk_player.pause();
+  udewalk_player.seek(t);
   udewalk_set_camera([0, 0, 0.85], [2.6, 0, 0.85]);
   for (const path of [["Grid"], ["Axes"], ["Background"], ...hidden])
     viewer.set_property(path, "visible", false);
@@ -70,7 +71,8 @@ _CAPTURE = """([t, hidden]) => {
   return png;
 }"""
 
-_MARKERS = [["meshcat", name] for name in ("com", "com_ref", "footsteps", "pushes")]
+_GROUND = [["meshcat", name] for name in ("footsteps", "support", "zmp", "capture_point")]
+_MARKERS = [["meshcat", name] for name in ("com", "com_ref", "pushes")] + _GROUND
 
 
 def _talos_sway(talos: Any, duration: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
@@ -88,8 +90,21 @@ def _write(talos: Any, path: Path) -> Any:
         T[1, 3] = y
         feet.append(T)
     push = PushMarker(1.0, 0.5, np.array([0.0, 80.0, 0.0]), frame="torso_2_link")
+    ground = np.vstack([np.zeros(times.size), qs[1]])  # under the base [m]
+    square = np.array([[-0.1, -0.2], [0.1, -0.2], [0.1, 0.2], [-0.1, 0.2]])
+    phases = [ReplayPhase(0.0, 1.5, "double support", square), ReplayPhase(1.5, 3.0, "rest")]
     return write_replay_html(
-        path, talos.model, talos.visual_model, times, qs, footsteps=feet, pushes=[push]
+        path,
+        talos.model,
+        talos.visual_model,
+        times,
+        qs,
+        footsteps=feet,
+        footstep_sides=["left", "right"],
+        pushes=[push],
+        zmp=ground,
+        capture_point=ground,
+        phases=phases,
     )
 
 
@@ -169,8 +184,9 @@ def test_talos_replay_renders_with_both_arms(
     page, errors, n_meshes = _open(browser, result.path)
     loaded = time.monotonic() - start
 
-    # Robot meshes plus 2 footsteps, the CoM sphere and the arrow's shaft and head.
-    assert n_meshes == len(talos.visual_model.geometryObjects) + 5
+    # Robot meshes plus 2 footsteps, the CoM, ZMP and capture-point spheres and the
+    # arrow's shaft and head.
+    assert n_meshes == len(talos.visual_model.geometryObjects) + 7
     robot_png = _capture(page, T_STILL, _MARKERS)
     (out / "talos_front.png").write_bytes(robot_png)
     m = _silhouette_metrics(_rgba(robot_png))
@@ -187,7 +203,63 @@ def test_talos_replay_renders_with_both_arms(
     with_push = _capture(page, T_PUSH, [])
     (out / "talos_push.png").write_bytes(with_push)
     assert _push_pixels(_rgba(with_push)) > 300
-    assert _push_pixels(_rgba(_capture(page, T_STILL, []))) < 20
+    assert _push_pixels(_rgba(_capture(page, T_STILL, _GROUND))) < 20
+    assert not errors, errors
+
+
+_PLAYER = """() => ({
+  time: udewalk_player.time, playing: udewalk_player.playing, loops: udewalk_player.loops,
+  duration: udewalk_player.duration, meshes_at_start: udewalk_player.meshes_at_start,
+  slider: parseFloat(document.getElementById("udewalk-slider").value),
+  text: document.getElementById("udewalk-overlay").innerText,
+})"""
+# World y of Talos' base mesh after a seek (nodes sit in meshcat's z-up root).
+_BASE_Y_AT = """(t) => {
+  udewalk_player.seek(t);
+  return viewer.scene_tree.find(["meshcat", "robot", "visuals", "base_link_0"]).object.position.y;
+}"""
+
+
+def test_replay_waits_for_its_meshes_then_plays_and_loops(
+    talos: Any, browser: Any, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    """The player starts at t = 0 once the scene is built, advances, then loops."""
+    result = _write(talos, tmp_path_factory.mktemp("player") / "replay.html")
+    page, errors, n_meshes = _open(browser, result.path)
+    page.wait_for_function("() => udewalk_player.started", polling=100)
+    first = page.evaluate(_PLAYER)
+    assert first["playing"] and first["loops"] == 0
+    assert first["duration"] == pytest.approx(3.0, abs=1e-6)
+    # The clock started with every mesh of the scene there.
+    assert first["meshes_at_start"] == n_meshes == len(talos.visual_model.geometryObjects) + 7
+    page.wait_for_function(f"() => udewalk_player.time > {first['time'] + 0.3}", polling=100)
+    later = page.evaluate(_PLAYER)
+    assert later["slider"] == pytest.approx(later["time"], abs=0.011)
+    assert "/ 3.00 s" in later["text"]
+    # The overlay names the phase, the push while it acts, and the markers.
+    page.evaluate("() => (udewalk_player.pause(), udewalk_player.seek(1.25))")
+    text = page.evaluate(_PLAYER)["text"]
+    assert "double support" in text and "push 80 N (0, 80, 0)" in text
+    for label in ("CoM", "ZMP", "capture point", "support polygon", "left footsteps"):
+        assert label in text, label
+    page.evaluate("() => udewalk_player.seek(2.0)")
+    text = page.evaluate(_PLAYER)["text"]
+    assert "rest" in text and "push 80" not in text
+    # The pose follows the player's time: the base sways y = 0.04 sin(pi t) [m].
+    for t_seek in (0.5, 1.0, 1.5):
+        y = page.evaluate(_BASE_Y_AT, t_seek)
+        assert y == pytest.approx(0.04 * np.sin(np.pi * t_seek), abs=1e-4), t_seek
+    page.evaluate("() => udewalk_player.play()")
+    # Played from near the end, it holds the last frame, then starts again at 0.
+    page.evaluate("() => udewalk_player.seek(2.9)")
+    page.wait_for_function("() => udewalk_player.loops >= 1", polling=100)
+    looped = page.evaluate(_PLAYER)
+    assert looped["playing"] and looped["time"] < 2.0
+    page.evaluate("() => udewalk_player.pause()")
+    paused = page.evaluate(_PLAYER)["time"]
+    page.wait_for_timeout(500)
+    assert page.evaluate(_PLAYER)["time"] == paused
+    assert result.size_bytes < 5e6
     assert not errors, errors
 
 

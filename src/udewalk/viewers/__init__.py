@@ -10,6 +10,7 @@ from udewalk.viewers.replay import (
     DEFAULT_FPS,
     PushMarker,
     ReplayFile,
+    ReplayPhase,
     ReplayRecorder,
     write_replay_html,
 )
@@ -19,6 +20,7 @@ __all__ = [
     "LiveViewer",
     "PushMarker",
     "ReplayFile",
+    "ReplayPhase",
     "ReplayRecorder",
     "Viewer",
     "write_replay_html",

@@ -19,10 +19,20 @@ from udewalk.viewers._transforms import rotation_from_y_to
 
 ROBOT_NODE = "robot"
 FOOTSTEP_THICKNESS = 0.004  # [m]
-FOOTSTEP_COLOR = 0x2E8B57
+# Colours: left and right feet as in the plots (matplotlib's tab:blue and tab:red).
+FOOTSTEP_COLORS = {"left": 0x1F77B4, "right": 0xD62728}
+FOOTSTEP_COLOR = 0x2E8B57  # a footstep of unknown side
 COM_COLOR = 0xFF8C00
-COM_REF_COLOR = 0x1E90FF
+COM_REF_COLOR = 0x17BECF
+ZMP_COLOR = 0x2CA02C
+CAPTURE_POINT_COLOR = 0x9467BD
+SUPPORT_COLOR = 0x333333
 PUSH_COLOR = 0xDC143C
+
+
+def css_color(color: int) -> str:
+    """``0xRRGGBB`` as a CSS colour, ``"#rrggbb"``."""
+    return f"#{color:06x}"
 
 
 def import_meshcat() -> Any:
@@ -112,6 +122,7 @@ def add_footsteps(
     T_world_feet: Sequence[NDArray[np.float64]],
     foot_length: float,
     foot_width: float,
+    sides: Sequence[str] = (),
 ) -> None:
     """Thin flat boxes ``footsteps/<k>``, top face 1 mm above each sole frame.
 
@@ -120,10 +131,19 @@ def add_footsteps(
         T_world_feet: Sole transforms (4, 4), x forward, z up.
         foot_length: Box length along the sole's x [m].
         foot_width: Box width along the sole's y [m].
+        sides: ``"left"`` or ``"right"`` per footstep (blue, red); empty: one colour.
     """
     meshcat = import_meshcat()
+    if sides and len(sides) != len(T_world_feet):
+        raise InvalidParameterError(
+            "footstep_sides", len(sides), f"needs one side per footstep ({len(T_world_feet)})"
+        )
+    for k, side in enumerate(sides):
+        if side not in FOOTSTEP_COLORS:
+            raise InvalidParameterError(f"footstep_sides[{k}]", side, "must be left or right")
     box = meshcat.geometry.Box([foot_length, foot_width, FOOTSTEP_THICKNESS])
-    material = lambert(FOOTSTEP_COLOR, opacity=0.6)
+    materials = {side: lambert(c, opacity=0.6) for side, c in FOOTSTEP_COLORS.items()}
+    neutral = lambert(FOOTSTEP_COLOR, opacity=0.6)
     T_foot_box = np.eye(4)
     T_foot_box[2, 3] = 0.001 - FOOTSTEP_THICKNESS / 2
     for k, T_world_foot in enumerate(T_world_feet):
@@ -133,7 +153,7 @@ def add_footsteps(
                 f"footsteps[{k}]", f"array of shape {T.shape}", "must be a finite (4, 4) transform"
             )
         node = vis[f"footsteps/{k}"]
-        node.set_object(box, material)
+        node.set_object(box, materials[sides[k]] if sides else neutral)
         node.set_transform(T @ T_foot_box)
 
 
@@ -144,6 +164,14 @@ def add_polyline(vis: Any, path: str, points: NDArray[np.float64], color: int) -
     geometry = mg.PointsGeometry(np.asarray(points, dtype=np.float32))
     material = mg.LineBasicMaterial(color=color, transparent=True, opacity=0.9, depthTest=False)
     vis[path].set_object(mg.Line(geometry, material))
+
+
+def add_loop(vis: Any, path: str, vertices: NDArray[np.float64], z: float, color: int) -> None:
+    """A closed line through polygon ``vertices`` (M, 2) [m] at height ``z`` [m]."""
+    v = np.asarray(vertices, dtype=float)
+    closed = np.vstack([v, v[:1]])
+    points = np.vstack([closed.T, np.full(len(closed), z)])
+    add_polyline(vis, path, points, color)
 
 
 def add_sphere(vis: Any, path: str, radius: float, color: int) -> None:

@@ -11,9 +11,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from udewalk._validation import finite_array, non_negative, positive
+from udewalk._validation import finite, finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
 from udewalk.io import write_text_atomic
+from udewalk.planning.base import SupportPhase
 from udewalk.plants.push import Push
 from udewalk.viewers._transforms import (
     check_times,
@@ -93,6 +94,43 @@ class PushMarker:
 
 
 @dataclass(frozen=True)
+class ReplayPhase:
+    """A support phase as the replay shows it: a label and the support polygon.
+
+    Attributes:
+        start: Start time [s].
+        end: End time [s].
+        label: What the overlay prints while it lasts (e.g. ``"single support: left"``).
+        polygon: Counter-clockwise support polygon ``(x, y)`` [m] in the world, shape
+            (M, 2), drawn on the ground while the phase lasts; None draws nothing.
+    """
+
+    start: float
+    end: float
+    label: str
+    polygon: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", finite("start", self.start))
+        object.__setattr__(self, "end", finite("end", self.end))
+        if self.end < self.start:
+            raise InvalidParameterError("end", self.end, f"must be >= start ({self.start})")
+        if self.polygon is not None:
+            v = np.asarray(self.polygon, dtype=float)
+            if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+                raise InvalidParameterError(
+                    "polygon", f"array of shape {v.shape}", "must be finite, shape (M>=3, 2)"
+                )
+            object.__setattr__(self, "polygon", v)
+
+    @classmethod
+    def from_support_phase(cls, phase: SupportPhase) -> ReplayPhase:
+        """The replay phase of a planned :class:`~udewalk.planning.base.SupportPhase`."""
+        label = "double support" if phase.stance == "double" else f"single support: {phase.stance}"
+        return cls(phase.t_start, phase.t_end, label, np.asarray(phase.polygon.vertices))
+
+
+@dataclass(frozen=True)
 class ReplayFile:
     """What :func:`write_replay_html` wrote.
 
@@ -128,14 +166,26 @@ def write_replay_html(
     push_arrow_length_per_newton: float = 0.005,
     show_com: bool = True,
     title: str = "udewalk replay",
+    footstep_sides: Sequence[str] = (),
+    zmp: NDArray[np.float64] | None = None,
+    capture_point: NDArray[np.float64] | None = None,
+    phases: Sequence[ReplayPhase | SupportPhase] = (),
+    ground_height: float = 0.0,
 ) -> ReplayFile:
     """Write a walk as one self-contained meshcat animation (``replay.html``).
 
     The page holds meshcat's viewer script, the robot's meshes and the animation, so it
     opens offline in any browser, with no server. No meshcat server is started to
     write it either. The trajectory is subsampled to about ``fps`` frames per second
-    (Talos: ~4 MB of gzipped meshes and viewer script, plus ~63 kB per second at
-    25 fps; 5 s make 4.3 MB, 30 s 5.8 MB).
+    (Talos: ~3.3 MB of gzipped meshes and viewer script, plus ~20 kB per second at
+    25 fps: a 14 s walk makes 3.6 MB).
+
+    The page waits until its meshes are built, then plays and loops; it has its own
+    play/pause button, time slider and speed menu, and an overlay with the time, the
+    support phase, the push acting (magnitude and components) and a legend of the
+    markers: CoM (orange), its reference (cyan), ZMP (green), capture point (purple)
+    on the ground, the support polygon (dark grey line), footsteps (blue left, red
+    right) and push arrows (crimson).
 
     Args:
         path: Output file.
@@ -154,19 +204,35 @@ def write_replay_html(
         push_arrow_length_per_newton: Arrow length per newton of force [m/N].
         show_com: Draw the CoM line and sphere.
         title: Page title.
+        footstep_sides: ``"left"``/``"right"`` per footstep (drawn blue/red); empty:
+            one colour for all.
+        zmp: ZMP ``(x, y)`` [m] in the world, shape (2, T), drawn on the ground.
+        capture_point: Capture point ``c + dc/dt / omega`` ``(x, y)`` [m] in the world,
+            shape (2, T), drawn on the ground.
+        phases: Support phases (label in the overlay, polygon on the ground while they
+            last); a planned ``SupportPhase`` is converted.
+        ground_height: Height of the ground the ZMP, capture point and polygons are
+            drawn on [m].
 
     Returns:
         The file written, its size and the number of frames.
     """
     from udewalk.viewers._offline import OfflineWindow, static_html
     from udewalk.viewers._scene import (
+        CAPTURE_POINT_COLOR,
         COM_COLOR,
         COM_REF_COLOR,
+        FOOTSTEP_COLORS,
+        PUSH_COLOR,
+        SUPPORT_COLOR,
+        ZMP_COLOR,
         RobotVisuals,
         add_arrow,
         add_footsteps,
+        add_loop,
         add_polyline,
         add_sphere,
+        css_color,
         import_meshcat,
     )
 
@@ -183,6 +249,14 @@ def write_replay_html(
     markers = [p if isinstance(p, PushMarker) else PushMarker.from_push(p) for p in pushes]
     for k, marker in enumerate(markers):
         _check_marker(f"pushes[{k}]", marker, model, t.size)
+    zmp = None if zmp is None else _check_samples("zmp", zmp, 2, t.size)
+    capture_point = (
+        None if capture_point is None else _check_samples("capture_point", capture_point, 2, t.size)
+    )
+    replay_phases = [
+        p if isinstance(p, ReplayPhase) else ReplayPhase.from_support_phase(p) for p in phases
+    ]
+    z_ground = finite("ground_height", ground_height) + 0.003  # above the footsteps
 
     idx = frame_indices(t, fps)
     t_frames = t[idx] - t[0]  # animation time [s], (F,)
@@ -198,7 +272,8 @@ def write_replay_html(
         animation.add_pose_tracks(node_path, t_frames, Ts)
 
     if footsteps:
-        add_footsteps(vis, footsteps, foot_length, foot_width)
+        add_footsteps(vis, footsteps, foot_length, foot_width, footstep_sides)
+    legend: list[tuple[str, int]] = []
     if show_com:
         if com is None:
             com = np.zeros((3, t.size))
@@ -209,8 +284,32 @@ def write_replay_html(
         add_polyline(vis, "com/trajectory", p_com, COM_COLOR)
         add_sphere(vis, "com/current", 0.03, COM_COLOR)
         animation.add_position_track(vis["com/current"].path.lower(), t_frames, p_com)
+        legend.append(("CoM", COM_COLOR))
         if com_ref is not None:
             add_polyline(vis, "com_ref/trajectory", com_ref[:, idx], COM_REF_COLOR)
+            legend.append(("CoM reference", COM_REF_COLOR))
+    for name, points, color, label in (
+        ("zmp", zmp, ZMP_COLOR, "ZMP"),
+        ("capture_point", capture_point, CAPTURE_POINT_COLOR, "capture point"),
+    ):
+        if points is not None:
+            add_sphere(vis, f"{name}/current", 0.025, color)
+            on_ground = np.vstack([points[:, idx], np.full(idx.size, z_ground)])
+            animation.add_position_track(vis[f"{name}/current"].path.lower(), t_frames, on_ground)
+            legend.append((label, color))
+    t_last = float(t_frames[-1])
+    for k, phase in enumerate(replay_phases):
+        if phase.polygon is None or phase.start - t[0] >= t_last:
+            continue
+        node = f"support/{k}"
+        add_loop(vis, node, phase.polygon, z_ground, SUPPORT_COLOR)
+        keys = visibility_keys(phase.start - t[0], phase.end - phase.start, 0.0, t_last)
+        animation.add_visibility_track(vis[node].path.lower(), keys)
+    if any(p.polygon is not None for p in replay_phases):
+        legend.append(("support polygon", SUPPORT_COLOR))
+    if footstep_sides:
+        legend.extend([("left footsteps", FOOTSTEP_COLORS["left"])])
+        legend.extend([("right footsteps", FOOTSTEP_COLORS["right"])])
 
     data = model.createData()
     for k, marker in enumerate(markers):
@@ -230,13 +329,32 @@ def write_replay_html(
             min_duration=1.0 / fps,
         )
         animation.add_visibility_track(node_path, keys)
+    if any(np.any(m.force_in_world) for m in markers):
+        legend.append(("push", PUSH_COLOR))
 
     window.record(animation.lower())
+    overlay = {
+        "duration": t_last,
+        "phases": [[p.start - t[0], p.end - t[0], p.label] for p in replay_phases],
+        "pushes": [
+            [m.start - t[0], m.start - t[0] + max(m.duration, 1.0 / fps), _push_label(m)]
+            for m in markers
+            if np.any(m.force_in_world)
+        ],
+        "legend": [[label, css_color(color)] for label, color in legend],
+    }
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     camera = _camera(com[:, idx] if com is not None else qs[:3, idx])
-    write_text_atomic(out, static_html(window.commands(), title=title, camera=camera))
+    page = static_html(window.commands(), title=title, camera=camera, overlay=overlay)
+    write_text_atomic(out, page)
     return ReplayFile(out, out.stat().st_size, int(idx.size), float(fps), float(t_frames[-1]))
+
+
+def _push_label(marker: PushMarker) -> str:
+    f = marker.force_in_world
+    components = ", ".join(f"{x:.0f}" for x in f)
+    return f"push {np.linalg.norm(f):.0f} N ({components}) for {marker.duration:.2f} s"
 
 
 def _check_samples(name: str, x: Any, rows: int, n: int) -> NDArray[np.float64]:
@@ -347,7 +465,9 @@ class _Animation:
                 {"path": path, "clip": {"fps": self.fps, "name": "default", "tracks": tracks}}
                 for path, tracks in self._tracks.items()
             ],
-            "options": {"play": True, "repetitions": 1},
+            # The page's player seeks the clips on its own clock (it loops and waits
+            # for the meshes); meshcat's own playback stays off.
+            "options": {"play": False, "repetitions": 1},
         }
 
 
