@@ -68,6 +68,7 @@ from udewalk.experiments.walk_record import (
 )
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
+from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
 from udewalk.model import LipmParameters
 from udewalk.planning.base import STANCE_CODES, WalkReference
 from udewalk.planning.placo_planner import PlacoWalkPlanner
@@ -525,6 +526,13 @@ def _finish(
     summary["zmp_outside_support_s"] = float(np.count_nonzero(margins < -ZMP_TOLERANCE)) * dt
     summary["zmp_min_margin_m"] = float(margins.min()) if n else math.nan
     summary["zmp_clamped_s"] = float(np.count_nonzero(data["clamped"])) * dt
+    # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
+    kinematic = config.plant != "mujoco" and has_ik
+    summary.update(
+        kinematic_walk_zmp_metrics(robot.model, t, data["q"], reference, dt)
+        if kinematic
+        else dict.fromkeys(ZMP_MULTIBODY_KEYS)
+    )
     if has_ik:
         feasibility = joint_feasibility(
             data["q"],
