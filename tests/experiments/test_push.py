@@ -76,7 +76,8 @@ def test_sustained_lateral_push_sfc_offset_and_ude_rejection(small):
     common = dict(robot="small_humanoid", force=force, direction_deg=90.0, duration=1.0, start=0.2)
     sfc = run_push(PushSetup(controller="sfc", recovery=0.0, **common), robot=small)
     ude = run_push(PushSetup(controller="ude-sfc", recovery=0.0, **common), robot=small)
-    assert sfc.survived and ude.survived
+    # Standing at the end (the run observes hold_time = 1 s after the push).
+    assert sfc.outcome in ("recovered", "not_settled") and ude.outcome == sfc.outcome
     k1 = FeedbackGains.from_settling_time(0.5).k1
     expected = force / small.mass / k1
     assert sfc.com_offset_under_push[1] == pytest.approx(expected, rel=0.15)
@@ -86,14 +87,14 @@ def test_sustained_lateral_push_sfc_offset_and_ude_rejection(small):
 
 
 def test_find_max_push_reaches_the_capture_point_bound(small):
-    """The largest 0.1 s forward push survived lies near the ankle-strategy bound."""
-    setup = PushSetup(robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=1.0)
+    """The largest 0.1 s forward push recovered lies near the ankle-strategy bound."""
+    setup = PushSetup(robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=2.0)
     found = find_max_push(setup, resolution=2.0, robot=small)
     assert found.min_fallen - found.max_survived <= 2.0
     assert 0.6 <= found.ratio_to_bound <= 1.25, found.to_dict()
     outcomes = dict(found.trials)
-    assert outcomes[found.max_survived] == "survived"
-    assert outcomes[found.min_fallen] in ("fell", "qp_failed")
+    assert outcomes[found.max_survived] == "recovered"
+    assert outcomes[found.min_fallen] in ("fell", "not_settled", "qp_failed")
 
 
 def test_cli_push_json(capsys):
@@ -107,16 +108,21 @@ def test_cli_push_json(capsys):
             "--direction",
             "90",
             "--recovery",
-            "0.3",
+            "2.0",
             "--json",
         ]
     )
     out = json.loads(capsys.readouterr().out)
     assert status == 0
-    assert out["outcome"] == "survived"
+    assert out["outcome"] == "recovered"
+    assert out["recovered"] is True and "survived" not in out
     assert out["setup"]["controller"] == "ude-sfc"
     assert out["capture_point_bound"]["force"] > 3.0
-    assert out["timing"]["ticks"] == 900
+    # The run stops once balance has held 1 s after the push (at 0.6 s).
+    settle = out["balance"]["time_to_settle"]
+    assert 0.0 <= settle < 1.0
+    assert out["timing"]["ticks"] == pytest.approx(600 + 1000 * (settle + 1.0), abs=2)
+    assert out["max_base_tilt_rad"] < 0.2
 
 
 def test_cli_push_bad_input_is_one_line(capsys):
@@ -132,7 +138,7 @@ def test_talos_sustained_lateral_push():
     common = dict(robot="talos", force=30.0, direction_deg=90.0, duration=1.5, start=0.2)
     sfc = run_push(PushSetup(controller="sfc", recovery=0.0, **common), robot=talos)
     ude = run_push(PushSetup(controller="ude-sfc", recovery=0.0, **common), robot=talos)
-    assert sfc.survived and ude.survived
+    assert sfc.outcome in ("recovered", "not_settled") and ude.outcome == sfc.outcome
     k1 = FeedbackGains.from_settling_time(0.5).k1
     assert sfc.com_offset_under_push[1] == pytest.approx(30.0 / talos.mass / k1, rel=0.15)
     assert abs(ude.com_offset_under_push[1]) < abs(sfc.com_offset_under_push[1]) / 20.0

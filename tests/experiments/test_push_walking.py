@@ -7,7 +7,6 @@ import pytest
 
 from udewalk.experiments.push import PushSetup, run_push
 from udewalk.experiments.walk import WalkConfig, run_walk
-from udewalk.planning.base import STANCE_CODES
 from udewalk.robots import load_robot
 
 
@@ -32,8 +31,12 @@ def test_small_humanoid_walks_on_mujoco():
     assert s["distance_m"] == pytest.approx(s["planned_distance_m"], rel=0.05)
     assert s["com_tracking_max_m"] < 5e-3
     data = result.data
-    # The robot did go through single supports on both feet.
-    assert {STANCE_CODES["left"], STANCE_CODES["right"]} <= set(np.unique(data["support"]))
+    # The robot did stand on each foot alone (measured contact, the plant's ground truth).
+    contact = data["feet_in_contact"]
+    assert np.any(contact[:, 0] & ~contact[:, 1]) and np.any(contact[:, 1] & ~contact[:, 0])
+    # ... for about the planned single-support time (4 steps), not more.
+    planned = 4 * s["single_support_s"]
+    assert s["single_support_measured_s"] == pytest.approx(planned, rel=0.15)
     # The MuJoCo CoM (recorded) moved forward by the plan's distance.
     assert data["com"][-1, 0] - data["com"][0, 0] == pytest.approx(s["planned_distance_m"], rel=0.1)
 
@@ -43,7 +46,7 @@ def test_lateral_push_while_walking_is_estimated(small):
         robot="small_humanoid", phase="walking", steps=4, force=5.0, direction_deg=90.0
     )
     result = run_push(setup, robot=small)
-    assert result.survived, result.fall
+    assert result.recovered, (result.outcome, result.failure)
     assert result.setup.start is not None and result.setup.start > 0.5  # mid single support
     np.testing.assert_allclose(result.force_estimate, result.push_force, atol=0.15 * 5.0)
     # The single-support bound is below the standing one (one sole, not two).

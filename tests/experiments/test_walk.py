@@ -191,11 +191,11 @@ def test_qp_failure_is_recorded(tmp_path, monkeypatch):
     from udewalk.wholebody.ik import WalkIk
 
     step = WalkIk.step
-    calls = {"n": 0}
+    calls: dict[int, int] = {}  # per IK (the planner may run one of its own)
 
     def failing_step(self, targets):
-        calls["n"] += 1
-        if calls["n"] > 1500:
+        calls[id(self)] = calls.get(id(self), 0) + 1
+        if calls[id(self)] > 1500:
             raise SolverError("IK QP failed: infeasible")
         return step(self, targets)
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from udewalk.experiments.walk_dynamics import (
+from udewalk.metrics.walk_metrics import (
     FRICTION_TOLERANCE,
     TORQUE_TOLERANCE,
     SoleGeometry,

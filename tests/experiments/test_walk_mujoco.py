@@ -20,8 +20,7 @@ import numpy as np
 import pytest
 
 from udewalk.experiments.walk import WalkConfig, run_walk
-from udewalk.experiments.walk_dynamics import friction_cone_check, torque_limit_check
-from udewalk.planning.base import STANCE_CODES
+from udewalk.metrics.walk_metrics import friction_cone_check, torque_limit_check
 from udewalk.plants.push import Push
 
 GRAVITY = 9.81
@@ -84,7 +83,9 @@ def test_small_humanoid_walk_records_and_plots_the_dynamics(small_walk):
     k = np.searchsorted(data["t"], mid_left)
     assert not np.any(data["touching"][k, 1]) and np.all(data["touching"][k, 0])
     assert np.all(np.isnan(data["cop_in_sole"][k, 1]))
-    assert np.all(data["support"][k] == STANCE_CODES["left"])
+    # The measured single support lasts about as long as the planned ones.
+    planned = sum(p.t_end - p.t_start for p in result.reference.phases if p.stance != "double")
+    assert s["single_support_measured_s"] == pytest.approx(planned, rel=0.15)
     # Timing: the medians are positive, the loop ran at some finite speed.
     assert s["ctrl_ms_median"] > 0.0 and s["plant_ms_median"] > 0.0
     assert s["real_time_factor"] > 0.0

@@ -28,6 +28,9 @@ def test_default_kinematic_walk_keeps_the_multibody_zmp_inside(robot: str) -> No
     )
     assert metrics["zmp_multibody_outside_s"] == 0.0
     assert metrics["zmp_multibody_min_margin_m"] > 0.002
+    # The walk's summary states the same figures.
+    for key in ("zmp_multibody_outside_s", "zmp_multibody_min_margin_m"):
+        assert result.summary[key] == metrics[key]
 
 
 def test_g1_without_the_dynamics_filter_leaves_the_polygon() -> None:

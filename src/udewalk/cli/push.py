@@ -40,7 +40,17 @@ def register(subparsers: Any) -> None:
         help="push start [s] (default: 0.5 standing, mid second single support walking)",
     )
     p.add_argument(
-        "--recovery", type=float, default=1.5, help="time simulated after a standing push [s]"
+        "--recovery",
+        type=float,
+        default=5.0,
+        help="horizon after a standing push within which balance must be regained and held "
+        "(else not_settled) [s]",
+    )
+    p.add_argument(
+        "--hold-time",
+        type=float,
+        default=1.0,
+        help="how long balance must hold to count as recovered [s]",
     )
     p.add_argument("--steps", type=int, default=6, help="steps of a walking run")
     p.add_argument(
@@ -67,7 +77,7 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the experiment; exit 0 when the robot survived (or with --find-max), else 1."""
+    """Run the experiment; exit 0 when the robot recovered (or with --find-max), else 1."""
     from udewalk.experiments.push import PushSetup, find_max_push, run_push
     from udewalk.wholebody.id import InverseDynamicsGains
 
@@ -81,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
         phase=args.phase,
         start=args.start,
         recovery=args.recovery,
+        hold_time=args.hold_time,
         steps=args.steps,
         settling_time=args.settling_time,
         filter_time_constant=args.filter_time_constant,
@@ -109,6 +120,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         t = result.timing
         fall = f" at t={result.fall.t:.3f} s ({result.fall.reason})" if result.fall.fallen else ""
+        if result.failure and result.outcome == "qp_failed":
+            fall = f" at t={result.failure['t']:.3f} s: {result.failure['message']}"
+        settle = (result.balance or {}).get("time_to_settle")
+        if settle is not None:
+            fall += f", settled {settle:.2f} s after the push"
         print(
             f"{setup.robot} {setup.controller}: {setup.force:g} N for {setup.duration:g} s at "
             f"{setup.direction_deg:g} deg on {setup.body}: {result.outcome}{fall}\n"
@@ -125,4 +141,4 @@ def run(args: argparse.Namespace) -> int:
             )
         )
     sys.stdout.flush()
-    return 0 if result.survived else 1
+    return 0 if result.recovered else 1

@@ -1,12 +1,16 @@
 """Push experiments in the full-body dynamics: MuJoCo plant + whole-body inverse dynamics.
 
-A push experiment is a pure force schedule (:func:`push_schedule`) plus a run
-loop (:func:`run_push`): every millisecond the CoM controller (SFC or UDE+SFC)
-computes the horizontal CoM acceleration, the inverse-dynamics QP turns it into
-joint torques, and MuJoCo integrates them with the push applied. A fall or an
-infeasible QP ends the run and is recorded as the outcome.
+A push experiment is a pure force schedule (:func:`push_schedule`) plus the one
+run loop (:func:`udewalk.runner.run`): every millisecond the
+:class:`~udewalk.walking.WalkingController` (standing: a plan of zero steps;
+walking: the walk's plan) reads the measured state, its CoM loop (SFC or
+UDE+SFC) computes the horizontal CoM acceleration, the inverse-dynamics QP
+turns it into joint torques, and MuJoCo integrates them with the push applied.
+The outcome comes from the ground truth (:mod:`udewalk.metrics.balance`):
+``recovered`` once balance is regained and held for ``hold_time`` after the
+push, ``fell``, ``not_settled`` within the horizon, or ``qp_failed``.
 
-:func:`find_max_push` bisects the largest force survived and states the
+:func:`find_max_push` bisects the largest force recovered and states the
 ankle-strategy capture-point bound beside it (:func:`capture_point_bound`): with
 the CoP held at the support edge a distance ``d`` from the CoM, the LIPM is
 captured while the capture point ``c + v / omega`` stays inside, so a short
@@ -22,7 +26,6 @@ i.e. ``F_max ~ m omega d / T``.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal, NamedTuple
 
@@ -40,18 +43,16 @@ from udewalk._validation import (
     non_negative,
     positive,
 )
-from udewalk.control import CONTROLLER_KINDS, ComController
+from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
+from udewalk.metrics.balance import BalanceCriteria, balance_summary
 from udewalk.model import LipmParameters
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
 from udewalk.plants.push import Push, PushSchedule
-from udewalk.wholebody.id import (
-    InverseDynamicsController,
-    InverseDynamicsGains,
-    SoleRectangle,
-    WholeBodyReference,
-)
+from udewalk.runner import RunResult, Scenario, run
+from udewalk.walking import WalkingConfig, WalkingController
+from udewalk.wholebody.id import InverseDynamicsGains
 
 #: Push start [s] and CoM settling time [s] of a standing run by default.
 STANDING_START = 0.5
@@ -60,7 +61,7 @@ STANDING_SETTLING_TIME = 0.5
 PushPhase = Literal["standing", "walking"]
 PUSH_PHASES: tuple[str, ...] = ("standing", "walking")
 #: Outcomes of a run.
-Outcome = Literal["survived", "fell", "qp_failed"]
+Outcome = Literal["recovered", "fell", "not_settled", "qp_failed", "error"]
 
 
 def direction_vector(direction_deg: float) -> NDArray[np.float64]:
@@ -103,7 +104,11 @@ class PushSetup:
         phase: ``"standing"`` or ``"walking"``.
         start: Push start [s]; None: 0.5 s standing, the middle of the second
             single support walking (time into the walk).
-        recovery: Time simulated after the push ends [s] (standing; a walk
+        recovery: Horizon after the push end [s] within which balance must be
+            regained and held for ``hold_time`` (else ``not_settled``; at least
+            ``hold_time``). Standing runs; a walking run goes to the walk's end
+            and decides its balance there.
+        hold_time: How long balance must hold to count as recovered [s].
             runs to its end).
         steps: Number of steps of a walking run.
         settling_time: 2 % settling time of the CoM tracking error [s]; None:
@@ -122,7 +127,8 @@ class PushSetup:
     body: str = "trunk"
     phase: str = "standing"
     start: float | None = None
-    recovery: float = 1.5
+    recovery: float = 5.0
+    hold_time: float = 1.0
     steps: int = 6
     settling_time: float | None = None
     damping_ratio: float = 1.0
@@ -143,6 +149,7 @@ class PushSetup:
         if self.start is not None:
             object.__setattr__(self, "start", non_negative("start", self.start))
         object.__setattr__(self, "recovery", non_negative("recovery", self.recovery))
+        object.__setattr__(self, "hold_time", positive("hold_time", self.hold_time))
         # The run's logs are preallocated per tick: bound its simulated time first.
         for name in ("start", "duration", "recovery"):
             if getattr(self, name) is not None:
@@ -295,7 +302,9 @@ class PushResult:
 
     Attributes:
         setup: The experiment.
-        outcome: ``"survived"``, ``"fell"`` or ``"qp_failed"``.
+        outcome: ``"recovered"`` (balance regained and held for ``hold_time``),
+            ``"fell"``, ``"not_settled"``, ``"qp_failed"`` (with ``failure``
+            naming the constraint group) or ``"error"``.
         t_end: Time the run ended [s].
         fall: Fall status of the plant.
         max_com_deviation: Largest horizontal CoM distance to its reference [m].
@@ -308,6 +317,11 @@ class PushResult:
         bound: The capture-point bound for this push's direction and duration.
         timing: Wall time of the loop.
         trace: Time series (when recorded).
+        balance: The balance decision (``outcome``, ``t_decided``,
+            ``time_to_settle``, ``fall_time``, ``fall_reason``), None without one.
+        balance_figures: Max base tilt, CoM drop, smallest leg distance, ...
+            (:func:`~udewalk.metrics.balance.balance_summary`).
+        failure: Time, message and constraint group of a failure, else None.
     """
 
     setup: PushSetup
@@ -323,11 +337,14 @@ class PushResult:
     bound: CapturePointBound
     timing: TickTiming
     trace: PushTrace | None = None
+    balance: dict[str, Any] | None = None
+    balance_figures: dict[str, Any] = field(default_factory=dict)
+    failure: dict[str, Any] | None = None
 
     @property
-    def survived(self) -> bool:
-        """Whether the robot was still standing at the end."""
-        return self.outcome == "survived"
+    def recovered(self) -> bool:
+        """Whether balance was regained and held."""
+        return self.outcome == "recovered"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no trace)."""
@@ -335,7 +352,11 @@ class PushResult:
             {
                 "setup": asdict(self.setup),
                 "outcome": self.outcome,
-                "survived": self.survived,
+                "recovered": self.recovered,
+                "failure": self.failure,
+                "balance": self.balance,
+                "time_to_settle": None if self.balance is None else self.balance["time_to_settle"],
+                **self.balance_figures,
                 "t_end": self.t_end,
                 "fall": {
                     "fallen": self.fall.fallen,
@@ -367,51 +388,6 @@ def _json_ready(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_json_ready(v) for v in value]
     return value
-
-
-class StandingReference:
-    """A constant standing reference: the robot's initial CoM, soles and trunk."""
-
-    def __init__(self, robot: Any) -> None:
-        q0 = np.asarray(robot.q0)
-        com = pin.centerOfMass(robot.model, robot.model.createData(), q0)
-        self.reference = WholeBodyReference(
-            p_world_com=np.asarray(com, dtype=float).copy(),
-            T_world_left_foot=robot.frame_placement("left_foot").homogeneous,
-            T_world_right_foot=robot.frame_placement("right_foot").homogeneous,
-            R_world_trunk=robot.frame_placement("trunk").rotation,
-            support="double",
-        )
-
-    def sample(self, t: float) -> WholeBodyReference:
-        """The reference at ``t`` [s] (the same at all times)."""
-        return self.reference
-
-
-def make_controller(robot: Any, setup: PushSetup) -> InverseDynamicsController:
-    """The CoM controller and the whole-body QP of ``setup`` for ``robot``."""
-    params = LipmParameters(mass=robot.mass, com_height=robot.com_height)
-    com = ComController.create(
-        setup.controller,
-        params,
-        settling_time=STANDING_SETTLING_TIME
-        if setup.settling_time is None
-        else setup.settling_time,
-        damping_ratio=setup.damping_ratio,
-        filter_time_constant=setup.filter_time_constant,
-        dt=1e-3,
-    )
-    sole = SoleRectangle.inside(robot.foot_length, robot.foot_width, robot.spec.foot.offset)
-    return InverseDynamicsController(
-        robot.make_placo_robot(),
-        robot.model,
-        com,
-        sole,
-        robot.q0,
-        gains=setup.gains,
-        dt=1e-3,
-        report_achieved=setup.anti_windup,
-    )
 
 
 def _load(robot_name: str) -> Any:
@@ -447,6 +423,32 @@ def _end_of_push_statistics(
     return _EndOfPush(offset, estimate, float(np.linalg.norm(estimate - push_xy)), push_xy)
 
 
+def _timing(data: dict[str, Any], wall: float, dt: float) -> TickTiming:
+    """Controller and plant time per tick from the run loop's records."""
+    ctrl, plant = np.asarray(data["ctrl_time"]), np.asarray(data["plant_time"])
+    ticks = int(ctrl.size)
+    timed = ticks > 0 and bool(np.all(np.isfinite(ctrl)))
+    return TickTiming(
+        ticks=ticks,
+        controller_ms=1e3 * float(np.mean(ctrl)) if timed else math.nan,
+        controller_p95_ms=1e3 * float(np.percentile(ctrl, 95)) if timed else math.nan,
+        plant_ms=1e3 * float(np.mean(plant)) if timed else math.nan,
+        real_time_factor=ticks * dt / wall if wall > 0 else math.nan,
+    )
+
+
+def _balance_figures(data: dict[str, Any]) -> dict[str, Any]:
+    """Max base tilt, CoM drop, foot slip and tilt, smallest leg distance (ground truth)."""
+    if len(data["t"]) == 0:
+        return {}
+    leg = np.asarray(data["min_leg_distance"])
+    return balance_summary(
+        base_tilt=data["base_tilt"],
+        p_world_com=data["com"],
+        min_leg_distance=leg if np.any(np.isfinite(leg)) else None,
+    )
+
+
 def run_push(
     setup: PushSetup,
     *,
@@ -454,7 +456,13 @@ def run_push(
     record: bool = False,
     plant_options: MujocoPlantOptions | None = None,
 ) -> PushResult:
-    """Run one push experiment to its end, a fall or a QP failure.
+    """Run one push experiment until its balance is decided, a fall or a QP failure.
+
+    Standing: the :class:`~udewalk.walking.WalkingController` with a plan of
+    zero steps (inverse dynamics) on the MuJoCo plant, through the run loop;
+    the outcome is ``recovered`` once balance has held for ``hold_time`` after
+    the push, ``fell``, ``not_settled`` within ``recovery`` (the horizon) after
+    the push, or ``qp_failed`` (:mod:`udewalk.metrics.balance`).
 
     Args:
         setup: The experiment.
@@ -464,85 +472,95 @@ def run_push(
     """
     robot = robot if robot is not None else _load(setup.robot)
     if setup.phase == "walking":
-        return _run_walking_push(setup, robot)
-    reference = StandingReference(robot)
+        return _run_walking_push(setup, robot, record=record)
+    controller = WalkingController(
+        robot,
+        WalkingConfig(
+            controller=setup.controller,
+            mode="dynamics",
+            steps=0,
+            settling_time=STANDING_SETTLING_TIME
+            if setup.settling_time is None
+            else setup.settling_time,
+            damping_ratio=setup.damping_ratio,
+            filter_time_constant=setup.filter_time_constant,
+            com_height=robot.com_height,
+            dt=1e-3,
+            anti_windup=setup.anti_windup,
+            gains=setup.gains,
+        ),
+    )
     plant = MujocoPlant(robot, setup.schedule(), options=plant_options)
-    controller = make_controller(robot, setup)
     bound = capture_point_bound(robot, setup.direction_deg, setup.duration)
+    push_end = setup.push_start + setup.duration
+    scenario = Scenario(
+        duration=push_end,
+        balance_from=push_end,
+        criteria=BalanceCriteria(
+            hold_time=setup.hold_time, horizon=max(setup.recovery, setup.hold_time)
+        ),
+        name="standing push",
+    )
+    result = run(controller, plant, scenario)
+    data = result.recorder.arrays()
+    return _push_result(setup, robot, result.outcome, result, data, bound, plant.dt, record)
 
-    n = int(round(setup.run_time / plant.dt))
-    t_log = np.empty(n)
-    com_log = np.empty((n, 3))
-    ref_log = np.empty((n, 3))
-    dhat_log = np.empty((n, 2))
-    acmd_log = np.empty((n, 2))
-    aach_log = np.empty((n, 2))
-    push_log = np.empty((n, 3))
-    ctrl_times = np.empty(n)
-    plant_time = 0.0
-    outcome: str = "survived"
-    k = 0
-    wall_start = time.perf_counter()
-    for k in range(n):
-        t0 = time.perf_counter()
-        state = plant.measure()
-        ref = reference.sample(state.t)
-        t1 = time.perf_counter()
-        cmd = controller.step(state.q, state.v, ref)
-        t2 = time.perf_counter()
-        t_log[k] = state.t
-        com_log[k] = cmd.p_world_com
-        ref_log[k] = ref.p_world_com
-        dhat_log[k] = cmd.com.d_hat
-        acmd_log[k] = cmd.a_world_com_commanded[:2]
-        aach_log[k] = cmd.a_world_com_achieved[:2]
-        push_log[k] = plant.pushes.force_at(state.t)
-        ctrl_times[k] = t2 - t1
-        if not cmd.success:
-            outcome = "qp_failed"
-            plant_time += t1 - t0
-            break
-        plant.step(cmd.tau)
-        plant_time += (t1 - t0) + (time.perf_counter() - t2)
-        if plant.fall.fallen:
-            outcome = "fell"
-            break
-    wall = time.perf_counter() - wall_start
-    ticks = k + 1
-    sl = slice(0, ticks)
-    t_log, com_log, ref_log = t_log[sl], com_log[sl], ref_log[sl]
-    dhat_log, acmd_log, aach_log, push_log = dhat_log[sl], acmd_log[sl], aach_log[sl], push_log[sl]
 
-    deviation = np.linalg.norm(com_log[:, :2] - ref_log[:, :2], axis=1)
+def _push_result(
+    setup: PushSetup,
+    robot: Any,
+    outcome: str,
+    result: RunResult,
+    data: dict[str, Any],
+    bound: CapturePointBound,
+    dt: float,
+    record: bool,
+) -> PushResult:
+    t, com, com_ref, d_hat = (np.asarray(data[k]) for k in ("t", "com", "com_ref", "d_hat"))
+    failure = result.failure or {}
+    fall = (
+        FallStatus(True, float(failure.get("t", math.nan)), str(failure.get("message", "")))
+        if outcome == "fell"
+        else FallStatus()
+    )
     offset, estimate, estimate_error, push_xy = _end_of_push_statistics(
-        setup, robot.mass, t_log, com_log, ref_log, dhat_log
+        setup, robot.mass, t, com, com_ref, d_hat
     )
-    timing = TickTiming(
-        ticks=ticks,
-        controller_ms=1e3 * float(np.mean(ctrl_times[:ticks])),
-        controller_p95_ms=1e3 * float(np.percentile(ctrl_times[:ticks], 95)),
-        plant_ms=1e3 * plant_time / ticks,
-        real_time_factor=ticks * plant.dt / wall,
-    )
+    ticks = int(t.size)
     trace = (
-        PushTrace(t_log, com_log, ref_log, dhat_log, acmd_log, aach_log, push_log)
+        PushTrace(
+            t,
+            com,
+            com_ref,
+            d_hat,
+            np.asarray(data["a_commanded"]),
+            np.asarray(data["a_achieved"]),
+            np.asarray(data["push_force"]),
+        )
         if record
         else None
     )
     return PushResult(
         setup=setup,
         outcome=outcome,
-        t_end=float(t_log[-1] + plant.dt),
-        fall=plant.fall,
-        max_com_deviation=float(np.max(deviation)),
+        t_end=float(t[-1] + dt) if ticks else 0.0,
+        fall=fall,
+        max_com_deviation=float(np.max(np.linalg.norm(com[:, :2] - com_ref[:, :2], axis=1)))
+        if ticks
+        else math.nan,
         com_offset_under_push=offset,
         force_estimate=estimate,
         push_force=push_xy,
         force_estimate_error=estimate_error,
-        max_force_estimate=float(robot.mass * np.max(np.linalg.norm(dhat_log, axis=1))),
+        max_force_estimate=float(robot.mass * np.max(np.linalg.norm(d_hat, axis=1)))
+        if ticks
+        else math.nan,
         bound=bound,
-        timing=timing,
+        timing=_timing(data, result.wall, dt),
         trace=trace,
+        balance=None if result.balance is None else result.balance.as_dict(),
+        balance_figures=_balance_figures(data),
+        failure=result.failure,
     )
 
 
@@ -555,9 +573,13 @@ def _walking_start(robot: Any) -> float:
     return gait.startend_double_support_duration + single + double + 0.5 * single
 
 
-def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
-    """A push during a walk: the walk pipeline on the MuJoCo plant, pushed once."""
-    from udewalk.experiments.walk import WalkConfig, prepare_walk, run_walk
+def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> PushResult:
+    """A push during a walk: the walk on the MuJoCo plant, pushed once, through the run loop.
+
+    ``recovered`` when the walk completes and balance then holds (the walk's
+    own outcome ``completed``); else the walk's failure.
+    """
+    from udewalk.experiments.walk import WalkConfig, run_walk
 
     if setup.start is None:
         setup = replace(setup, start=round(_walking_start(robot), 3))
@@ -573,10 +595,10 @@ def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
         write_plots=False,
         write_replay=False,
     )
+    walk = run_walk(config)
     # The bound of a walk: the stance sole of the planned support at the push.
-    walk_reference = prepare_walk(config).setup.reference
-    start = setup.push_start
-    sample = walk_reference.sample(start)
+    walk_reference = walk.reference
+    sample = walk_reference.sample(setup.push_start)
     u = direction_vector(setup.direction_deg)
     d = ray_to_polygon_edge(sample.phase.polygon.vertices, sample.p_world_com[:2], u)
     omega = walk_reference.omega
@@ -590,46 +612,18 @@ def _run_walking_push(setup: PushSetup, robot: Any) -> PushResult:
         impulse=robot.mass * omega * d,
         force=robot.mass * omega * d / setup.duration,
     )
-    result = run_walk(config)
-    data = result.data
-    t = np.asarray(data["t"])
-    com, com_ref, d_hat = (np.asarray(data[k]) for k in ("com", "com_ref", "d_hat"))
-    outcome = {"completed": "survived"}.get(result.outcome, result.outcome)
-    failure = result.summary.get("failure") or {}
-    fall = (
-        FallStatus(True, float(failure.get("t", math.nan)), str(failure.get("message", "")))
-        if outcome != "survived"
-        else FallStatus()
-    )
-    offset, estimate, estimate_error, push_xy = _end_of_push_statistics(
-        setup, robot.mass, t, com, com_ref, d_hat
-    )
-    wall = float(result.summary.get("wall_s", math.nan))
-    ticks = int(t.size)
-    ctrl_times = np.asarray(data.get("ctrl_time", np.full(ticks, np.nan)))
-    plant_times = np.asarray(data.get("plant_time", np.full(ticks, np.nan)))
-    timed = ticks > 0 and bool(np.all(np.isfinite(ctrl_times)))
-    timing = TickTiming(
-        ticks=ticks,
-        controller_ms=1e3 * float(np.mean(ctrl_times)) if timed else math.nan,
-        controller_p95_ms=1e3 * float(np.percentile(ctrl_times, 95)) if timed else math.nan,
-        plant_ms=1e3 * float(np.mean(plant_times)) if timed else math.nan,
-        real_time_factor=ticks * 1e-3 / wall if wall > 0 else math.nan,
-    )
-    return PushResult(
-        setup=setup,
+    outcome = {"completed": "recovered"}.get(walk.outcome, walk.outcome)
+    balance = walk.summary.get("balance")
+    run_result = RunResult(
         outcome=outcome,
-        t_end=float(t[-1]) if ticks else 0.0,
-        fall=fall,
-        max_com_deviation=float(np.max(np.linalg.norm(com[:, :2] - com_ref[:, :2], axis=1))),
-        com_offset_under_push=offset,
-        force_estimate=estimate,
-        push_force=push_xy,
-        force_estimate_error=estimate_error,
-        max_force_estimate=float(robot.mass * np.max(np.linalg.norm(d_hat, axis=1))),
-        bound=bound,
-        timing=timing,
+        failure=walk.summary.get("failure"),
+        balance=None,
+        recorder=None,  # type: ignore[arg-type]
+        wall=float(walk.summary.get("wall_s", math.nan)),
+        initial_base_height=math.nan,
     )
+    result = _push_result(setup, robot, outcome, run_result, walk.data, bound, 1e-3, record)
+    return replace(result, balance=balance)
 
 
 @dataclass(frozen=True)
@@ -699,7 +693,7 @@ def find_max_push(
         result = run_push(replace(setup, force=force), robot=robot, plant_options=plant_options)
         trials.append((force, result.outcome))
         bounds.append(result.bound)
-        return result.survived
+        return result.recovered
 
     if upper is not None:
         hi = positive("upper", upper)

@@ -1,44 +1,37 @@
-"""Walk a humanoid: footsteps, CoM/ZMP plan, UDE+SFC (or SFC) on a plant, whole-body IK.
+"""Walk a humanoid: the walking controller on a plant, through the one run loop.
 
-The pipeline of ``udewalk walk``:
+The pipeline of ``udewalk walk``, in four places:
 
-1. PlaCo's footstep planner places ``steps`` steps of ``step_length``;
-2. PlaCo's walk pattern generator plans the CoM and ZMP over the whole walk,
-   and the ZMP is checked densely against the support polygons
-   (:class:`~udewalk.errors.PlanningError` if it leaves them);
-3. at every control tick the CoM controller tracks that reference on the plant
-   (the LIPM, pushed by the schedule; its ZMP clamped to the support polygon
-   and the applied acceleration reported back so the UDE does not wind up);
-4. the whole-body IK maps the plant's CoM (x, y; the plan's height), the
-   swing foot and the trunk to joint positions, switching single and double
-   support at each footstep.
-
-On the MuJoCo plant (``plant="mujoco"``) step 3 runs on the rigid body: the
-command becomes the CoM task's acceleration in the whole-body inverse dynamics,
-whose torques MuJoCo integrates; the summary then adds the fall, torque-limit
-and friction-cone checks, the push-force estimation error and the loop's
-timing (:mod:`udewalk.experiments.walk_dynamics`).
-
-A run writes ``summary.json`` (at the start, then with the results),
-``trajectory.npz``, four plots (seven on MuJoCo: contact forces, CoPs and
-torques as well) and ``replay.html`` into its output folder; the trajectories
-and the summary are also written when the run is interrupted or the robot
-fails.
+1. build (:func:`prepare_walk`): the :class:`~udewalk.walking.WalkingController`
+   plans the footsteps and the CoM/ZMP (PlaCo; the ZMP checked densely against
+   the support polygons, :class:`~udewalk.errors.PlanningError` if it leaves
+   them) and brings the robot to its start pose; the plant starts there;
+2. run (:func:`udewalk.runner.run`): every tick the controller reads the
+   plant's measured ``(q, v)`` and sends a joint command. On the ``lipm`` plant
+   (:class:`~udewalk.plants.KinematicPlant`) the whole-body layer is the IK and
+   the plant's CoM follows the pushed LIPM; on ``mujoco`` it is the inverse
+   dynamics, whose torques MuJoCo integrates. After the last step the run goes
+   on standing until the robot's balance is decided: a walk is ``completed``
+   only if balance then holds (:mod:`udewalk.metrics.balance`);
+3. measure (:func:`udewalk.metrics.walk_metrics.walk_summary`): every figure of
+   the summary from the recorded arrays (on MuJoCo also the fall, torque-limit
+   and friction-cone checks, the push-force estimation error and the timing);
+4. write: ``summary.json`` (at the start, then with the results),
+   ``trajectory.npz``, four plots (seven on MuJoCo: contact forces, CoPs and
+   torques as well) and ``replay.html``; the trajectories and the summary are
+   also written when the run is interrupted or the robot fails.
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
 import os
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import placo
 
 from udewalk._validation import (
     MAX_DT,
@@ -49,34 +42,26 @@ from udewalk._validation import (
     finite,
     positive,
 )
-from udewalk.control import CONTROLLER_KINDS, ComController
+from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
-from udewalk.experiments.walk_dynamics import DynamicsRecorder, dynamics_summary
-from udewalk.experiments.walk_plants import (
-    WALK_PLANTS,
-    RobotFailureError,
-    WalkSetup,
-    check_plant,
-    make_walk_plant,
-)
-from udewalk.experiments.walk_record import (
-    ZMP_TOLERANCE,
-    WalkRecorder,
-    joint_feasibility,
-    rms,
-    zmp_margins,
-)
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
+from udewalk.metrics.balance import BalanceCriteria, balance_summary
 from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
-from udewalk.model import LipmParameters
+from udewalk.metrics.walk_metrics import RigidBodyLimits, SoleGeometry, walk_summary
 from udewalk.planning.base import STANCE_CODES, WalkReference
-from udewalk.planning.placo_planner import PlacoWalkPlanner
+from udewalk.plants.kinematic_plant import KinematicPlant
+from udewalk.plants.mujoco_plant import MujocoPlant
 from udewalk.plants.push import Push, PushSchedule
 from udewalk.robots import Robot, list_specs, load_robot
 from udewalk.robots.spec import GaitOverrides
+from udewalk.runner import FEET, JointPlant, Progress, RunResult, Scenario, run
 from udewalk.viewers.base import Viewer
-from udewalk.wholebody.ik import IkSettings, WalkIk
+from udewalk.walking import WalkingConfig, WalkingController
+
+#: The plants ``WalkConfig.plant`` accepts: the kinematic plant (IK, the CoM on
+#: the pushed LIPM) and MuJoCo (inverse dynamics, torques).
+WALK_PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 
 #: The files a walk writes into its folder (older ones a run does not rewrite are
 #: removed when it starts: :class:`~udewalk.io.RunFolder`'s "remove-stale" policy).
@@ -118,8 +103,8 @@ class WalkConfig:
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         gait: Gait parameters replacing the robot's (its spec's ``[walking]``
             table and :func:`~udewalk.experiments.walk_tuning.default_tuning`).
-        whole_body: Map the CoM to joint trajectories with the IK (off only
-            for fast studies of the reduced loop).
+        whole_body: Check and replay the joint trajectories (off only for fast
+            studies of the CoM loop; the loop runs the whole body anyway).
         write_plots: Write the PNG figures.
         write_replay: Write ``replay.html``.
     """
@@ -162,7 +147,8 @@ class WalkConfig:
         for i, push in enumerate(self.pushes):
             if not isinstance(push, Push):
                 raise InvalidParameterError(f"pushes[{i}]", push, "must be a Push")
-        check_plant(self.plant)
+        if self.plant not in WALK_PLANTS:
+            raise InvalidParameterError("plant", self.plant, f"must be one of {list(WALK_PLANTS)}")
         dt = at_most("dt", positive("dt", self.dt), MAX_DT, "the plan's phases need finer ticks")
         object.__setattr__(self, "dt", dt)
         if self.settling_time is not None:
@@ -176,24 +162,8 @@ class WalkConfig:
             )
 
 
-@dataclass(frozen=True)
-class WalkProgress:
-    """Progress of a running walk (for a progress line).
-
-    Attributes:
-        t: Simulated time [s].
-        t_end: Duration of the walk [s].
-        wall: Wall time since the loop started [s].
-    """
-
-    t: float
-    t_end: float
-    wall: float
-
-    @property
-    def fraction(self) -> float:
-        """Fraction done, in [0, 1]."""
-        return min(1.0, self.t / self.t_end) if self.t_end > 0 else 1.0
+#: Progress of a running walk (for a progress line): ``t``, ``t_end``, ``wall``, ``fraction``.
+WalkProgress = Progress
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,16 +197,28 @@ class PreparedWalk:
         robot: The robot.
         tuning: Gait and gains used.
         step_length: Step length used [m].
-        setup: Plant inputs (PlaCo robot in its start pose, IK, reference, ...).
-        controller: The CoM controller.
+        controller: The walking controller (its plan in ``controller.reference``).
+        pushes: The pushes, as the plant applies them.
     """
 
     config: WalkConfig
     robot: Robot
     tuning: WalkTuning
     step_length: float
-    setup: WalkSetup
-    controller: ComController
+    controller: WalkingController
+    pushes: PushSchedule
+
+    @property
+    def reference(self) -> WalkReference:
+        """The planned walk."""
+        return self.controller.reference
+
+    def make_plant(self) -> JointPlant:
+        """The plant of ``config.plant``, at the controller's start pose."""
+        q0 = self.controller.initial_q
+        if self.config.plant == "mujoco":
+            return MujocoPlant(self.robot, self.pushes, q0=q0)
+        return KinematicPlant(self.robot, q0, self.pushes, dt=self.config.dt)
 
 
 def is_spec_path(name: str) -> bool:
@@ -300,33 +282,24 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
         else config.filter_time_constant,
     )
 
-    placo_robot = robot.make_placo_robot()
-    placo.seed(0)  # reach_initial_pose adds random noise: runs repeat bit for bit
-    ik = WalkIk(placo_robot, IkSettings(dt=config.dt))
-    T_world_left = placo.flatten_on_floor(placo_robot.get_T_world_left())
-    ik.reach_initial_pose(T_world_left, gait.feet_spacing, gait.com_height, gait.trunk_pitch)
-    planner = PlacoWalkPlanner(placo_robot, gait, config.footstep_planner, check_dt=config.dt)
-    reference = planner.plan(config.steps, step_length)
-
-    params = LipmParameters(mass=robot.mass, com_height=gait.com_height)
-    controller = ComController.create(
-        config.controller,
-        params,
-        settling_time=tuning.settling_time,
-        damping_ratio=tuning.damping_ratio,
-        filter_time_constant=tuning.filter_time_constant,
-        dt=config.dt,
+    controller = WalkingController(
+        robot,
+        WalkingConfig(
+            controller=config.controller,
+            mode="dynamics" if config.plant == "mujoco" else "kinematic",
+            steps=config.steps,
+            step_length=step_length,
+            gait=gait,
+            footstep_planner=config.footstep_planner,
+            settling_time=tuning.settling_time,
+            damping_ratio=tuning.damping_ratio,
+            filter_time_constant=tuning.filter_time_constant,
+            dt=config.dt,
+        ),
     )
-    setup = WalkSetup(
-        robot=robot,
-        placo_robot=placo_robot,
-        ik=ik if config.whole_body else None,
-        reference=reference,
-        params=params,
-        dt=config.dt,
-        pushes=PushSchedule.of(config.pushes),
+    return PreparedWalk(
+        config, robot, tuning, step_length, controller, PushSchedule.of(config.pushes)
     )
-    return PreparedWalk(config, robot, tuning, step_length, setup, controller)
 
 
 def run_walk(
@@ -370,92 +343,44 @@ def _run_prepared(
     progress: Callable[[WalkProgress], None] | None,
     viewer: Viewer | None,
 ) -> WalkResult:
-    config = prepared.config
-    setup = prepared.setup
-    reference = setup.reference
-    controller = prepared.controller
-    plant = make_walk_plant(config.plant, setup)
+    reference = prepared.reference
+    plant = prepared.make_plant()
     show_footsteps = getattr(viewer, "show_footsteps", None)
     if show_footsteps is not None:
         show_footsteps(
             list(reference.footstep_plan.T_world_soles), reference.foot_length, reference.foot_width
         )
-    dt = config.dt
-    n_ticks = int(round((reference.t_end - reference.t_start) / dt)) + 1
-    nq = prepared.robot.nq if config.whole_body else 0
-    recorder = WalkRecorder(n_ticks, nq)
-    dynamics = plant.dynamics_recorder(n_ticks)
-    outcome, failure = "completed", None
-    progress_every = max(1, int(round(0.1 / dt)))
-    wall_start = time.perf_counter()
-    try:
-        for k in range(n_ticks):
-            t = reference.t_start + k * dt
-            sample = reference.sample(t)
-            tick_start = time.perf_counter()
-            measured = plant.measure_com()
-            measure_end = time.perf_counter()
-            command = controller.step(
-                measured.p_world_com[:2],
-                measured.v_world_com[:2],
-                sample.p_world_com[:2],
-                sample.v_world_com[:2],
-                sample.a_world_com[:2],
+    on_tick = None
+    if viewer is not None:
+        status = prepared.controller
+
+        def on_tick(t: float, q: Any, truth: Any) -> None:
+            s = status.status
+            viewer.show(
+                t,
+                q,
+                p_world_com=truth.p_world_com,
+                p_world_com_ref=None if s is None else s.sample.p_world_com,
             )
-            com_control_time = time.perf_counter() - measure_end
-            tick = plant.step(command, sample)
-            if dynamics is not None and tick.dynamics is not None:
-                dynamics.add(
-                    tick.dynamics,
-                    ctrl_time=com_control_time + tick.dynamics.controller_time,
-                    plant_time=(measure_end - tick_start) + tick.dynamics.plant_time,
-                )
-            controller.report_applied(tick.acceleration_applied)
-            recorder.add(
-                t=t,
-                q=tick.q,
-                com=tick.p_world_com,
-                com_ref=sample.p_world_com,
-                com_wholebody=tick.p_world_com_wholebody,
-                zmp=tick.zmp_applied,
-                zmp_cmd=tick.zmp_commanded,
-                zmp_ref=sample.p_world_zmp,
-                stance=sample.phase.stance,
-                d=tick.disturbance,
-                d_hat=command.d_hat,
-                clamped=tick.clamped,
-                wholebody_com_error=tick.wholebody_com_error,
-                wholebody_solve_time=tick.wholebody_solve_time,
-            )
-            if viewer is not None and tick.q is not None:
-                viewer.show(
-                    t, tick.q, p_world_com=tick.p_world_com, p_world_com_ref=sample.p_world_com
-                )
-            if progress is not None and k % progress_every == 0:
-                progress(WalkProgress(t, reference.t_end, time.perf_counter() - wall_start))
-    except RobotFailureError as exc:
-        outcome, failure = exc.outcome, {"t": exc.t, "message": str(exc)}
-    except KeyboardInterrupt:
-        outcome = "interrupted"
-        wall = time.perf_counter() - wall_start
-        _finish(prepared, recorder, dynamics, summary, outcome, None, wall, folder)
-        raise
-    if progress is not None:
-        progress(
-            WalkProgress(
-                recorder.t[max(recorder.n - 1, 0)],
-                reference.t_end,
-                time.perf_counter() - wall_start,
-            )
-        )
-    wall = time.perf_counter() - wall_start
-    return _finish(prepared, recorder, dynamics, summary, outcome, failure, wall, folder)
+
+    scenario = Scenario(
+        duration=reference.t_end - reference.t_start,
+        balance_from=reference.t_end,
+        criteria=BalanceCriteria(),
+        name="walk",
+    )
+    result = run(prepared.controller, plant, scenario, progress=progress, on_tick=on_tick)
+    outcome = "completed" if result.outcome == "recovered" else result.outcome
+    walk = _finish(prepared, plant, result, summary, outcome, folder)
+    if result.outcome == "interrupted":
+        raise KeyboardInterrupt
+    return walk
 
 
 def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
     config, tuning, robot = prepared.config, prepared.tuning, prepared.robot
-    reference = prepared.setup.reference
-    gains = prepared.controller.axes[0].gains
+    reference = prepared.reference
+    gains = prepared.controller.com_controller.axes[0].gains
     check = getattr(reference, "zmp_check", None)
     return {
         "robot": robot.name,
@@ -495,84 +420,73 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
 
 def _finish(
     prepared: PreparedWalk,
-    recorder: WalkRecorder,
-    dynamics: DynamicsRecorder | None,
+    plant: JointPlant,
+    result: RunResult,
     header: dict[str, Any],
     outcome: str,
-    failure: dict[str, Any] | None,
-    wall: float,
     folder: RunFolder | None,
 ) -> WalkResult:
     config, robot = prepared.config, prepared.robot
-    reference = prepared.setup.reference
-    data: dict[str, Any] = recorder.arrays()
-    n = recorder.n
-    t = data["t"]
-    dt = config.dt
+    reference = prepared.reference
+    data: dict[str, Any] = result.recorder.arrays()
+    failure = result.failure
+    foot = robot.spec.foot
+    rigid = None
+    if isinstance(plant, MujocoPlant):
+        rigid = RigidBodyLimits(
+            tau_limit=np.asarray(plant.tau_limit),
+            friction=float(plant.options.friction),
+            sole=SoleGeometry(foot.length, foot.width, (foot.offset[0], foot.offset[1])),
+        )
     summary = dict(header)
     summary["outcome"] = outcome
     summary["failure"] = failure
-    summary["ticks"] = n
-    summary["t_end_s"] = float(t[-1]) if n else 0.0
-    com_xy, ref_xy = data["com"][:, :2], data["com_ref"][:, :2]
-    summary["distance_m"] = float(np.linalg.norm(com_xy[-1] - com_xy[0])) if n else 0.0
-    error = com_xy - ref_xy
-    summary["com_tracking_rms_m"] = rms(error)
-    summary["com_tracking_max_m"] = float(np.max(np.linalg.norm(error, axis=1))) if n else math.nan
-    ik_errors = data["wholebody_com_error"]
-    has_ik = config.whole_body and n > 0 and bool(np.any(np.isfinite(ik_errors)))
-    summary["ik_com_error_max_m"] = float(np.nanmax(ik_errors)) if has_ik else None
-    margins = zmp_margins(reference, t, data["zmp"])
-    summary["zmp_outside_support_s"] = float(np.count_nonzero(margins < -ZMP_TOLERANCE)) * dt
-    summary["zmp_min_margin_m"] = float(margins.min()) if n else math.nan
-    summary["zmp_clamped_s"] = float(np.count_nonzero(data["clamped"])) * dt
-    # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
-    kinematic = config.plant != "mujoco" and has_ik
     summary.update(
-        kinematic_walk_zmp_metrics(robot.model, t, data["q"], reference, dt)
+        walk_summary(
+            data,
+            reference,
+            dt=config.dt,
+            mass=robot.mass,
+            joint_names=robot.joint_names,
+            position_lower=robot.position_lower,
+            position_upper=robot.position_upper,
+            velocity_limit=robot.velocity_limit,
+            pushes=config.pushes,
+            estimates_disturbance=config.controller != "sfc",
+            loop_wall=result.wall,
+            joints=config.whole_body,
+            rigid_body=rigid,
+        )
+    )
+    summary["balance"] = None if result.balance is None else result.balance.as_dict()
+    n = len(data["t"])
+    if n:
+        summary.update(
+            balance_summary(
+                base_tilt=data["base_tilt"],
+                p_world_com=data["com"],
+                min_leg_distance=data["min_leg_distance"]
+                if np.any(np.isfinite(data["min_leg_distance"]))
+                else None,
+            )
+        )
+    # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
+    kinematic = config.plant != "mujoco" and config.whole_body
+    summary.update(
+        kinematic_walk_zmp_metrics(robot.model, data["t"], data["q"], reference, config.dt)
         if kinematic
         else dict.fromkeys(ZMP_MULTIBODY_KEYS)
     )
-    if has_ik:
-        feasibility = joint_feasibility(
-            data["q"],
-            dt,
-            robot.joint_names,
-            robot.position_lower,
-            robot.position_upper,
-            robot.velocity_limit,
-        )
-        summary["joint_position_violations"] = feasibility.position_violations
-        summary["joint_velocity_violations"] = feasibility.velocity_violations
-        summary["max_joint_velocity_ratio"] = feasibility.max_velocity_ratio
-        summary["max_joint_velocity_joint"] = feasibility.worst_velocity_joint
-    else:
-        summary["joint_position_violations"] = None
-        summary["joint_velocity_violations"] = None
-    summary["d_hat_rms_error"] = rms(data["d_hat"] - data["d"])
-    summary["d_rms"] = rms(data["d"])
-    summary["wall_s"] = wall
-    solve_times = data["wholebody_solve_time"]
-    summary["ik_ms_median"] = float(np.nanmedian(solve_times) * 1e3) if has_ik else None
-    if dynamics is not None:
+    if config.plant == "mujoco":
         summary["fell"] = outcome == "fell"
         summary["fall_time_s"] = failure["t"] if outcome == "fell" and failure else None
-        dynamics_data = dynamics.arrays()
-        summary.update(
-            dynamics_summary(
-                dynamics_data,
-                t=t[: dynamics.n],
-                d_hat=data["d_hat"][: dynamics.n],
-                mass=robot.mass,
-                joint_names=robot.joint_names,
-                sole=dynamics.sole,
-                pushes=config.pushes,
-                estimates_disturbance=config.controller != "sfc",
-                loop_wall=wall,
-                dt=dt,
-            )
-        )
-        data.update(dynamics_data)
+    if rigid is not None:  # the constants the checks and plots use
+        data["tau_limit"] = rigid.tau_limit
+        data["friction"] = np.array(rigid.friction)
+        data["sole_bounds"] = rigid.sole.bounds()
+        data["feet"] = np.array(FEET)
+    if not config.whole_body:
+        data["q"] = data["q"][:, :0]
     files: dict[str, Path] = {}
     if folder is not None:
         with folder.finalizing():  # signals wait: the trajectory and summary are complete
@@ -591,10 +505,11 @@ def _write_trajectory(
     prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder
 ) -> dict[str, Path]:
     config, robot = prepared.config, prepared.robot
-    reference = prepared.setup.reference
+    reference = prepared.reference
     files: dict[str, Path] = {"summary": folder.summary_path}
     arrays = dict(data)
     arrays["footsteps"] = reference.footstep_plan.T_world_soles
+    arrays["footstep_sides"] = np.array([f.side for f in reference.footstep_plan.footsteps])
     arrays["phases"] = np.array(
         [[p.t_start, p.t_end, STANCE_CODES[p.stance]] for p in reference.phases]
     )
@@ -608,7 +523,7 @@ def _write_figures(
     prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder, *, replay: bool
 ) -> dict[str, Path]:
     config, robot = prepared.config, prepared.robot
-    reference = prepared.setup.reference
+    reference = prepared.reference
     out = folder.path
     files: dict[str, Path] = {}
     if len(data["t"]) < 2:
@@ -630,10 +545,11 @@ def _write_figures(
 
 
 def _write_replay(prepared: PreparedWalk, data: dict[str, Any], out: Path) -> dict[str, Path]:
+    from udewalk.experiments.saved_run import capture_point
     from udewalk.viewers import PushMarker, write_replay_html
 
     robot = prepared.robot
-    reference = prepared.setup.reference
+    reference = prepared.reference
     replay = write_replay_html(
         out / "replay.html",
         robot.model,
@@ -647,6 +563,10 @@ def _write_replay(prepared: PreparedWalk, data: dict[str, Any], out: Path) -> di
         com_ref=data["com_ref"].T,
         pushes=[PushMarker.from_push(p) for p in prepared.config.pushes],
         title=f"udewalk walk: {robot.name}, {prepared.config.controller}",
+        footstep_sides=[f.side for f in reference.footstep_plan.footsteps],
+        zmp=data["zmp"].T,
+        capture_point=capture_point(data["t"], data["com"]).T,
+        phases=reference.phases,
     )
     return {"replay": replay.path}
 

@@ -158,7 +158,7 @@ def write_dynamics_plots(
     Args:
         out_dir: Output folder.
         data: The recorded arrays, with those of
-            :meth:`~udewalk.experiments.walk_dynamics.DynamicsRecorder.arrays`.
+            :meth:`~udewalk.runner.Recorder.arrays` (with the constants the walk adds).
         joint_names: Names of the actuated joints (order of ``data["tau"]``).
         pushes: The pushes of the run (shaded).
         title: Figure title prefix.

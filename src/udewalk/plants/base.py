@@ -76,6 +76,10 @@ class PlantTruth:
             when unloaded or not modelled).
         p_world_zmp: ZMP the contacts applied [m], shape (2,) (NaN when not known).
         non_foot_contact: Whether a body other than the soles touches the floor.
+        base_height: Height of the base (free flyer) origin above the floor [m].
+        base_tilt: Angle between the base z axis and the world z axis [rad].
+        min_leg_distance: Smallest distance between the legs [m] (NaN when
+            not known).
     """
 
     t: float
@@ -88,3 +92,6 @@ class PlantTruth:
     cop_in_world: NDArray[np.float64]
     p_world_zmp: NDArray[np.float64]
     non_foot_contact: bool
+    base_height: float
+    base_tilt: float
+    min_leg_distance: float = float("nan")

@@ -30,6 +30,7 @@ NaN forces).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,13 @@ from udewalk.walking.joint_command import JointCommand
 
 #: Names of the sole frames (PlaCo's convention).
 SOLE_FRAMES = ("left_foot", "right_foot")
+
+
+def base_tilt(quaternion_xyzw: NDArray[np.float64]) -> float:
+    """Angle [rad] between the base z axis and the world z axis."""
+    x, y, z, w = (float(a) for a in quaternion_xyzw / np.linalg.norm(quaternion_xyzw))
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # R[2, 2]
+    return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
 
 class KinematicPlant(Plant):
@@ -188,6 +196,8 @@ class KinematicPlant(Plant):
             cop_in_world=np.full((2, 3), np.nan),
             p_world_zmp=np.asarray(zmp, dtype=float),
             non_foot_contact=False,
+            base_height=float(self._q[2]) - self.floor_height,
+            base_tilt=base_tilt(self._q[3:7]),
         )
 
     def truth(self) -> PlantTruth:

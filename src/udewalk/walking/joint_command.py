@@ -32,6 +32,8 @@ class JointCommand:
             kinematic plant drives its CoM with it; a torque plant ignores it.
         failure: ``"qp_failed"`` or ``"ik_diverged"`` when not ``ok``.
         message: What failed (the solver's diagnosis), empty when ``ok``.
+        constraint_group: For ``"qp_failed"``: the constraint group that made the
+            inverse dynamics infeasible (:class:`~udewalk.errors.QpInfeasibleError`).
     """
 
     ok: bool
@@ -42,3 +44,4 @@ class JointCommand:
     p_world_zmp: NDArray[np.float64]
     failure: str | None = None
     message: str = ""
+    constraint_group: str | None = None

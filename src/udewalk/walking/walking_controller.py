@@ -275,12 +275,16 @@ class WalkingController:
         model = self.robot.model
         q = np.asarray(q_in, dtype=float)
         v = np.asarray(v_in, dtype=float)
-        failure_message = ""
+        failure_message, group = "", None
         try:
             cmd = id_.step(q, v, self._wholebody_reference(t, sample))
             ok = cmd.success
+            diagnosis = getattr(cmd, "failure", None)
         except SolverError as exc:  # a QP failure with its diagnosis
-            ok, cmd, failure_message = False, None, str(exc)
+            ok, cmd, diagnosis = False, None, exc
+        if diagnosis is not None:
+            failure_message = str(diagnosis)
+            group = getattr(diagnosis, "constraint_group", None)
         if cmd is None or not ok:
             if not failure_message:
                 failure_message = "the inverse-dynamics QP failed"
@@ -309,6 +313,7 @@ class WalkingController:
                 p_world_zmp=nan2,
                 failure="qp_failed",
                 message=failure_message,
+                constraint_group=group,
             )
         omega2 = id_.lipm_omega2(cmd.p_world_com)
         zmp_applied = cmd.p_world_com[:2] - cmd.a_world_com_achieved[:2] / omega2

@@ -1,11 +1,12 @@
-"""What a walk on a rigid-body plant measures beyond the CoM, and the checks on it.
+"""The metrics of a walk, computed in one place from its recorded arrays.
 
-Every tick the MuJoCo walk plant reports a :class:`DynamicsTick`: the torques the
-inverse dynamics commanded, each foot's contact force and CoP from the plant's
-ground truth (:meth:`~udewalk.plants.mujoco_plant.MujocoPlant.ground_truth`), the
-push that acted, and the wall time of the controller and of the plant.
-:class:`DynamicsRecorder` keeps them (they go to ``trajectory.npz``) and the
-functions below turn them into the summary's counts:
+Every figure of a walk's summary (tracking, ZMP, joint limits, torques,
+friction, CoP, the push-force estimate, timing) is a function of the arrays the
+run loop recorded (:class:`~udewalk.runner.Recorder`), so that each can be
+checked on constructed data. :func:`walk_summary` gathers them.
+
+On a rigid-body plant:
+
 
 - torque-limit violations: ``|tau_j| > (1 + TORQUE_TOLERANCE) tau_max_j``, one
   per joint per tick. MuJoCo's motors clip their input to the URDF effort limit,
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from udewalk.planning.base import WalkReference
 from udewalk.plants.push import Push
 
 #: Feet, in the order of the per-foot arrays.
@@ -44,6 +46,13 @@ FRICTION_ABS_TOLERANCE = 1e-6
 #: How far outside its sole rectangle [m] a CoP may be and count as inside: MuJoCo's
 #: contact points of a box sole lie on its edges, so a CoP at the edge is round-off.
 COP_TOLERANCE = 1e-6
+
+
+#: Tolerances of the joint feasibility checks: position [rad], velocity (relative).
+POSITION_TOLERANCE = 1e-6
+VELOCITY_TOLERANCE = 1e-6
+#: How far outside [m] the ZMP may be and still count as inside (round-off).
+ZMP_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -71,91 +80,6 @@ class SoleGeometry:
         b = self.bounds()
         p = np.asarray(cop_in_sole, dtype=float)
         return np.min(np.concatenate([p - b[:, 0], b[:, 1] - p], axis=-1), axis=-1)
-
-
-@dataclass(frozen=True, eq=False)
-class DynamicsTick:
-    """What a rigid-body plant commanded and measured over one tick (world frame).
-
-    Attributes:
-        tau: Joint torques the controller commanded [N m], order of ``v[6:]``, shape (nu,).
-        force_in_world: Total contact force on each foot [N] (order of :data:`FEET`),
-            shape (2, 3).
-        cop_in_sole: CoP of each foot in its sole frame (x, y) [m], NaN when the foot
-            carries no load, shape (2, 2).
-        touching: Whether each foot has a contact point with the floor, shape (2,).
-        push_force_in_world: Push force that acted over the tick [N], shape (3,).
-        controller_time: Wall time of the whole-body QP [s].
-        plant_time: Wall time of the plant (state measurement and the simulator step) [s].
-    """
-
-    tau: NDArray[np.float64]
-    force_in_world: NDArray[np.float64]
-    cop_in_sole: NDArray[np.float64]
-    touching: NDArray[np.bool_]
-    push_force_in_world: NDArray[np.float64]
-    controller_time: float
-    plant_time: float
-
-
-class DynamicsRecorder:
-    """Preallocated per-tick logs of :class:`DynamicsTick` (part of ``trajectory.npz``).
-
-    Args:
-        capacity: Number of ticks of the run.
-        tau_limit: Effort limit of each actuated joint [N m], order of ``tau``.
-        friction: Friction coefficient of the plant's floor.
-        sole: The sole rectangle.
-    """
-
-    def __init__(
-        self,
-        capacity: int,
-        tau_limit: NDArray[np.float64],
-        friction: float,
-        sole: SoleGeometry,
-    ) -> None:
-        self.tau_limit = np.asarray(tau_limit, dtype=float).copy()
-        self.friction = float(friction)
-        self.sole = sole
-        nu = self.tau_limit.size
-        self.n = 0
-        self.tau = np.zeros((capacity, nu))
-        self.contact_force = np.zeros((capacity, 2, 3))
-        self.cop_in_sole = np.full((capacity, 2, 2), np.nan)
-        self.touching = np.zeros((capacity, 2), dtype=bool)
-        self.push_force = np.zeros((capacity, 3))
-        self.ctrl_time = np.full(capacity, np.nan)
-        self.plant_time = np.full(capacity, np.nan)
-
-    def add(self, tick: DynamicsTick, *, ctrl_time: float, plant_time: float) -> None:
-        """Record one tick with the loop's controller and plant wall times [s]."""
-        k = self.n
-        self.tau[k] = tick.tau
-        self.contact_force[k] = tick.force_in_world
-        self.cop_in_sole[k] = tick.cop_in_sole
-        self.touching[k] = tick.touching
-        self.push_force[k] = tick.push_force_in_world
-        self.ctrl_time[k] = ctrl_time
-        self.plant_time[k] = plant_time
-        self.n = k + 1
-
-    def arrays(self) -> dict[str, NDArray[Any]]:
-        """The recorded ticks and the constants the checks use."""
-        n = self.n
-        return {
-            "tau": self.tau[:n],
-            "tau_limit": self.tau_limit,
-            "contact_force": self.contact_force[:n],
-            "cop_in_sole": self.cop_in_sole[:n],
-            "touching": self.touching[:n],
-            "push_force": self.push_force[:n],
-            "ctrl_time": self.ctrl_time[:n],
-            "plant_time": self.plant_time[:n],
-            "feet": np.array(FEET),
-            "friction": np.array(self.friction),
-            "sole_bounds": self.sole.bounds(),
-        }
 
 
 @dataclass(frozen=True)
@@ -275,6 +199,80 @@ def push_force_rms_error(
     return float(np.sqrt(np.mean(np.sum(error * error, axis=1))))
 
 
+@dataclass(frozen=True)
+class JointFeasibility:
+    """Joint limit checks over a recorded trajectory.
+
+    Attributes:
+        position_violations: Number of (sample, joint) pairs outside the position
+            limits by more than :data:`POSITION_TOLERANCE`.
+        velocity_violations: Number of (tick, joint) pairs whose finite-difference
+            velocity exceeds the limit by more than :data:`VELOCITY_TOLERANCE` (relative).
+        max_velocity_ratio: Largest ``|v| / v_max`` over ticks and joints.
+        worst_velocity_joint: Joint of ``max_velocity_ratio``.
+    """
+
+    position_violations: int
+    velocity_violations: int
+    max_velocity_ratio: float
+    worst_velocity_joint: str
+
+
+def joint_feasibility(
+    q: NDArray[np.float64],
+    dt: float,
+    joint_names: tuple[str, ...],
+    position_lower: NDArray[np.float64],
+    position_upper: NDArray[np.float64],
+    velocity_limit: NDArray[np.float64],
+) -> JointFeasibility:
+    """Check every sample of ``q`` (shape (T, 7 + n)) against the URDF limits.
+
+    Velocities are finite differences of consecutive samples over ``dt`` (the
+    joints are 1-DoF, so ``q[7:]`` differences are exact).
+    """
+    joints = q[:, 7:]
+    outside = (joints < position_lower - POSITION_TOLERANCE) | (
+        joints > position_upper + POSITION_TOLERANCE
+    )
+    if len(q) < 2:
+        return JointFeasibility(int(outside.sum()), 0, 0.0, "")
+    velocity = np.diff(joints, axis=0) / dt
+    ratio = np.abs(velocity) / velocity_limit
+    worst = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    return JointFeasibility(
+        position_violations=int(outside.sum()),
+        velocity_violations=int((ratio > 1.0 + VELOCITY_TOLERANCE).sum()),
+        max_velocity_ratio=float(ratio[worst]),
+        worst_velocity_joint=joint_names[int(worst[1])],
+    )
+
+
+def zmp_margins(
+    reference: WalkReference, t: NDArray[np.float64], zmp: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Signed distance [m] of each ZMP sample to the polygon of its phase (> 0 inside).
+
+    A sample belongs to the phase :meth:`WalkReference.phase_at` gives (phases
+    are half-open; times outside the walk take the first or last phase).
+    """
+    starts = np.array([phase.t_start for phase in reference.phases])
+    index = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
+    margins = np.empty(len(t))
+    for i, phase in enumerate(reference.phases):
+        mask = index == i
+        if np.any(mask):
+            margins[mask] = phase.polygon.margins(zmp[mask])
+    return margins
+
+
+def rms(x: NDArray[np.float64]) -> float:
+    """Root mean square of the row norms of ``x`` (shape (T, k)); NaN when empty."""
+    if len(x) == 0:
+        return math.nan
+    return float(np.sqrt(np.mean(np.sum(x * x, axis=1))))
+
+
 def dynamics_summary(
     arrays: dict[str, NDArray[Any]],
     *,
@@ -323,3 +321,116 @@ def dynamics_summary(
 
 def _json_float(x: float) -> float | None:
     return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class RigidBodyLimits:
+    """What the rigid-body checks compare against.
+
+    Attributes:
+        tau_limit: Effort limit of each actuated joint [N m], order of ``tau``.
+        friction: Friction coefficient of the plant's floor.
+        sole: The sole rectangle of the CoP check.
+    """
+
+    tau_limit: NDArray[np.float64]
+    friction: float
+    sole: SoleGeometry
+
+
+def walk_summary(
+    data: dict[str, Any],
+    reference: WalkReference,
+    *,
+    dt: float,
+    mass: float,
+    joint_names: Sequence[str],
+    position_lower: NDArray[np.float64],
+    position_upper: NDArray[np.float64],
+    velocity_limit: NDArray[np.float64],
+    pushes: Sequence[Push],
+    estimates_disturbance: bool,
+    loop_wall: float,
+    joints: bool = True,
+    rigid_body: RigidBodyLimits | None = None,
+) -> dict[str, Any]:
+    """The metric keys of a walk's summary from its recorded arrays.
+
+    Tracking, ZMP and disturbance figures cover the plan (``t <= t_end``; a run
+    may go on standing while its balance is decided); limits, torques and
+    friction cover every tick.
+
+    Args:
+        data: The recorded arrays (:meth:`~udewalk.runner.Recorder.arrays`).
+        reference: The plan the run followed.
+        dt: Tick period [s].
+        mass: Robot mass [kg].
+        joint_names: Joint names, order of ``q[7:]`` and ``tau``.
+        position_lower: Joint lower limits [rad], shape (n,).
+        position_upper: Joint upper limits [rad], shape (n,).
+        velocity_limit: Joint velocity limits [rad/s], shape (n,).
+        pushes: The run's pushes.
+        estimates_disturbance: Whether the controller estimates ``d`` (UDE).
+        loop_wall: Wall time of the loop [s].
+        joints: Check the joint trajectories.
+        rigid_body: Torque, friction and CoP checks (a torque-driven plant).
+    """
+    t = np.asarray(data["t"], dtype=float)
+    n = len(t)
+    plan = t <= reference.t_end + 1e-9
+    summary: dict[str, Any] = {"ticks": n, "t_end_s": float(t[-1]) if n else 0.0}
+    com_xy, ref_xy = data["com"][plan, :2], data["com_ref"][plan, :2]
+    summary["distance_m"] = float(np.linalg.norm(com_xy[-1] - com_xy[0])) if n else 0.0
+    error = com_xy - ref_xy
+    summary["com_tracking_rms_m"] = rms(error)
+    summary["com_tracking_max_m"] = (
+        float(np.max(np.linalg.norm(error, axis=1))) if len(error) else math.nan
+    )
+    ik_errors = data["wholebody_com_error"]
+    has_ik = joints and rigid_body is None and n > 0 and bool(np.any(np.isfinite(ik_errors)))
+    summary["ik_com_error_max_m"] = float(np.nanmax(ik_errors)) if has_ik else None
+    if rigid_body is not None and n > 0:
+        summary["ik_com_error_max_m"] = float(np.nanmax(ik_errors))
+    margins = zmp_margins(reference, t[plan], data["zmp"][plan])
+    summary["zmp_outside_support_s"] = float(np.count_nonzero(margins < -ZMP_TOLERANCE)) * dt
+    summary["zmp_min_margin_m"] = float(margins.min()) if len(margins) else math.nan
+    summary["zmp_clamped_s"] = float(np.count_nonzero(data["clamped"][plan])) * dt
+    if joints and n > 0:
+        feasibility = joint_feasibility(
+            data["q"], dt, tuple(joint_names), position_lower, position_upper, velocity_limit
+        )
+        summary["joint_position_violations"] = feasibility.position_violations
+        summary["joint_velocity_violations"] = feasibility.velocity_violations
+        summary["max_joint_velocity_ratio"] = feasibility.max_velocity_ratio
+        summary["max_joint_velocity_joint"] = feasibility.worst_velocity_joint
+    else:
+        summary["joint_position_violations"] = None
+        summary["joint_velocity_violations"] = None
+    d_hat, d = data["d_hat"][plan], data["d"][plan]
+    summary["d_hat_rms_error"] = rms(d_hat - d)
+    summary["d_rms"] = rms(d)
+    summary["wall_s"] = loop_wall
+    solve_times = data["wholebody_solve_time"]
+    finite = np.isfinite(solve_times)
+    summary["ik_ms_median"] = float(np.median(solve_times[finite]) * 1e3) if finite.any() else None
+    contact = np.asarray(data["feet_in_contact"], dtype=bool)
+    summary["single_support_measured_s"] = float(np.count_nonzero(contact.sum(axis=1) == 1)) * dt
+    if rigid_body is not None:
+        arrays = dict(data)
+        arrays["tau_limit"] = rigid_body.tau_limit
+        arrays["friction"] = np.array(rigid_body.friction)
+        summary.update(
+            dynamics_summary(
+                arrays,
+                t=t,
+                d_hat=data["d_hat"],
+                mass=mass,
+                joint_names=joint_names,
+                sole=rigid_body.sole,
+                pushes=pushes,
+                estimates_disturbance=estimates_disturbance,
+                loop_wall=loop_wall,
+                dt=dt,
+            )
+        )
+    return summary

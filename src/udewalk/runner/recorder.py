@@ -1,0 +1,169 @@
+"""Per-tick logs of a run: the measured state, the controller's internals, the ground truth."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from udewalk.planning.base import STANCE_CODES
+from udewalk.plants.base import PlantTruth
+from udewalk.walking.joint_command import JointCommand
+from udewalk.walking.walking_status import WalkingStatus
+
+#: Order of the feet in the per-foot arrays.
+FEET: tuple[str, str] = ("left", "right")
+
+
+class Recorder:
+    """Preallocated per-tick arrays (the content of ``trajectory.npz``).
+
+    Row ``k`` is tick ``k``: the state measured at its start (``t``, ``q``,
+    ``com``), what the controller did (``com_ref``, ``d_hat``, ``zmp_cmd``,
+    ``tau``, ...), and what the plant did over it (``zmp``, ``d``, contact
+    forces, push); the balance signals (``base_height`` ... ``dcm_margin``) are
+    the ground truth after the tick.
+
+    Args:
+        capacity: Most ticks of the run.
+        nq: Configuration size.
+        nu: Number of torques (0: none recorded).
+    """
+
+    def __init__(self, capacity: int, nq: int, nu: int = 0) -> None:
+        self.n = 0
+        n = capacity
+        self.t = np.zeros(n)
+        self.q = np.zeros((n, nq))
+        self.com = np.zeros((n, 3))
+        self.com_ref = np.zeros((n, 3))
+        self.com_wholebody = np.full((n, 3), np.nan)
+        self.zmp = np.zeros((n, 2))
+        self.zmp_cmd = np.zeros((n, 2))
+        self.zmp_ref = np.zeros((n, 2))
+        self.zmp_contact = np.full((n, 2), np.nan)
+        self.support = np.zeros(n, dtype=np.int8)
+        self.feet_in_contact = np.zeros((n, 2), dtype=bool)
+        self.d = np.zeros((n, 2))
+        self.d_hat = np.zeros((n, 2))
+        self.a_commanded = np.zeros((n, 2))
+        self.a_achieved = np.zeros((n, 2))
+        self.clamped = np.zeros(n, dtype=bool)
+        self.wholebody_com_error = np.full(n, np.nan)
+        self.wholebody_solve_time = np.full(n, np.nan)
+        self.nu = nu
+        self.tau = np.zeros((n, nu))
+        self.contact_force = np.full((n, 2, 3), np.nan)
+        self.cop_in_sole = np.full((n, 2, 2), np.nan)
+        self.push_force = np.zeros((n, 3))
+        self.ctrl_time = np.full(n, np.nan)
+        self.plant_time = np.full(n, np.nan)
+        self.base_height = np.zeros(n)
+        self.base_tilt = np.zeros(n)
+        self.com_speed = np.zeros(n)
+        self.dcm_margin = np.full(n, np.nan)
+        self.non_foot_contact = np.zeros(n, dtype=bool)
+        self.min_leg_distance = np.full(n, np.nan)
+        self.p_world_com_true = np.zeros((n, 3))
+
+    def add(
+        self,
+        *,
+        t: float,
+        q: NDArray[np.float64],
+        com: NDArray[np.float64],
+        status: WalkingStatus,
+        command: JointCommand,
+        before: PlantTruth,
+        after: PlantTruth,
+        mass: float,
+        dcm_margin: float,
+        ctrl_time: float,
+        plant_time: float,
+    ) -> None:
+        """Record one tick (``before``/``after``: the plant's truth at the tick's start/end)."""
+        k = self.n
+        self.t[k] = t
+        self.q[k] = q
+        self.com[k] = com
+        sample = status.sample
+        self.com_ref[k] = sample.p_world_com
+        self.com_wholebody[k] = status.p_world_com
+        zmp = after.p_world_zmp
+        # A plant that knows its ZMP (kinematic) gives it; else the whole-body layer's.
+        self.zmp[k] = zmp if np.all(np.isfinite(zmp)) and self.nu == 0 else status.zmp_applied
+        self.zmp_contact[k] = zmp
+        self.zmp_cmd[k] = status.zmp_commanded
+        self.zmp_ref[k] = sample.p_world_zmp
+        self.support[k] = STANCE_CODES[sample.phase.stance]
+        self.feet_in_contact[k] = after.feet_in_contact
+        self.d[k] = after.push_force_in_world[:2] / mass
+        self.d_hat[k] = status.d_hat
+        self.a_commanded[k] = status.a_commanded
+        self.a_achieved[k] = status.a_achieved
+        self.clamped[k] = status.clamped
+        self.wholebody_com_error[k] = status.wholebody_com_error
+        self.wholebody_solve_time[k] = status.wholebody_solve_time
+        if self.nu and command.tau is not None:
+            self.tau[k] = command.tau
+        self.contact_force[k] = after.foot_force_in_world
+        # CoPs in the sole frames of the tick's start state.
+        for i in range(2):
+            cop = after.cop_in_world[i]
+            if np.all(np.isfinite(cop)):
+                T = before.T_world_soles[i]
+                self.cop_in_sole[k, i] = (T[:3, :3].T @ (cop - T[:3, 3]))[:2]
+        self.push_force[k] = after.push_force_in_world
+        self.ctrl_time[k] = ctrl_time
+        self.plant_time[k] = plant_time
+        self.base_height[k] = after.base_height
+        self.base_tilt[k] = after.base_tilt
+        self.com_speed[k] = float(np.hypot(after.v_world_com[0], after.v_world_com[1]))
+        self.dcm_margin[k] = dcm_margin
+        self.non_foot_contact[k] = after.non_foot_contact
+        self.min_leg_distance[k] = after.min_leg_distance
+        self.p_world_com_true[k] = after.p_world_com
+        self.n = k + 1
+
+    def arrays(self) -> dict[str, NDArray[Any]]:
+        """The recorded ticks (views of the first ``n`` rows)."""
+        n = self.n
+        out: dict[str, NDArray[Any]] = {
+            name: getattr(self, name)[:n]
+            for name in (
+                "t",
+                "q",
+                "com",
+                "com_ref",
+                "com_wholebody",
+                "zmp",
+                "zmp_cmd",
+                "zmp_ref",
+                "zmp_contact",
+                "support",
+                "feet_in_contact",
+                "d",
+                "d_hat",
+                "a_commanded",
+                "a_achieved",
+                "clamped",
+                "wholebody_com_error",
+                "wholebody_solve_time",
+                "push_force",
+                "ctrl_time",
+                "plant_time",
+                "base_height",
+                "base_tilt",
+                "com_speed",
+                "dcm_margin",
+                "non_foot_contact",
+                "min_leg_distance",
+            )
+        }
+        if self.nu:
+            out["tau"] = self.tau[:n]
+            out["contact_force"] = self.contact_force[:n]
+            out["cop_in_sole"] = self.cop_in_sole[:n]
+            out["touching"] = self.feet_in_contact[:n]
+        return out
