@@ -81,3 +81,30 @@ __all__ = [
     "zmp_margins_to_support",
     "velocity_limit_check",
 ]
+
+# The metrics of a walk's summary (tracking, ZMP, limits, torques, friction, CoP, timing).
+from udewalk.metrics.walk_metrics import (  # noqa: E402
+    FrictionCheck,
+    JointFeasibility,
+    RigidBodyLimits,
+    SoleGeometry,
+    TorqueCheck,
+    friction_cone_check,
+    joint_feasibility,
+    torque_limit_check,
+    walk_summary,
+    zmp_margins,
+)
+
+__all__ += [
+    "FrictionCheck",
+    "JointFeasibility",
+    "RigidBodyLimits",
+    "SoleGeometry",
+    "TorqueCheck",
+    "friction_cone_check",
+    "joint_feasibility",
+    "torque_limit_check",
+    "walk_summary",
+    "zmp_margins",
+]
