@@ -26,7 +26,7 @@ from udewalk.errors import UdewalkError
 
 # Each module defines ``register(subparsers)`` adding a parser whose ``func``
 # default takes the parsed namespace and returns an exit status.
-_SUBCOMMANDS = ("paper", "robots", "walk", "push")
+_SUBCOMMANDS = ("paper", "robots", "robot", "walk", "push")
 
 
 class _Parser(argparse.ArgumentParser):

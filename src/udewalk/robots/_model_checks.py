@@ -134,7 +134,9 @@ def _check_inertial(inertial: ET.Element, link: str | None, source: Path) -> flo
     )
     lowest = float(np.linalg.eigvalsh(tensor)[0])
     scale = max(float(np.abs(tensor).max()), 1e-300)
-    if min(v["ixx"], v["iyy"], v["izz"]) < 0.0 or lowest < -1e-9 * scale:
+    # Below 1e-12 * mass [kg m^2] (a 1 um radius of gyration) is zero: iCub's head has
+    # ixz = 2.4e-35 and all else 0, whose eigenvalue -2.4e-35 is rounding, not physics.
+    if min(v["ixx"], v["iyy"], v["izz"]) < 0.0 or lowest < -max(1e-9 * scale, 1e-12 * mass):
         raise RobotSpecError(
             f"{where}: inertia (ixx={v['ixx']:g}, iyy={v['iyy']:g}, izz={v['izz']:g}) has a "
             f"negative principal moment ({lowest:.3g} kg m^2)"

@@ -1,5 +1,10 @@
 """Generated URDF copies: PlaCo's frames added, meshes made absolute, a MuJoCo variant.
 
+Both copies get the inertia repairs of :func:`repair_inertias` (the rules are in
+its docstring); the MuJoCo copy has no visuals and its Collada meshes converted to
+STL in the cache (:mod:`udewalk.robots._meshes`). What was repaired or converted
+is listed in :attr:`GeneratedUrdfs.repairs` (``udewalk robot check`` prints it).
+
 The copies go to a cache folder keyed by a hash of everything they are made from
 (the spec, the source URDF's bytes, the package folders and this module's format
 version), so a changed input never reuses a stale file. Files are written to a
@@ -22,7 +27,7 @@ from udewalk.errors import RobotSpecError
 from udewalk.robots.spec import BoxCollision, FrameSpec, RobotSpec
 
 #: Bump when the generated files change for the same inputs.
-_FORMAT_VERSION = "1"
+_FORMAT_VERSION = "2"
 
 #: Name of MuJoCo's free joint in :func:`mujoco_urdf` (a URDF ``floating`` joint).
 MUJOCO_FREE_JOINT = "floating_base"
@@ -39,10 +44,20 @@ class GeneratedUrdfs:
             ``trunk`` added, mesh paths absolute.
         mujoco_urdf_path: For MuJoCo: the same plus a floating root joint and the
             spec's foot collision shapes.
+
+        repairs: One line per change made to the source: an inertia repaired, a
+            mesh converted (what, where, the rule).
     """
 
     urdf_path: Path
     mujoco_urdf_path: Path
+    repairs: tuple[str, ...] = ()
+
+
+#: Density [kg/m^3] of the sphere whose inertia replaces a zero inertia (water's).
+REPAIR_DENSITY = 1000.0
+#: A principal moment below this fraction of the largest is raised to it.
+REPAIR_MIN_RATIO = 1e-3
 
 
 def cache_root() -> Path:
@@ -73,18 +88,22 @@ def generate(spec: RobotSpec, source_urdf: Path, package_dirs: list[str]) -> Gen
     folder = cache_root() / f"{spec.name}-{digest.hexdigest()[:16]}"
     paths = GeneratedUrdfs(folder / f"{spec.name}.urdf", folder / f"{spec.name}_mujoco.urdf")
     if _cache_intact(paths):
-        return paths
+        return GeneratedUrdfs(paths.urdf_path, paths.mujoco_urdf_path, _read_repairs(folder))
 
     robot = _parse(source_bytes, source_urdf)
     _absolute_meshes(robot, source_urdf.parent, package_dirs)
+    repairs = repair_inertias(robot, source_urdf)
     _add_frames(robot, spec, source_urdf)
     main_text = _to_text(robot)
     _make_mujoco(robot, spec, source_urdf)
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        repairs += _mujoco_meshes(robot, folder / "meshes")
         mujoco_text = _to_text(robot)
         _write_atomic(paths.urdf_path, main_text)
         _write_atomic(paths.mujoco_urdf_path, mujoco_text)
+        if repairs:  # read back when the cache is reused
+            _write_atomic(folder / "repairs.txt", "".join(f"{line}\n" for line in repairs))
         # Written last: a cached file whose digest differs (truncated, edited) is remade.
         _write_atomic(_manifest(paths), _manifest_text(paths, (main_text, mujoco_text)))
     except OSError as exc:
@@ -92,7 +111,134 @@ def generate(spec: RobotSpec, source_urdf: Path, package_dirs: list[str]) -> Gen
             f"cannot write generated URDFs to {folder} (set UDEWALK_CACHE to a writable "
             f"folder): {exc}"
         ) from None
-    return paths
+    return GeneratedUrdfs(paths.urdf_path, paths.mujoco_urdf_path, tuple(repairs))
+
+
+def _read_repairs(folder: Path) -> tuple[str, ...]:
+    try:
+        return tuple(folder.joinpath("repairs.txt").read_text(encoding="utf-8").splitlines())
+    except OSError:
+        return ()
+
+
+def repair_inertias(robot: ET.Element, source: Path) -> list[str]:
+    """Make every link inertia one MuJoCo accepts, in place; one line per repair.
+
+    Rules, in the inertia's principal axes (moments ``a <= b <= c`` [kg m^2]) of a
+    link with mass ``m > 0``:
+
+    - all zero, on a link that moves on its own (the root, or the child of a joint
+      that is not fixed): the inertia of a solid sphere of water density
+      (:data:`REPAIR_DENSITY`), ``2/5 m r^2`` with ``r = (3 m / (4 pi rho))^(1/3)``
+      (on a link fixed to another, a zero inertia is a point mass both Pinocchio and
+      MuJoCo lump into that link's body: left as it is, its rounding residue, e.g. an
+      ``ixz = 2.4e-35`` MuJoCo refuses, set to exactly 0);
+    - a moment below :data:`REPAIR_MIN_RATIO` of ``c`` is raised to it;
+    - the triangle inequality ``a + b >= c`` violated: ``a`` and ``b`` are raised
+      by the same amount until ``a + b = c`` (plus 1e-6 c: MuJoCo checks it after its
+      own eigen-decomposition).
+
+    A negative moment is not repaired: the model check refuses it
+    (:func:`udewalk.robots._model_checks.urdf_masses`). Values that are not
+    numbers are left for that check too.
+    """
+    repairs = []
+    fixed = {
+        child.get("link")
+        for joint in robot.iter("joint")
+        if joint.get("type") == "fixed" and (child := joint.find("child")) is not None
+    }
+    for link in robot.iter("link"):
+        inertial = link.find("inertial")
+        element = None if inertial is None else inertial.find("inertia")
+        mass_element = None if inertial is None else inertial.find("mass")
+        if element is None or mass_element is None:
+            continue
+        try:
+            m = float(mass_element.get("value", "nan"))
+            v = {k: float(element.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        except ValueError:
+            continue
+        inertia = np.array(
+            [
+                [v["ixx"], v["ixy"], v["ixz"]],
+                [v["ixy"], v["iyy"], v["iyz"]],
+                [v["ixz"], v["iyz"], v["izz"]],
+            ]
+        )
+        if not (np.isfinite(m) and m > 0.0 and np.all(np.isfinite(inertia))):
+            continue
+        moments, axes = np.linalg.eigh(inertia)
+        scale = float(np.abs(inertia).max())
+        zero = scale <= 1e-12 * m  # [kg m^2]: below a 1 um radius of gyration
+        if not zero and (min(v["ixx"], v["iyy"], v["izz"]) < 0.0 or moments[0] < -1e-9 * scale):
+            continue  # refused by the model check
+        name = link.get("name")
+        where = f"{source.name}: link {name!r}"
+        if zero and name in fixed:
+            if scale > 0.0:  # MuJoCo refuses the rounding residue (iCub: ixz = 2.4e-35)
+                for key in v:
+                    element.set(key, "0")
+                repairs.append(
+                    f"repaired: {where}: zero inertia with rounding residue "
+                    f"(largest entry {scale:.3g} kg m^2): set to exactly 0"
+                )
+            continue
+        if zero:
+            r = (3.0 * m / (4.0 * np.pi * REPAIR_DENSITY)) ** (1.0 / 3.0)
+            new = np.full(3, 0.4 * m * r * r)
+            axes = np.eye(3)
+            rule = (
+                f"zero inertia with mass {m:g} kg: set to a water-density sphere's (r = {r:.4g} m)"
+            )
+        else:
+            new = np.maximum(moments, REPAIR_MIN_RATIO * moments[2])
+            # MuJoCo checks a + b >= c after its own eigen-decomposition: 1e-6 to spare.
+            if new[0] + new[1] < (1.0 - 1e-9) * new[2]:
+                new[:2] += 0.5 * ((1.0 + 1e-6) * new[2] - new[0] - new[1])
+            if np.allclose(new, moments, rtol=1e-12, atol=0.0):
+                continue
+            rule = (
+                f"principal moments {_moments(moments)} kg m^2 (triangle inequality a + b >= c "
+                f"or a moment below {REPAIR_MIN_RATIO:g} c): raised to {_moments(new)}"
+            )
+        repaired = axes @ np.diag(new) @ axes.T
+        for key, (i, j) in {
+            "ixx": (0, 0),
+            "ixy": (0, 1),
+            "ixz": (0, 2),
+            "iyy": (1, 1),
+            "iyz": (1, 2),
+            "izz": (2, 2),
+        }.items():
+            element.set(key, _num(float(repaired[i, j])))
+        repairs.append(f"repaired: {where}: {rule}")
+    return repairs
+
+
+def _moments(x: NDArray[np.float64]) -> str:
+    return "(" + ", ".join(f"{float(v):.6g}" for v in x) + ")"
+
+
+def _mujoco_meshes(robot: ET.Element, cache: Path) -> list[str]:
+    """Collision meshes MuJoCo cannot decode converted to STL, in place; one line each."""
+    from udewalk.robots._meshes import MUJOCO_MESH_SUFFIXES, convert_for_mujoco
+
+    lines = []
+    converted: dict[str, str] = {}
+    for mesh in robot.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if Path(filename).suffix.lower() in MUJOCO_MESH_SUFFIXES:
+            continue
+        if filename not in converted:
+            done = convert_for_mujoco(Path(filename), cache)
+            converted[filename] = str(done.path)
+            lines.append(
+                f"converted: mesh {Path(filename).name} ({Path(filename).suffix}, up axis "
+                f"{done.up_axis}, which MuJoCo cannot read) to STL {done.path}, z up"
+            )
+        mesh.set("filename", converted[filename])
+    return lines
 
 
 def _manifest(paths: GeneratedUrdfs) -> Path:
@@ -116,6 +262,9 @@ def _cache_intact(paths: GeneratedUrdfs) -> bool:
             paths.mujoco_urdf_path.read_text(encoding="utf-8"),
         )
     except (OSError, UnicodeDecodeError):
+        return False
+    meshes = ET.fromstring(texts[1].encode()).iter("mesh")
+    if not all(Path(m.get("filename", "")).is_file() for m in meshes):
         return False
     return expected == _manifest_text(paths, texts)
 
@@ -191,8 +340,20 @@ def _make_mujoco(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
     ET.SubElement(joint, "child", link=roots[0])
     ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
     # Absolute mesh paths as written; visuals are not simulated.
+    for link in robot.iter("link"):  # visuals are not simulated (and may be .dae)
+        for visual in link.findall("visual"):
+            link.remove(visual)
     mujoco = ET.Element("mujoco")
-    ET.SubElement(mujoco, "compiler", strippath="false", discardvisual="true", fusestatic="true")
+    # inertiafromgeom="false": a link without <inertial> has no mass in Pinocchio, and
+    # must not get one from its collision geometry in MuJoCo (Romeo: +0.97 kg).
+    ET.SubElement(
+        mujoco,
+        "compiler",
+        strippath="false",
+        discardvisual="true",
+        fusestatic="true",
+        inertiafromgeom="false",
+    )
     robot.insert(0, mujoco)
 
     links = _links(robot)

@@ -30,9 +30,13 @@ def _default_angle(lower: float, upper: float) -> float:
     return min(max(0.0, lower + DEFAULT_ANGLE_MARGIN), upper - DEFAULT_ANGLE_MARGIN)
 
 
-#: Angle [rad] and distance [m] tolerances of the initial-posture checks.
-_ANGLE_TOL = 1e-6
-_LENGTH_TOL = 1e-6
+#: Largest angle [rad] between the two soles at the initial posture (0.06 deg: far
+#: above the 4e-6 rad of a URDF angle rounded to 1.5708, far below a visible tilt).
+SOLE_ANGLE_TOLERANCE = 1e-3
+#: Largest sole height difference and left/right mirror asymmetry [m] at the initial posture.
+SOLE_POSITION_TOLERANCE = 1e-3
+_ANGLE_TOL = SOLE_ANGLE_TOLERANCE
+_LENGTH_TOL = SOLE_POSITION_TOLERANCE
 
 
 class Robot:
@@ -75,6 +79,7 @@ class Robot:
         urdfs = generate(spec, source_urdf, self.package_dirs)
         self.urdf_path = urdfs.urdf_path
         self.mujoco_urdf_path = urdfs.mujoco_urdf_path
+        self.urdf_repairs = urdfs.repairs  # inertias repaired, meshes converted
         self.mujoco_free_joint = MUJOCO_FREE_JOINT
         self.mujoco_foot_geoms = foot_geom_names(spec)
         self.source_urdf = source_urdf
@@ -234,8 +239,8 @@ class Robot:
         tilt = np.linalg.norm(pin.log3(T_base_left.rotation.T @ T_base_right.rotation))
         if tilt > _ANGLE_TOL:
             raise RobotSpecError(
-                f"initial_posture: the soles are not parallel (angle {tilt:.2e} rad), so they "
-                "cannot both lie flat"
+                f"initial_posture: the soles are not parallel (angle {tilt:.6f} rad > "
+                f"{_ANGLE_TOL:g} rad), so they cannot both lie flat"
             )
         R_world_base = T_base_left.rotation.T  # soles flat and facing x
         p_mid = 0.5 * (T_base_left.translation + T_base_right.translation)
@@ -244,17 +249,18 @@ class Robot:
         p_right = (T_world_base * T_base_right).translation
         if abs(p_left[2] - p_right[2]) > _LENGTH_TOL:
             raise RobotSpecError(
-                f"initial_posture: the soles are {abs(p_left[2] - p_right[2]):.4f} m apart in "
-                "height, so they cannot both stand on the floor"
+                f"initial_posture: the soles are {abs(p_left[2] - p_right[2]):.6f} m apart in "
+                f"height (> {_LENGTH_TOL:g} m), so they cannot both stand on the floor"
             )
         # Mirror symmetry about the base's x-z plane: same x and z, opposite y.
         mirror = np.array([1.0, -1.0, 1.0])
         asymmetry = np.linalg.norm(T_base_left.translation - mirror * T_base_right.translation)
         if asymmetry > _LENGTH_TOL:
             raise RobotSpecError(
-                f"initial_posture: the feet are not symmetric about the base's x-z plane "
-                f"(left {np.round(T_base_left.translation, 4).tolist()}, right "
-                f"{np.round(T_base_right.translation, 4).tolist()} in the base frame)"
+                f"initial_posture: the feet are not symmetric about the base's x-z plane by "
+                f"{asymmetry:.6f} m > {_LENGTH_TOL:g} m (left "
+                f"{np.round(T_base_left.translation, 6).tolist()}, right "
+                f"{np.round(T_base_right.translation, 6).tolist()} in the base frame)"
             )
         q[:7] = pin.SE3ToXYZQUAT(T_world_base)
         return q

@@ -1,0 +1,361 @@
+"""``udewalk robot check SPEC``: every model of a spec built, each problem reported with its fix.
+
+In order: the spec is read; the generated URDFs are written (inertias repaired,
+Collada meshes converted for MuJoCo: :mod:`udewalk.robots._urdf`); Pinocchio
+loads the model (masses against the URDF, the initial posture's soles parallel,
+level and mirrored within :data:`~udewalk.robots.robot.SOLE_ANGLE_TOLERANCE` and
+:data:`~udewalk.robots.robot.SOLE_POSITION_TOLERANCE`); the trunk must stand
+upright over the flat soles (within :data:`TRUNK_TILT_TOLERANCE`) with the CoM
+inside their support polygon; every joint needs effort and velocity limits;
+PlaCo and MuJoCo load the model (MuJoCo's mass equal to Pinocchio's); last, the
+robot stands :data:`STAND_TIME` in MuJoCo under the whole-body controller with
+no push. The report is ``ok`` only when nothing is an error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from udewalk.errors import UdewalkError
+
+#: Largest tilt [rad] of the trunk's z axis from the vertical when the soles lie flat at q0.
+TRUNK_TILT_TOLERANCE = 0.05
+#: How long [s] the robot must stand balanced in MuJoCo.
+STAND_TIME = 2.0
+#: Relative tolerance of MuJoCo's total mass against Pinocchio's.
+MASS_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One line of the report.
+
+    Attributes:
+        level: ``"error"`` (the check fails), ``"repaired"`` (fixed in the cache),
+            ``"ok"`` (a measured value within its tolerance).
+        what: What was found, with the values.
+        where: The file, link or joint concerned.
+        fix: What to do about it (empty for ``ok``).
+    """
+
+    level: str
+    what: str
+    where: str = ""
+    fix: str = ""
+
+    def line(self) -> str:
+        """One human-readable line."""
+        where = f" [{self.where}]" if self.where else ""
+        fix = f" -> fix: {self.fix}" if self.fix else ""
+        return f"{self.level:>8}: {self.what}{where}{fix}"
+
+
+@dataclass
+class CheckReport:
+    """Findings of :func:`check_spec`.
+
+    Attributes:
+        spec: The spec checked.
+        findings: Every finding, in order.
+        stood: Whether the robot stood :data:`STAND_TIME` in MuJoCo (None: not run).
+        timings: Seconds per stage.
+    """
+
+    spec: str
+    findings: list[Finding] = field(default_factory=list)
+    stood: bool | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """No error and the stand (when run) succeeded."""
+        return not any(f.level == "error" for f in self.findings) and self.stood is not False
+
+    def count(self, level: str) -> int:
+        """Number of findings of ``level``."""
+        return sum(f.level == level for f in self.findings)
+
+    def summary(self) -> str:
+        """The last line: pass or fail, and the counts."""
+        state = "PASS" if self.ok else "FAIL"
+        stand = {True: "stood", False: "did not stand", None: "stand not run"}[self.stood]
+        return (
+            f"robot check {self.spec}: {state} ({self.count('error')} errors, "
+            f"{self.count('repaired')} repaired in the cache, {stand})"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {
+            "spec": self.spec,
+            "ok": self.ok,
+            "stood": self.stood,
+            "errors": self.count("error"),
+            "repaired": self.count("repaired"),
+            "findings": [asdict(f) for f in self.findings],
+            "timings_s": self.timings,
+        }
+
+
+def check_spec(name_or_path: str | Path, *, stand: bool = True) -> CheckReport:
+    """Build every model of a spec and report what is wrong, what was repaired and how.
+
+    Args:
+        name_or_path: A spec file's path or a shipped robot's name.
+        stand: Also stand the robot :data:`STAND_TIME` in MuJoCo.
+    """
+    import time
+
+    from udewalk.robots.loader import load_robot, load_spec
+
+    report = CheckReport(spec=str(name_or_path))
+    add = report.findings.append
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        report.timings[stage] = round(now - clock, 3)
+        clock = now
+
+    try:
+        spec = load_spec(name_or_path)
+    except UdewalkError as exc:
+        add(Finding("error", str(exc), str(name_or_path), "fix the field the message names"))
+        return report
+    try:
+        robot = load_robot(spec)
+    except UdewalkError as exc:
+        add(Finding("error", f"Pinocchio model: {exc}", str(spec.source or spec.name), _hint(exc)))
+        lap("pinocchio")
+        return report
+    lap("pinocchio")
+    _report_repairs(robot, add)
+    _check_posture(robot, add)
+    _check_limits(robot, add)
+    try:
+        robot.make_placo_robot()
+        add(Finding("ok", "PlaCo HumanoidRobot loads the generated URDF"))
+    except UdewalkError as exc:
+        add(Finding("error", f"PlaCo: {exc}", str(robot.urdf_path), _hint(exc)))
+    lap("placo")
+    mujoco_ok = _check_mujoco(robot, add)
+    lap("mujoco")
+    if stand and mujoco_ok and not any(f.level == "error" for f in report.findings):
+        report.stood = _stand(spec, robot, add)
+        lap("stand")
+    return report
+
+
+def _report_repairs(robot: Any, add: Any) -> None:
+    """One finding per inertia repaired, one for all meshes converted."""
+    converted = []
+    for line in robot.urdf_repairs:
+        kind, _, text = line.partition(": ")
+        if kind == "converted":
+            converted.append(text)
+        else:
+            add(Finding("repaired", text, fix="none needed (the cache has it); or fix the URDF"))
+    if converted:
+        ups: dict[str, int] = {}
+        for text in converted:
+            up = text.split("up axis ")[1][0] if "up axis " in text else "?"
+            ups[up] = ups.get(up, 0) + 1
+        axes = ", ".join(f"{n} {axis}-up" for axis, n in sorted(ups.items()))
+        folder = Path(converted[0].rsplit(" to STL ", 1)[-1].split(",")[0]).parent
+        add(
+            Finding(
+                "repaired",
+                f"{len(converted)} collision meshes MuJoCo cannot read (.dae; {axes}) converted "
+                f"to z-up STL in {folder}",
+                str(robot.source_urdf),
+                "none needed (the cache has them); or ship STL meshes",
+            )
+        )
+
+
+def _hint(exc: Exception) -> str:
+    text = str(exc)
+    if "initial_posture" in text:
+        return "change initial_posture (`udewalk robot init` solves one by IK)"
+    if "com_height" in text:
+        return "set walking.com_height to the measured value"
+    if "inertia" in text or "mass" in text:
+        return "correct the link's <inertial> in the URDF"
+    if "mesh" in text:
+        return "point the mesh filename at an existing file"
+    return "fix what the message names"
+
+
+def _check_posture(robot: Any, add: Any) -> None:
+    import pinocchio as pin
+
+    from udewalk.robots.robot import SOLE_ANGLE_TOLERANCE, SOLE_POSITION_TOLERANCE
+
+    T_l = robot.frame_placement("left_foot")
+    T_r = robot.frame_placement("right_foot")
+    T_t = robot.frame_placement("trunk")
+    parallel = float(np.linalg.norm(pin.log3(T_l.rotation.T @ T_r.rotation)))
+    height = abs(float(T_l.translation[2] - T_r.translation[2]))
+    T_b_l = robot.T_world_base.inverse() * T_l
+    T_b_r = robot.T_world_base.inverse() * T_r
+    mirror = float(
+        np.linalg.norm(T_b_l.translation - np.array([1.0, -1.0, 1.0]) * T_b_r.translation)
+    )
+    add(
+        Finding(
+            "ok",
+            f"soles at q0: angle between them {parallel:.3e} rad (<= {SOLE_ANGLE_TOLERANCE:g}), "
+            f"height difference {height:.3e} m, mirror asymmetry {mirror:.3e} m "
+            f"(<= {SOLE_POSITION_TOLERANCE:g} m)",
+        )
+    )
+    tilt = math.acos(max(-1.0, min(1.0, float(T_t.rotation[2, 2]))))
+    if tilt > TRUNK_TILT_TOLERANCE:
+        add(
+            Finding(
+                "error",
+                f"the trunk is tilted {tilt:.4f} rad from the vertical when both soles lie flat "
+                f"(> {TRUNK_TILT_TOLERANCE:g} rad): the soles are not flat under the trunk",
+                "initial_posture",
+                "change the leg angles (hip + knee + ankle pitch) or let `udewalk robot init` "
+                "solve them",
+            )
+        )
+    else:
+        add(Finding("ok", f"trunk tilt over the flat soles {tilt:.2e} rad"))
+    margin = _com_margin(robot)
+    if margin < 0.0:
+        add(
+            Finding(
+                "error",
+                f"the CoM at q0 is {-margin:.4f} m outside the feet's support polygon",
+                "initial_posture",
+                "move the CoM over the feet (`udewalk robot init` puts it over their midpoint)",
+            )
+        )
+    else:
+        add(Finding("ok", f"CoM at q0 {margin:.4f} m inside the support polygon"))
+
+
+def _com_margin(robot: Any) -> float:
+    """Distance [m] of the CoM's ground projection inside the hull of both foot rectangles."""
+    import pinocchio as pin
+    from scipy.spatial import ConvexHull
+
+    foot = robot.spec.foot
+    corners = []
+    for side in ("left_foot", "right_foot"):
+        T = robot.frame_placement(side)
+        for sx in (-0.5, 0.5):
+            for sy in (-0.5, 0.5):
+                p = np.array(
+                    [foot.offset[0] + sx * foot.length, foot.offset[1] + sy * foot.width, 0.0]
+                )
+                corners.append((T.act(p))[:2])
+    pts = np.array(corners)
+    hull = ConvexHull(pts)
+    c = pin.centerOfMass(robot.model, robot.model.createData(), robot.q0)[:2]
+    # Facet equations n.x + d <= 0 inside, n unit.
+    return float(np.min(-(hull.equations[:, :2] @ c + hull.equations[:, 2])))
+
+
+def _check_limits(robot: Any, add: Any) -> None:
+    missing = []
+    for k, name in enumerate(robot.joint_names):
+        parts = [
+            label
+            for label, value in (
+                ("effort", robot.effort_limit[k]),
+                ("velocity", robot.velocity_limit[k]),
+            )
+            if not (math.isfinite(float(value)) and float(value) > 0.0)
+        ]
+        if not robot.position_upper[k] > robot.position_lower[k]:
+            parts.append("position")
+        if parts:
+            missing.append(f"{name} ({', '.join(parts)})")
+    if missing:
+        add(
+            Finding(
+                "error",
+                f"{len(missing)} joints without limits: {', '.join(missing)}",
+                str(robot.source_urdf),
+                'add <limit lower=".." upper=".." effort=".." velocity=".."/> to each joint',
+            )
+        )
+    else:
+        add(
+            Finding(
+                "ok", f"position, effort and velocity limits on all {len(robot.joint_names)} joints"
+            )
+        )
+
+
+def _check_mujoco(robot: Any, add: Any) -> bool:
+    try:
+        from udewalk.plants.mujoco_plant import MujocoPlant
+
+        plant = MujocoPlant(robot)
+    except UdewalkError as exc:
+        add(Finding("error", f"MuJoCo: {exc}", str(robot.mujoco_urdf_path), _hint(exc)))
+        return False
+    mass = float(np.sum(plant.model.body_mass))
+    if not math.isclose(mass, robot.mass, rel_tol=MASS_RTOL):
+        add(
+            Finding(
+                "error",
+                f"MuJoCo's model has {mass:.6f} kg, Pinocchio's {robot.mass:.6f} kg",
+                str(robot.mujoco_urdf_path),
+                "give every moving link an <inertial> in the URDF",
+            )
+        )
+    else:
+        add(Finding("ok", f"MuJoCo model builds: {mass:.4f} kg as in Pinocchio, nu = {plant.nu}"))
+    return True
+
+
+def _stand(spec: Any, robot: Any, add: Any) -> bool:
+    """Stand with no push under the whole-body controller until balance held STAND_TIME."""
+    from udewalk.experiments.push import PushSetup, run_push
+
+    name = str(spec.source) if spec.source is not None else spec.name
+    setup = PushSetup(
+        robot=name,
+        force=0.0,
+        start=0.0,
+        duration=0.1,
+        hold_time=STAND_TIME,
+        recovery=STAND_TIME + 1.0,
+    )
+    try:
+        result = run_push(setup, robot=robot)
+    except UdewalkError as exc:
+        add(Finding("error", f"standing in MuJoCo: {exc}", spec.name, _hint(exc)))
+        return False
+    figures = result.balance_figures
+    tilt = figures.get("max_foot_tilt_rad")
+    base = figures.get("max_base_tilt_rad")
+    detail = (
+        f"outcome {result.outcome} at t = {result.t_end:.2f} s, max base tilt "
+        f"{base if base is None else round(float(base), 4)} rad"
+        + ("" if tilt is None else f", max foot tilt {float(tilt):.4f} rad")
+    )
+    if result.outcome != "recovered":
+        failure = f" ({result.failure})" if result.failure else ""
+        add(
+            Finding(
+                "error",
+                f"the robot did not stand {STAND_TIME:g} s in MuJoCo: {detail}{failure}",
+                spec.name,
+                "check the foot rectangle and collision, the posture and the effort limits",
+            )
+        )
+        return False
+    add(Finding("ok", f"stood {STAND_TIME:g} s in MuJoCo with no push: {detail}"))
+    return True

@@ -1,0 +1,84 @@
+"""A small constructed biped URDF for the onboarding tests (boxes; one link's collision
+may be a mesh file; inertias and joint origins replaceable)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+GOOD_INERTIA = 'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.005"'
+
+
+def _link(name: str, mass: float, inertia: str, collision: str) -> str:
+    return f"""
+  <link name="{name}">
+    <inertial><mass value="{mass}"/><origin xyz="0 0 0" rpy="0 0 0"/>
+      <inertia {inertia}/></inertial>
+    <collision>{collision}</collision>
+  </link>"""
+
+
+def _joint(
+    name: str,
+    parent: str,
+    child: str,
+    xyz: str,
+    rpy: str = "0 0 0",
+    lower: float = -1.5,
+    upper: float = 1.5,
+    effort: float = 60.0,
+    axis: str = "0 1 0",
+) -> str:
+    return f"""
+  <joint name="{name}" type="revolute">
+    <parent link="{parent}"/><child link="{child}"/>
+    <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>
+    <limit lower="{lower}" upper="{upper}" effort="{effort}" velocity="10"/>
+  </joint>"""
+
+
+def biped_urdf(
+    folder: Path,
+    *,
+    pelvis_collision: str = '<geometry><box size="0.2 0.25 0.1"/></geometry>',
+    thigh_inertia: str = GOOD_INERTIA,
+    left_ankle_rpy: str = "0 0 0",
+    right_ankle_rpy: str = "0 0 0",
+    knee_effort: float = 60.0,
+    ankle_axis: str = "0 1 0",
+) -> Path:
+    """Write ``biped.urdf`` in ``folder``: a pelvis and two 3-pitch-joint legs.
+
+    A yawed ankle (``*_ankle_rpy = "0 0 1.5708"``) wants ``ankle_axis = "1 0 0"``
+    to stay a pitch joint.
+    """
+    box = '<origin xyz="0 0 -0.15"/><geometry><box size="0.05 0.05 0.3"/></geometry>'
+    foot = '<origin xyz="0.03 0 -0.035"/><geometry><box size="0.2 0.1 0.03"/></geometry>'
+    parts = [_link("pelvis", 5.0, GOOD_INERTIA, pelvis_collision)]
+    for side, y, ankle_rpy in (("l", 0.1, left_ankle_rpy), ("r", -0.1, right_ankle_rpy)):
+        parts += [
+            _link(f"{side}_thigh", 1.0, thigh_inertia, box),
+            _link(f"{side}_shank", 1.0, GOOD_INERTIA, box),
+            _link(f"{side}_foot", 0.5, GOOD_INERTIA, foot),
+            _joint(f"{side}_hip", "pelvis", f"{side}_thigh", f"0 {y} -0.05"),
+            _joint(
+                f"{side}_knee",
+                f"{side}_thigh",
+                f"{side}_shank",
+                "0 0 -0.3",
+                lower=0.0,
+                upper=2.5,
+                effort=knee_effort,
+            ),
+            _joint(
+                f"{side}_ankle",
+                f"{side}_shank",
+                f"{side}_foot",
+                "0 0 -0.3",
+                rpy=ankle_rpy,
+                axis=ankle_axis,
+            ),
+        ]
+    text = '<?xml version="1.0"?>\n<robot name="biped">' + "".join(parts) + "\n</robot>\n"
+    path = folder / "biped.urdf"
+    path.write_text(text)
+    return path
