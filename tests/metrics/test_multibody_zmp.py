@@ -127,3 +127,21 @@ def test_kinematic_walk_metrics_of_a_cut_short_walk_are_none() -> None:
         ]
         is None
     )
+
+
+def test_a_wider_stencil_keeps_the_motion_and_not_a_one_sample_kink() -> None:
+    model = free_body()
+    dt, A, W, z = 1e-3, 0.04, 2 * math.pi * 1.5, 0.8
+    t = np.arange(0.0, 1.0, dt)
+    q = np.array([q_at([A * math.sin(W * s), 0.0, z]) for s in t])
+    q[500, 0] += 1e-6  # a 1 um kink of one sample (solver round-off)
+    expected_x = A * np.sin(W * t) * (1.0 + z * W**2 / G)
+    raw = finite_difference_motion(model, q, dt)
+    wide = finite_difference_motion(model, q, dt, stride=5)
+    zmp_raw = multibody_zmp(model, raw.q, raw.v, raw.a)[:, 0]
+    zmp_wide = multibody_zmp(model, wide.q, wide.v, wide.a)[:, 0]
+    # Twice differenced at 1 ms the kink is 2 m/s^2: 16 cm of ZMP; at 5 ms, 6 mm.
+    assert abs(zmp_raw[500] - expected_x[500]) > 0.1
+    np.testing.assert_allclose(zmp_wide[5:-5], expected_x[5:-5], atol=1e-2)
+    assert abs(zmp_wide[500] - expected_x[500]) < 7e-3
+    np.testing.assert_allclose(wide.a[:5], np.tile(wide.a[5], (5, 1)))

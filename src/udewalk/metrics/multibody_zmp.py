@@ -61,32 +61,41 @@ class MultibodyMotion:
     a: NDArray[np.float64]
 
 
-def finite_difference_motion(model: pin.Model, q: ArrayLike, dt: float) -> MultibodyMotion:
+def finite_difference_motion(
+    model: pin.Model, q: ArrayLike, dt: float, stride: int = 1
+) -> MultibodyMotion:
     """Velocities and accelerations of sampled configurations by central differences.
 
-    ``v_k = (dq_{k-1} + dq_k) / (2 dt)``, ``a_k = (dq_k - dq_{k-1}) / dt^2`` with
-    ``dq_k = difference(q_k, q_{k+1})``; the ends repeat their neighbour's
-    acceleration and use the one-sided velocity.
+    With ``h = stride dt`` and ``dq_k = difference(q_k, q_{k+stride}) / h``:
+    ``v_k = (dq_{k-stride} + dq_k) / 2``, ``a_k = (dq_k - dq_{k-stride}) / h``. The
+    first and last ``stride`` samples take the nearest central value. A stride
+    above 1 keeps the acceleration of the motion (its content well below
+    ``1 / h``) and not the round-off of a solver: a 1 um kink of one sample,
+    differenced twice at 1 ms, is 1 m/s^2 (about 7 cm of ZMP); at 5 ms, 4 cm/s^2.
 
     Args:
         model: The Pinocchio model.
-        q: Configurations every ``dt``, shape (n, nq), n >= 3.
+        q: Configurations every ``dt``, shape (n, nq), n >= 2 stride + 1.
         dt: Sample period [s].
+        stride: Samples between the points of the difference stencil (>= 1).
     """
     qs = np.asarray(q, dtype=float)
     if qs.ndim != 2 or qs.shape[1] != model.nq:
         raise ShapeError("q", (-1, model.nq), qs.shape)
-    if len(qs) < 3:
-        raise InvalidParameterError("q", f"{len(qs)} samples", "needs at least 3 samples")
-    h = positive("dt", dt)
-    dq = np.array([pin.difference(model, qs[k], qs[k + 1]) for k in range(len(qs) - 1)]) / h
-    v = np.empty((len(qs), model.nv))
-    v[1:-1] = 0.5 * (dq[:-1] + dq[1:])
-    v[0], v[-1] = dq[0], dq[-1]
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+        raise InvalidParameterError("stride", stride, "must be an integer >= 1")
+    n, s = len(qs), stride
+    if n < 2 * s + 1:
+        raise InvalidParameterError("q", f"{n} samples", f"needs at least {2 * s + 1} samples")
+    h = positive("dt", dt) * s
+    dq = np.array([pin.difference(model, qs[k], qs[k + s]) for k in range(n - s)]) / h
+    v = np.empty((n, model.nv))
     a = np.empty_like(v)
-    a[1:-1] = (dq[1:] - dq[:-1]) / h
-    a[0], a[-1] = a[1], a[-2]
-    return MultibodyMotion(np.arange(len(qs), dtype=float) * h, qs, v, a)
+    v[s:-s] = 0.5 * (dq[: n - 2 * s] + dq[s:])
+    a[s:-s] = (dq[s:] - dq[: n - 2 * s]) / h
+    v[:s], a[:s] = v[s], a[s]
+    v[-s:], a[-s:] = v[-s - 1], a[-s - 1]
+    return MultibodyMotion(np.arange(n, dtype=float) * dt, qs, v, a)
 
 
 def multibody_zmp(
