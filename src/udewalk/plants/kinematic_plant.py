@@ -54,8 +54,8 @@ SOLE_FRAMES = ("left_foot", "right_foot")
 
 def base_tilt(quaternion_xyzw: NDArray[np.float64]) -> float:
     """Angle [rad] between the base z axis and the world z axis."""
-    x, y, z, w = (float(a) for a in quaternion_xyzw / np.linalg.norm(quaternion_xyzw))
-    cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # R[2, 2]
+    x, y, z, w = (float(a) for a in quaternion_xyzw)
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (x * x + y * y + z * z + w * w)  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
 
@@ -101,7 +101,7 @@ class KinematicPlant(Plant):
         self.lipm = LipmPlant(params, c[:2], (0.0, 0.0), dt=dt, pushes=self.pushes)
         self._q, self._v = q, v
         self._polygon: SupportPolygon | None = None
-        self._polygon_key = np.empty(0)
+        self._polygon_key: list[tuple[float, float, float, float]] = []
         self._truth: PlantTruth | None = self._make_truth(c, np.zeros(3), soles, c[:2], np.zeros(3))
         self._last: tuple[Any, ...] = ()
 
@@ -126,13 +126,17 @@ class KinematicPlant(Plant):
         return [np.asarray(self.data.oMf[i].homogeneous) for i in self._sole_ids]
 
     def _support(self, soles: list[NDArray[np.float64]]) -> SupportPolygon | None:
-        """Polygon of the soles on the floor (rebuilt only when they move by 1 nm or more)."""
+        """Polygon of the soles on the floor (rebuilt only when they move by 1 um or more)."""
         in_contact = [T for T in soles if T[2, 3] - self.floor_height <= self.contact_height]
         if not in_contact:
             return None
-        key = np.array([T[:2, [0, 3]].ravel() for T in in_contact])
+        key = [(T[0, 3], T[1, 3], T[0, 0], T[1, 0]) for T in in_contact]
         old = self._polygon_key
-        if old.shape != key.shape or float(np.max(np.abs(key - old))) >= 1e-9:
+        if len(old) != len(key) or any(
+            abs(a - b) >= 1e-6
+            for k, o in zip(key, old, strict=True)
+            for a, b in zip(k, o, strict=True)
+        ):
             length, width, offset = self._foot
             self._polygon = SupportPolygon.of_feet(in_contact, length, width, offset)
             self._polygon_key = key
@@ -185,6 +189,7 @@ class KinematicPlant(Plant):
         push: NDArray[np.float64],
     ) -> PlantTruth:
         touching = np.array([T[2, 3] - self.floor_height <= self.contact_height for T in soles])
+        unknown = np.full((2, 3), np.nan)  # forces and CoPs are not modelled
         return PlantTruth(
             t=self.t,
             p_world_com=p_world_com,
@@ -192,8 +197,8 @@ class KinematicPlant(Plant):
             push_force_in_world=np.asarray(push, dtype=float),
             feet_in_contact=touching,
             T_world_soles=np.stack(soles),
-            foot_force_in_world=np.full((2, 3), np.nan),
-            cop_in_world=np.full((2, 3), np.nan),
+            foot_force_in_world=unknown,
+            cop_in_world=unknown,
             p_world_zmp=np.asarray(zmp, dtype=float),
             non_foot_contact=False,
             base_height=float(self._q[2]) - self.floor_height,

@@ -766,12 +766,11 @@ class MujocoPlant(Plant):
         gt = self.ground_truth()
         q = self.measure().q
         pin.framesForwardKinematics(self.pin_model, self.pin_data, q)
-        soles = np.stack(
-            [
-                self.pin_data.oMf[self.pin_model.getFrameId(FOOT_FRAMES[side])].homogeneous
-                for side in ("left", "right")
+        if not hasattr(self, "_sole_frame_ids"):
+            self._sole_frame_ids = [
+                self.pin_model.getFrameId(FOOT_FRAMES[s]) for s in ("left", "right")
             ]
-        )
+        soles = np.stack([self.pin_data.oMf[i].homogeneous for i in self._sole_frame_ids])
         feet = [gt.feet[side] for side in ("left", "right")]
         force = np.stack([f.force_in_world for f in feet])
         cop = np.stack([f.cop_in_world for f in feet])
