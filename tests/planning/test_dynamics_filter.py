@@ -155,3 +155,18 @@ def test_planner_filter_pass_restores_the_robot_and_plans_the_same(small_start) 
     assert filtered.filter_result.max_violation == (0.0,)
     for s in np.linspace(0.0, plain.t_end, 7):
         np.testing.assert_array_equal(filtered.com(s), plain.com(s))
+
+
+def test_filter_leaves_the_plan_alone_when_the_pass_is_unusable() -> None:
+    toy = StandingToy()
+    n = int(round(2.0 / DT)) + 1
+    diverged = np.zeros((n, 2))
+    diverged[1200:] = np.nan
+    result = dynamics_filter(toy, biased_zmp(diverged), DT)
+    assert result.reference is toy
+    assert "t=1.200 s" in result.note
+    too_deep = np.zeros((n, 2))
+    too_deep[900:1100, 0] = 0.2  # 150 mm past the edge, 155 mm past the shrunk one
+    result = dynamics_filter(toy, biased_zmp(too_deep), DT)
+    assert result.reference is toy
+    assert "155 mm outside" in result.note

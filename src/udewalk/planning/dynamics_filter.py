@@ -60,6 +60,8 @@ if TYPE_CHECKING:
 DEFAULT_ERROR_SMOOTHING = 0.01
 #: Default period of the whole-body pass [s].
 DEFAULT_PASS_DT = 0.004
+#: Deepest violation the filter corrects by default [m].
+DEFAULT_MAX_VIOLATION = 0.05
 #: Default distance the multibody ZMP is to keep from the polygon edges [m].
 DEFAULT_FILTER_MARGIN = 0.005
 
@@ -81,6 +83,9 @@ class DynamicsFilterSettings:
         pass_dt: Period of the whole-body pass [s] (the IK tracks its targets
             within a tick, so a coarser pass samples the same motion; the
             planner's pass runs the IK at this period).
+        max_violation: Deepest violation [m] the filter corrects; beyond it the
+            whole-body motion is no small perturbation of the LIPM's and the plan is
+            left as it is (the walk then shows its own failure).
     """
 
     margin: float = DEFAULT_FILTER_MARGIN
@@ -88,6 +93,7 @@ class DynamicsFilterSettings:
     gain: float = 2.0
     smoothing: float = DEFAULT_ERROR_SMOOTHING
     pass_dt: float = DEFAULT_PASS_DT
+    max_violation: float = DEFAULT_MAX_VIOLATION
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin", non_negative("margin", self.margin))
@@ -98,6 +104,7 @@ class DynamicsFilterSettings:
         object.__setattr__(self, "gain", positive("gain", self.gain))
         object.__setattr__(self, "smoothing", non_negative("smoothing", self.smoothing))
         object.__setattr__(self, "pass_dt", positive("pass_dt", self.pass_dt))
+        object.__setattr__(self, "max_violation", positive("max_violation", self.max_violation))
 
 
 @dataclass(frozen=True, eq=False)
@@ -314,10 +321,14 @@ class DynamicsFilterResult:
         max_violation: Deepest multibody ZMP sample outside the polygons shrunk by
             the margin [m], of the planned reference, then after each correction
             pass but the last (and after the last with ``verify``).
+        note: Why the reference was left uncorrected although it violates
+            (the whole-body pass diverged, or the violation is too deep for a
+            first-order correction); empty otherwise.
     """
 
     reference: WalkReference
     max_violation: tuple[float, ...]
+    note: str = ""
 
 
 def dynamics_filter(
@@ -360,8 +371,24 @@ def dynamics_filter(
         violations.append(float(np.max(np.linalg.norm(e, axis=1))))
         return e
 
+    note = ""
     for _ in range(cfg.iterations):
-        e = violation_of(current)
+        zmp = np.asarray(multibody_zmp_of(current), dtype=float)
+        if zmp.shape != (n, 2):
+            raise ShapeError("multibody ZMP", (n, 2), zmp.shape)
+        if not np.all(np.isfinite(zmp)):
+            bad = times[np.argmin(np.all(np.isfinite(zmp), axis=1))]
+            note = f"whole-body pass unusable from t={bad:.3f} s (IK diverged or f_z <= 0)"
+            violations.append(math.nan)
+            break
+        e = support_violation(reference, times, zmp, cfg.margin)
+        violations.append(float(np.max(np.linalg.norm(e, axis=1))))
+        if violations[-1] > cfg.max_violation:
+            note = (
+                f"whole-body ZMP {violations[-1] * 1e3:.0f} mm outside: more than the "
+                f"{cfg.max_violation * 1e3:.0f} mm a first-order correction is trusted for"
+            )
+            break
         if not np.any(e):
             break
         error = cfg.gain * smooth(e, h, cfg.smoothing)
@@ -371,7 +398,7 @@ def dynamics_filter(
     else:
         if verify:
             violation_of(current)
-    return DynamicsFilterResult(current, tuple(violations))
+    return DynamicsFilterResult(current, tuple(violations), note)
 
 
 def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZmpOf:
@@ -387,10 +414,11 @@ def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZm
     closed loop tracks the reference to a fraction of a millimetre, so this is
     the kinematic walk's motion.
 
+    Where the IK diverges (its divergence threshold) the ZMP is NaN from there on.
+
     Raises:
-        SolverError: The IK fails or diverges along the reference.
+        SolverError: The IK's QP fails.
     """
-    from udewalk.errors import SolverError
     from udewalk.metrics.multibody_zmp import (
         finite_difference_motion,
         ground_heights,
@@ -422,11 +450,9 @@ def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZm
                         stance=s.phase.stance,
                     )
                 )
-                if ik.diverged(solution):
-                    raise SolverError(
-                        f"IK diverged at t={t:.3f} s on the dynamics filter's pass "
-                        f"(CoM error {solution.com_error:.4f} m)"
-                    )
+                if ik.diverged(solution):  # no motion to differentiate from here on
+                    q[k:] = np.nan
+                    break
                 q[k] = solution.q
         finally:
             state.q, state.qd, state.qdd = saved
@@ -434,10 +460,14 @@ def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZm
             robot.support_is_both = both
             robot.set_T_world_support(T_support)
             robot.update_kinematics()
-        motion = finite_difference_motion(robot.model, q, h)
-        times = reference.t_start + h * np.arange(n)
-        return multibody_zmp(
-            robot.model, motion.q, motion.v, motion.a, ground_heights(reference, times)
-        )
+        zmp = np.full((n, 2), np.nan)
+        good = int(np.argmin(np.all(np.isfinite(q), axis=1))) if np.isnan(q).any() else n
+        if good >= 3:
+            motion = finite_difference_motion(robot.model, q[:good], h)
+            times = reference.t_start + h * np.arange(good)
+            zmp[:good] = multibody_zmp(
+                robot.model, motion.q, motion.v, motion.a, ground_heights(reference, times)
+            )
+        return zmp
 
     return zmp_of
