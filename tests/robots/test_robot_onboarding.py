@@ -244,3 +244,18 @@ def test_check_reports_missing_effort_limits(
     printed = capsys.readouterr().out
     assert "2 joints without limits: l_knee (effort), r_knee (effort)" in printed
     assert "FAIL" in printed
+
+
+def test_check_warns_that_an_offset_shrinks_the_rectangle(tmp_path: Path) -> None:
+    text = (Path(load_spec("small_humanoid").source or "")).read_text()
+    urdf = load_robot("small_humanoid").source_urdf
+    text = text.replace('file = "small_humanoid.urdf"', f'file = "{urdf}"')
+    text = text.replace(
+        "width = 0.07   # [m] along the sole's y", "width = 0.07\noffset = [0.01, 0.0]"
+    )
+    spec = tmp_path / "offset.toml"
+    spec.write_text(text)
+    report = check_spec(spec, stand=False)
+    (warning,) = [f for f in report.findings if f.level == "warning"]
+    assert "0.1100 x 0.0700 m" in warning.what  # 0.13 - 2 * 0.01
+    assert report.ok

@@ -37,7 +37,8 @@ class Finding:
 
     Attributes:
         level: ``"error"`` (the check fails), ``"repaired"`` (fixed in the cache),
-            ``"ok"`` (a measured value within its tolerance).
+            ``"warning"`` (works, but not as one may expect), ``"ok"`` (a measured
+            value within its tolerance).
         what: What was found, with the values.
         where: The file, link or joint concerned.
         fix: What to do about it (empty for ``ok``).
@@ -229,6 +230,19 @@ def _check_posture(robot: Any, add: Any) -> None:
         )
     else:
         add(Finding("ok", f"trunk tilt over the flat soles {tilt:.2e} rad"))
+    offset = robot.spec.foot.offset
+    if any(offset):
+        add(
+            Finding(
+                "warning",
+                f"foot.offset = {list(offset)} m: the planner and the whole-body QP use the "
+                f"rectangle centred on the sole frame inside it, "
+                f"{robot.foot_length - 2 * abs(offset[0]):.4f} x "
+                f"{robot.foot_width - 2 * abs(offset[1]):.4f} m",
+                "foot.offset",
+                "move the sole frames to the rectangle's centre and set no offset",
+            )
+        )
     margin = _com_margin(robot)
     if margin < 0.0:
         add(

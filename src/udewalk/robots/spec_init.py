@@ -37,15 +37,20 @@ from udewalk.errors import RobotSpecError
 from udewalk.robots._data import _example_robot_data_dirs
 from udewalk.robots._meshes import mesh_vertices
 from udewalk.robots._urdf import _resolve_mesh, _rpy_matrix
-from udewalk.robots.robot import _default_angle
+from udewalk.robots.robot import DEFAULT_ANGLE_MARGIN
 
 #: CoM height of the starter posture over the straight-leg CoM height: about the
 #: shipped specs' own (Talos 0.946, G1 0.958, small_humanoid 0.973).
 DEFAULT_HEIGHT_RATIO = 0.96
 #: Thickness [m] of the slice of foot geometry above its lowest point that makes the sole.
 SOLE_BAND = 0.005
-#: Longest step of the starter spec: this fraction of the CoM height, at most 0.3 m.
-STEP_LENGTH_RATIO = 0.4
+#: Longest step of the starter spec: this fraction of the CoM height, at most 0.3 m
+#: (cautious: the shipped specs have 0.28 to 0.45; Romeo's plan fails at 0.18 m steps).
+STEP_LENGTH_RATIO = 0.3
+#: A joint outside the legs starts at 0 moved this fraction of its range inside its
+#: limits: iCub's elbows and shoulder rolls have a limit at (or 0.1 rad from) 0, and
+#: its MuJoCo walk falls with the arms held there and completes with them 10 % in.
+LIMIT_MARGIN_RATIO = 0.1
 #: Initial knee bend [rad] the IK starts from (straight legs are singular).
 _KNEE_START = 0.5
 #: Joint-limit margin [rad] the IK keeps.
@@ -465,7 +470,7 @@ def _posture(
     q_ref = pin.neutral(model)
     for k in range(len(names)):
         if k not in legs:  # straight legs (the URDF's zero) for the straight-leg height
-            q_ref[7 + k] = _default_angle(lower[k], upper[k])
+            q_ref[7 + k] = _starter_angle(lower[k], upper[k])
     # Place the base so the soles' midpoint is at the origin, facing x.
     R_world_base = R_base_fwd.T
     q_ref[3:7] = pin.Quaternion(R_world_base).coeffs()
@@ -540,6 +545,14 @@ def _posture(
     )
     height = float(pin.centerOfMass(model, data, q_round)[2] - z_soles)
     return posture, height, residual
+
+
+def _starter_angle(lower: float, upper: float) -> float:
+    """0 moved :data:`LIMIT_MARGIN_RATIO` of the range inside the limits [rad]."""
+    margin = max(DEFAULT_ANGLE_MARGIN, LIMIT_MARGIN_RATIO * (upper - lower))
+    if upper - lower <= 2 * margin:
+        return 0.5 * (lower + upper)
+    return min(max(0.0, lower + margin), upper - margin)
 
 
 def _leg_dofs(model: pin.Model, sole_ids: dict[str, int]) -> list[int]:
@@ -632,6 +645,8 @@ def _toml(
     def vec(v: tuple[float, ...]) -> str:
         return "[" + ", ".join(repr(float(x)) for x in v) + "]"
 
+    length, width = min(left.length, right.length), min(left.width, right.width)
+
     lines = [
         f"# Starter spec made by `udewalk robot init` from {urdf.name}; every value is a",
         "# guess from the URDF, the comment beside it says how. Check it with",
@@ -660,11 +675,13 @@ def _toml(
         "xyz = [0.0, 0.0, 0.0]",
         f"rpy = {vec(trunk_rpy)}",
         "",
-        f"# The footprint of the {left.side} foot ({right.side}: "
-        f"{right.length:.4f} x {right.width:.4f} m).",
+        "# The feet's footprints, centred on the sole frames (no offset): left "
+        f"{left.length:.4f} x {left.width:.4f} m,",
+        f"# right {right.length:.4f} x {right.width:.4f} m; one rectangle serves both feet, "
+        "the smaller of each side.",
         "[foot]",
-        f"length = {left.length!r}  # [m] along the sole's x",
-        f"width = {left.width!r}  # [m] along the sole's y",
+        f"length = {length!r}  # [m] along the sole's x",
+        f"width = {width!r}  # [m] along the sole's y",
         "",
     ]
     if left.spheres is not None:
@@ -685,7 +702,7 @@ def _toml(
             "# contacts in MuJoCo instead of the foot's mesh.",
             "[foot.collision]",
             'shape = "box"',
-            f"size = [{left.length!r}, {left.width!r}, 0.02]",
+            f"size = [{length!r}, {width!r}, 0.02]",
             "offset = [0.0, 0.0, 0.01]",
             "",
         ]
@@ -704,7 +721,8 @@ def _toml(
         "# Found by inverse kinematics (Pinocchio): soles flat and level under the upright",
         "# trunk, mirrored about it, the CoM above their midpoint along x at com_height;",
         "# knees started bent",
-        "# toward flexion. The joints outside the legs stay at 0 (moved inside their limits).",
+        f"# toward flexion. The joints outside the legs at 0, or {LIMIT_MARGIN_RATIO:g} of their"
+        " range inside a limit.",
         "[initial_posture]",
         *[f"{joint} = {angle!r}" for joint, angle in posture.items()],
         "",
