@@ -119,14 +119,13 @@ def test_kinematic_walk_metrics_of_a_cut_short_walk_are_none() -> None:
     q = np.array([q_at([0.0, 0.0, 0.8])] * 2)
     metrics = kinematic_walk_zmp_metrics(model, [0.0, 1e-3], q, [sole] * 2, 1e-3)
     assert set(metrics.values()) == {None}
-    q3 = np.array([q_at([0.0, 0.0, 0.8])] * 3)
-    q3[1, 0] = np.nan
-    assert (
-        kinematic_walk_zmp_metrics(model, [0.0, 1e-3, 2e-3], q3, [sole] * 3, 1e-3)[
-            "zmp_multibody_outside_s"
-        ]
-        is None
-    )
+    q20 = np.array([q_at([0.0, 0.0, 0.8])] * 20)
+    t20 = np.arange(20) * 1e-3
+    metrics = kinematic_walk_zmp_metrics(model, t20, q20, [sole] * 20, 1e-3)
+    assert metrics["zmp_multibody_min_margin_m"] == pytest.approx(0.05)
+    q20[10, 0] = np.nan
+    cut = kinematic_walk_zmp_metrics(model, t20, q20, [sole] * 20, 1e-3)
+    assert cut["zmp_multibody_outside_s"] is None
 
 
 def test_a_wider_stencil_keeps_the_motion_and_not_a_one_sample_kink() -> None:

@@ -164,9 +164,25 @@ def test_filter_leaves_the_plan_alone_when_the_pass_is_unusable() -> None:
     diverged[1200:] = np.nan
     result = dynamics_filter(toy, biased_zmp(diverged), DT)
     assert result.reference is toy
-    assert "t=1.200 s" in result.note
+    assert "unusable at 801 samples" in result.note and "t=1.200 s" in result.note
     too_deep = np.zeros((n, 2))
     too_deep[900:1100, 0] = 0.2  # 150 mm past the edge, 155 mm past the shrunk one
     result = dynamics_filter(toy, biased_zmp(too_deep), DT)
     assert result.reference is toy
-    assert "155 mm outside" in result.note
+    assert "200 deeper than 50 mm" in result.note
+
+
+def test_filter_corrects_around_a_few_unusable_samples() -> None:
+    toy = StandingToy()
+    t = np.arange(0.0, 2.0 + DT / 2, DT)
+    bias = np.stack([0.07 * bump(t, 1.0, 0.2), np.zeros_like(t)], axis=1)
+    bias[300] = np.nan  # a touchdown's impact: no ZMP
+    bias[1500, 0] = 0.5  # a solver's kink
+    result = dynamics_filter(toy, biased_zmp(bias), DT)
+    assert isinstance(result.reference, CorrectedWalkReference)
+    assert result.note == ""
+    corrected = biased_zmp(bias)(result.reference)
+    margins = toy.phases[0].polygon.margins(corrected)
+    keep = np.ones(len(t), bool)
+    keep[[300, 1500]] = False
+    assert margins[keep].min() > 0.0

@@ -40,6 +40,8 @@ ZMP_MULTIBODY_KEYS = (
     "zmp_multibody_min_margin_m",
     "zmp_multibody_t_worst_s",
 )
+#: Span of the difference stencil of a kinematic walk's summary [s].
+DEFAULT_STENCIL = 0.005
 #: How far outside [m] still counts as inside (numerical noise of the differences).
 ZMP_MULTIBODY_TOLERANCE = 1e-9
 
@@ -233,12 +235,19 @@ def kinematic_walk_zmp_metrics(
     q: ArrayLike,
     support: WalkReference | Sequence[SupportPolygon],
     dt: float,
+    *,
+    stencil: float = DEFAULT_STENCIL,
 ) -> dict[str, float | None]:
     """Multibody-ZMP summary keys of a kinematic walk (IK joint positions ``q``).
 
-    ``v`` and ``a`` come from central differences of ``q``
+    ``v`` and ``a`` come from central differences of ``q`` over ``stencil``
     (:func:`finite_difference_motion`); the ground is at the soles' height of each
-    support phase (0 for a list of polygons).
+    support phase (0 for a list of polygons). At a 1 ms stencil the kinematic
+    walk's support switches (PlaCo's ``ensure_on_floor`` moves the base by a
+    micrometre) give single samples without a ZMP (``f_z <= 0``), on the small
+    humanoid's 0.1 m steps 8 of them; at 5 ms they are gone and the swing leg's
+    accelerations (tens of milliseconds) are kept: G1's LIPM-only walk measures
+    -14.93 mm at 1 ms, -14.80 mm at 5 ms.
 
     Args:
         model: The Pinocchio model of the robot.
@@ -246,17 +255,19 @@ def kinematic_walk_zmp_metrics(
         q: Configurations, shape (n, nq).
         support: The walk reference or one polygon per sample.
         dt: Sample period [s].
+        stencil: Span of the difference stencil [s] (rounded to whole samples).
 
     Returns:
         ``zmp_multibody_outside_s``, ``zmp_multibody_min_margin_m`` and the time of the
-        minimum, ``zmp_multibody_t_worst_s``; all None for fewer than 3 samples or a
-        non-finite configuration (a walk cut short).
+        minimum, ``zmp_multibody_t_worst_s``; all None for fewer samples than the
+        stencil or a non-finite configuration (a walk cut short).
     """
     times = np.asarray(t, dtype=float)
     qs = np.asarray(q, dtype=float)
-    if len(times) < 3 or len(qs) != len(times) or not np.all(np.isfinite(qs)):
+    stride = max(1, int(round(positive("stencil", stencil) / positive("dt", dt))))
+    if len(times) < 2 * stride + 1 or len(qs) != len(times) or not np.all(np.isfinite(qs)):
         return dict.fromkeys(ZMP_MULTIBODY_KEYS)
-    motion = finite_difference_motion(model, qs, dt)
+    motion = finite_difference_motion(model, qs, dt, stride)
     zmp = multibody_zmp(model, motion.q, motion.v, motion.a, ground_heights(support, times))
     margins = zmp_margins_to_support(times, zmp, support, dt)
     return {

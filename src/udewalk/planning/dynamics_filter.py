@@ -83,9 +83,11 @@ class DynamicsFilterSettings:
         pass_dt: Period of the whole-body pass [s] (the IK tracks its targets
             within a tick, so a coarser pass samples the same motion; the
             planner's pass runs the IK at this period).
-        max_violation: Deepest violation [m] the filter corrects; beyond it the
-            whole-body motion is no small perturbation of the LIPM's and the plan is
-            left as it is (the walk then shows its own failure).
+        max_violation: Deepest violation [m] the filter corrects; a sample beyond it
+            (or without a ZMP) is left out of the correction.
+        max_unusable_fraction: Above this fraction of such samples the whole-body
+            motion is no small perturbation of the LIPM's and the plan is left as it
+            is (the walk then shows its own failure).
     """
 
     margin: float = DEFAULT_FILTER_MARGIN
@@ -94,6 +96,7 @@ class DynamicsFilterSettings:
     smoothing: float = DEFAULT_ERROR_SMOOTHING
     pass_dt: float = DEFAULT_PASS_DT
     max_violation: float = DEFAULT_MAX_VIOLATION
+    max_unusable_fraction: float = 0.01
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin", non_negative("margin", self.margin))
@@ -105,6 +108,8 @@ class DynamicsFilterSettings:
         object.__setattr__(self, "smoothing", non_negative("smoothing", self.smoothing))
         object.__setattr__(self, "pass_dt", positive("pass_dt", self.pass_dt))
         object.__setattr__(self, "max_violation", positive("max_violation", self.max_violation))
+        fraction = non_negative("max_unusable_fraction", self.max_unusable_fraction)
+        object.__setattr__(self, "max_unusable_fraction", fraction)
 
 
 @dataclass(frozen=True, eq=False)
@@ -321,9 +326,9 @@ class DynamicsFilterResult:
         max_violation: Deepest multibody ZMP sample outside the polygons shrunk by
             the margin [m], of the planned reference, then after each correction
             pass but the last (and after the last with ``verify``).
-        note: Why the reference was left uncorrected although it violates
-            (the whole-body pass diverged, or the violation is too deep for a
-            first-order correction); empty otherwise.
+        note: Why the reference was left uncorrected although it violates (too
+            many samples without a ZMP or too deep for a first-order
+            correction); empty otherwise.
     """
 
     reference: WalkReference
@@ -376,19 +381,24 @@ def dynamics_filter(
         zmp = np.asarray(multibody_zmp_of(current), dtype=float)
         if zmp.shape != (n, 2):
             raise ShapeError("multibody ZMP", (n, 2), zmp.shape)
-        if not np.all(np.isfinite(zmp)):
-            bad = times[np.argmin(np.all(np.isfinite(zmp), axis=1))]
-            note = f"whole-body pass unusable from t={bad:.3f} s (IK diverged or f_z <= 0)"
-            violations.append(math.nan)
-            break
+        # Samples without a ZMP (f_z <= 0, or after the IK diverged) or deeper than
+        # max_violation carry no first-order information: a few (a touchdown's
+        # impact, a solver's kink) are left out; many mean the plan is beyond repair.
+        undefined = ~np.all(np.isfinite(zmp), axis=1)
         e = support_violation(reference, times, zmp, cfg.margin)
-        violations.append(float(np.max(np.linalg.norm(e, axis=1))))
-        if violations[-1] > cfg.max_violation:
+        depth = np.linalg.norm(e, axis=1)
+        deep = depth > cfg.max_violation
+        violations.append(float(np.max(depth[~undefined], initial=0.0)))
+        unusable = undefined | deep
+        if np.count_nonzero(unusable) > cfg.max_unusable_fraction * n:
+            t_first = times[np.argmax(unusable)]
             note = (
-                f"whole-body ZMP {violations[-1] * 1e3:.0f} mm outside: more than the "
-                f"{cfg.max_violation * 1e3:.0f} mm a first-order correction is trusted for"
+                f"whole-body pass unusable at {np.count_nonzero(undefined)} samples (no ZMP: "
+                f"f_z <= 0 or the IK diverged) and {np.count_nonzero(deep)} deeper than "
+                f"{cfg.max_violation * 1e3:.0f} mm, from t={t_first:.3f} s: plan left as it is"
             )
             break
+        e[unusable] = 0.0
         if not np.any(e):
             break
         error = cfg.gain * smooth(e, h, cfg.smoothing)
