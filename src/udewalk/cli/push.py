@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from typing import Any
 
@@ -18,8 +17,10 @@ def register(subparsers: Any) -> None:
         help="push a standing humanoid in MuJoCo and report whether it recovers",
         description=(
             "Push a humanoid in MuJoCo, balanced by SFC or UDE+SFC through whole-body "
-            "inverse dynamics. --find-max bisects the largest force survived and states "
-            "the ankle-strategy capture-point bound m*omega*d/T beside it."
+            "inverse dynamics; the outcome (recovered, fell, not_settled, qp_failed) comes from "
+            "the simulated ground truth. --find-max tries every force of a grid (no "
+            "monotonicity assumed), reports max_recovered_all_below, the first failure and "
+            "every trial, and states the exact capture-point bound beside it."
         ),
     )
     p.add_argument(
@@ -70,15 +71,30 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="let the inverse dynamics drive joints into their stops (standing runs)",
     )
-    p.add_argument("--find-max", action="store_true", help="bisect the largest force survived")
-    p.add_argument("--resolution", type=float, default=5.0, help="bisection resolution [N]")
+    p.add_argument(
+        "--find-max",
+        action="store_true",
+        help="try a grid of forces (0 to --max-force) and report max_recovered_all_below",
+    )
+    p.add_argument(
+        "--resolution", type=float, default=10.0, help="force grid step of --find-max [N]"
+    )
+    p.add_argument(
+        "--max-force",
+        type=float,
+        default=None,
+        help="largest force of --find-max [N] (default 1.5x the exact capture-point bound)",
+    )
+    p.add_argument(
+        "--jobs", type=int, default=None, help="parallel trials of --find-max (default: cores)"
+    )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiment; exit 0 when the robot recovered (or with --find-max), else 1."""
-    from udewalk.experiments.push import PushSetup, find_max_push, run_push
+    from udewalk.experiments.push import PushSetup, run_push
     from udewalk.wholebody.id import InverseDynamicsGains
 
     setup = PushSetup(
@@ -99,21 +115,7 @@ def run(args: argparse.Namespace) -> int:
         gains=InverseDynamicsGains(joint_limits=not args.no_joint_limits),
     )
     if args.find_max:
-        found = find_max_push(setup, resolution=args.resolution)
-        if args.json:
-            print(dumps_strict(found.to_dict()))
-        else:
-            b = found.bound
-            upper = "not reached" if math.isinf(found.min_fallen) else f"{found.min_fallen:.1f} N"
-            print(
-                f"{setup.robot} {setup.controller}: largest {setup.duration:g} s push at "
-                f"{setup.direction_deg:g} deg survived: {found.max_survived:.1f} N "
-                f"(first failure {upper}, {len(found.trials)} runs)\n"
-                f"capture-point bound m*omega*d/T = {b.mass:.2f}*{b.omega:.3f}*"
-                f"{b.edge_distance:.4f}/{b.duration:g} = {b.force:.1f} N "
-                f"(ratio {found.ratio_to_bound:.2f})"
-            )
-        return 0
+        return _find_max(setup, args)
     result = run_push(setup)
     if args.json:
         print(dumps_strict(result.to_dict()))
@@ -142,3 +144,35 @@ def run(args: argparse.Namespace) -> int:
         )
     sys.stdout.flush()
     return 0 if result.recovered else 1
+
+
+def _find_max(setup: Any, args: argparse.Namespace) -> int:
+    """``--find-max``: the force grid, its summary line or JSON; exit 0."""
+    from udewalk._validation import MIN_FORCE_RESOLUTION
+    from udewalk.errors import InvalidParameterError
+    from udewalk.experiments.push_search import find_max_push_grid
+
+    if not args.resolution >= MIN_FORCE_RESOLUTION:
+        raise InvalidParameterError(
+            "resolution", args.resolution, f"must be >= {MIN_FORCE_RESOLUTION:g} N"
+        )
+    found = find_max_push_grid(setup, step=args.resolution, upper=args.max_force, jobs=args.jobs)
+    if args.json:
+        print(dumps_strict(found.as_dict()))
+        return 0
+    search, bounds = found.search, found.bounds
+    best = search.max_recovered_all_below
+    first = search.first_failure
+    ratio = found.ratio_to_exact_bound
+    print(
+        f"{setup.robot} {setup.controller}: {setup.duration:g} s push at "
+        f"{setup.direction_deg:g} deg, {len(search.trials)} forces tried "
+        f"({search.jobs} processes, {search.wall_s:.1f} s)\n"
+        f"max_recovered_all_below "
+        + ("none" if best is None else f"{best:.1f} N")
+        + "; first failure "
+        + ("none" if first is None else f"{first.force:.1f} N ({first.outcome})")
+        + f"\nexact capture-point bound {bounds.exact:.1f} N, impulsive "
+        f"{bounds.impulsive:.1f} N" + ("" if ratio is None else f" (ratio {ratio:.2f})")
+    )
+    return 0

@@ -675,7 +675,11 @@ def find_max_push(
     robot: Any = None,
     plant_options: MujocoPlantOptions | None = None,
 ) -> MaxPushResult:
-    """Bisect the largest push force survived (to ``resolution`` [N]).
+    """Bisect the largest push force recovered (to ``resolution`` [N]).
+
+    Superseded by :func:`udewalk.experiments.push_search.find_max_push_grid`
+    (``udewalk push --find-max``): recovery is not monotonic in the force, so a
+    bisection returns an arbitrary point between a recovered and a failed force.
 
     The search starts at ``upper`` (twice the capture-point bound by default),
     doubling it until a push is not survived.
