@@ -259,3 +259,15 @@ def test_check_warns_that_an_offset_shrinks_the_rectangle(tmp_path: Path) -> Non
     (warning,) = [f for f in report.findings if f.level == "warning"]
     assert "0.1100 x 0.0700 m" in warning.what  # 0.13 - 2 * 0.01
     assert report.ok
+
+
+def test_check_fails_a_robot_that_cannot_stand(tmp_path: Path) -> None:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(_good_spec_text(tmp_path))
+    biped_urdf(tmp_path)
+    assert check_spec(spec).stood is True
+    biped_urdf(tmp_path, knee_effort=1.0)  # 1 N m knees cannot hold 10 kg on bent legs
+    report = check_spec(spec)
+    assert report.stood is False and not report.ok
+    assert "did not stand 2 s in MuJoCo with its feet flat" in report.findings[-1].what
+    assert report.summary().endswith("did not stand)")

@@ -9,7 +9,8 @@ upright over the flat soles (within :data:`TRUNK_TILT_TOLERANCE`) with the CoM
 inside their support polygon; every joint needs effort and velocity limits;
 PlaCo and MuJoCo load the model (MuJoCo's mass equal to Pinocchio's); last, the
 robot stands :data:`STAND_TIME` in MuJoCo under the whole-body controller with
-no push. The report is ``ok`` only when nothing is an error.
+no push, both soles in contact and flat (:data:`FOOT_TILT_TOLERANCE`) at the
+end. The report is ``ok`` only when nothing is an error.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from udewalk.errors import UdewalkError
 TRUNK_TILT_TOLERANCE = 0.05
 #: How long [s] the robot must stand balanced in MuJoCo.
 STAND_TIME = 2.0
+#: Largest sole tilt [rad] at the end of the stand for the feet to count as flat.
+FOOT_TILT_TOLERANCE = 0.02
 #: Relative tolerance of MuJoCo's total mass against Pinocchio's.
 MASS_RTOL = 1e-6
 
@@ -335,37 +338,51 @@ def _check_mujoco(robot: Any, add: Any) -> bool:
 
 
 def _stand(spec: Any, robot: Any, add: Any) -> bool:
-    """Stand with no push under the whole-body controller until balance held STAND_TIME."""
-    from udewalk.experiments.push import PushSetup, run_push
+    """Stand with no push: balance held :data:`STAND_TIME`, both soles flat at the end.
 
-    name = str(spec.source) if spec.source is not None else spec.name
-    setup = PushSetup(
-        robot=name,
-        force=0.0,
-        start=0.0,
-        duration=0.1,
-        hold_time=STAND_TIME,
-        recovery=STAND_TIME + 1.0,
-    )
+    The standing loop of ``udewalk push`` (the walking controller with zero steps,
+    whole-body inverse dynamics, the run loop's balance decision) on MuJoCo.
+    """
+    from udewalk.experiments.push import STANDING_SETTLING_TIME
+    from udewalk.metrics.balance import BalanceCriteria
+    from udewalk.plants.mujoco_plant import MujocoPlant
+    from udewalk.runner import Scenario, run
+    from udewalk.walking import WalkingConfig, WalkingController
+
     try:
-        result = run_push(setup, robot=robot)
+        controller = WalkingController(
+            robot,
+            WalkingConfig(
+                mode="dynamics",
+                steps=0,
+                settling_time=STANDING_SETTLING_TIME,
+                com_height=robot.com_height,
+                dt=1e-3,
+            ),
+        )
+        plant = MujocoPlant(robot)
+        criteria = BalanceCriteria(hold_time=STAND_TIME, horizon=STAND_TIME + 1.0)
+        result = run(controller, plant, Scenario(duration=0.1, balance_from=0.1, criteria=criteria))
     except UdewalkError as exc:
         add(Finding("error", f"standing in MuJoCo: {exc}", spec.name, _hint(exc)))
         return False
-    figures = result.balance_figures
-    tilt = figures.get("max_foot_tilt_rad")
-    base = figures.get("max_base_tilt_rad")
+    truth = plant.truth()
+    tilts = [
+        math.acos(max(-1.0, min(1.0, float(T[2, 2])))) for T in np.asarray(truth.T_world_soles)
+    ]
     detail = (
-        f"outcome {result.outcome} at t = {result.t_end:.2f} s, max base tilt "
-        f"{base if base is None else round(float(base), 4)} rad"
-        + ("" if tilt is None else f", max foot tilt {float(tilt):.4f} rad")
+        f"outcome {result.outcome} at t = {truth.t:.2f} s, base tilt {truth.base_tilt:.4f} rad, "
+        f"sole tilts {tilts[0]:.4f} and {tilts[1]:.4f} rad, feet in contact "
+        f"{[bool(c) for c in truth.feet_in_contact]}"
     )
-    if result.outcome != "recovered":
-        failure = f" ({result.failure})" if result.failure else ""
+    flat = all(truth.feet_in_contact) and max(tilts) <= FOOT_TILT_TOLERANCE
+    if result.outcome != "recovered" or not flat:
+        failure = f" ({result.failure['message']})" if result.failure else ""
         add(
             Finding(
                 "error",
-                f"the robot did not stand {STAND_TIME:g} s in MuJoCo: {detail}{failure}",
+                f"the robot did not stand {STAND_TIME:g} s in MuJoCo with its feet flat "
+                f"(tilt <= {FOOT_TILT_TOLERANCE:g} rad): {detail}{failure}",
                 spec.name,
                 "check the foot rectangle and collision, the posture and the effort limits",
             )

@@ -45,7 +45,7 @@ DEFAULT_HEIGHT_RATIO = 0.96
 #: Thickness [m] of the slice of foot geometry above its lowest point that makes the sole.
 SOLE_BAND = 0.005
 #: Longest step of the starter spec: this fraction of the CoM height, at most 0.3 m
-#: (cautious: the shipped specs have 0.28 to 0.45; Romeo's plan fails at 0.18 m steps).
+#: (cautious: the shipped specs have 0.28 to 0.45).
 STEP_LENGTH_RATIO = 0.3
 #: A joint outside the legs starts at 0 moved this fraction of its range inside its
 #: limits: iCub's elbows and shoulder rolls have a limit at (or 0.1 rad from) 0, and
