@@ -271,3 +271,13 @@ def test_check_fails_a_robot_that_cannot_stand(tmp_path: Path) -> None:
     assert report.stood is False and not report.ok
     assert "did not stand 2 s in MuJoCo with its feet flat" in report.findings[-1].what
     assert report.summary().endswith("did not stand)")
+
+
+def test_package_uri_with_an_empty_package_name_resolves(tmp_path: Path) -> None:
+    from udewalk.robots._urdf import _resolve_mesh
+
+    mesh = tmp_path / "pkg" / "meshes" / "torso.STL"
+    mesh.parent.mkdir(parents=True)
+    mesh.write_bytes(b"solid x\nendsolid x\n")
+    # Talos' full URDF writes package:///example-robot-data/... (three slashes).
+    assert _resolve_mesh("package:///pkg/meshes/torso.STL", tmp_path, [str(tmp_path)]) == mesh

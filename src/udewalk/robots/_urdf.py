@@ -290,7 +290,7 @@ def _absolute_meshes(robot: ET.Element, urdf_dir: Path, package_dirs: list[str])
 
 def _resolve_mesh(uri: str, urdf_dir: Path, package_dirs: list[str]) -> Path:
     if uri.startswith("package://"):
-        relative = uri[len("package://") :]
+        relative = uri[len("package://") :].lstrip("/")  # Talos full: package:///...
         candidates = [Path(d) / relative for d in package_dirs]
     elif uri.startswith("file://"):
         candidates = [Path(uri[len("file://") :])]

@@ -378,7 +378,7 @@ def _sole(
     if found is None:
         raise RobotSpecError(
             f"robot init: the {side} foot {link!r} has no collision or visual geometry, so "
-            "its sole cannot be measured; give frames.{side}_foot and [foot] by hand"
+            f"its sole cannot be measured; give frames.{side}_foot and [foot] by hand"
         )
     kind, points, centers, radius, what = found
     spheres = None
