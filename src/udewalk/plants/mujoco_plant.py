@@ -764,25 +764,23 @@ class MujocoPlant(Plant):
     def truth(self) -> PlantTruth:
         """:meth:`ground_truth` in the form the run loop records (sole frames by Pinocchio)."""
         gt = self.ground_truth()
-        q = self.measure().q
-        pin.framesForwardKinematics(self.pin_model, self.pin_data, q)
-        if not hasattr(self, "_sole_frame_ids"):
-            self._sole_frame_ids = [
-                self.pin_model.getFrameId(FOOT_FRAMES[s]) for s in ("left", "right")
-            ]
-        soles = np.stack([self.pin_data.oMf[i].homogeneous for i in self._sole_frame_ids])
-        feet = [gt.feet[side] for side in ("left", "right")]
-        force = np.stack([f.force_in_world for f in feet])
-        cop = np.stack([f.cop_in_world for f in feet])
-        loaded = np.isfinite(cop[:, 0])
-        fz = force[loaded, 2]
-        zmp = (
-            (fz @ cop[loaded, :2]) / fz.sum()
-            if np.any(loaded) and fz.sum() > 0
-            else np.full(2, np.nan)
-        )
-        allowed = {self._body_name(b) for b in self._foot_bodies.values()}
-        allowed.update(self.options.fall.allowed_bodies)
+        cache = self.__dict__.get("_truth_cache")
+        if cache is None:  # constant per plant: sole frame ids, bodies allowed on the floor
+            bodies = {self._body_name(b) for b in self._foot_bodies.values()}
+            bodies.update(self.options.fall.allowed_bodies)
+            ids = [self.pin_model.getFrameId(FOOT_FRAMES[s]) for s in ("left", "right")]
+            cache = self._truth_cache = (ids, frozenset(bodies))
+        ids, allowed = cache
+        pin.framesForwardKinematics(self.pin_model, self.pin_data, self.measure().q)
+        soles = np.stack([self.pin_data.oMf[i].homogeneous for i in ids])
+        left, right = gt.feet["left"], gt.feet["right"]
+        force = np.stack([left.force_in_world, right.force_in_world])
+        cop = np.stack([left.cop_in_world, right.cop_in_world])
+        fz = force[:, 2]
+        loaded = np.isfinite(cop[:, 0]) & (fz > 0.0)
+        total = float(fz[loaded].sum())
+        zmp = fz[loaded] @ cop[loaded, :2] / total if total > 0.0 else np.full(2, np.nan)
+        feet = (left, right)
         return PlantTruth(
             t=gt.t,
             p_world_com=gt.p_world_com,
