@@ -130,7 +130,13 @@ def test_outputs_are_written(tmp_path):
     ):
         assert data[key].shape == (n, width)
     assert data["q"].shape == (n, result.data["q"].shape[1]) and data["support"].shape == (n,)
-    assert set(np.unique(data["support"])) == {0, 1, 2}
+    assert set(np.unique(data["support"])) == {0, 1, 2}  # the plan's phases
+    # The measured contact (the plant's soles on the floor) went through both single
+    # supports and ends in double support.
+    contact = data["feet_in_contact"]
+    assert contact.shape == (n, 2)
+    assert np.any(contact[:, 0] & ~contact[:, 1]) and np.any(contact[:, 1] & ~contact[:, 0])
+    assert contact[-1].tolist() == [True, True]
     assert data["footsteps"].shape == (8, 4, 4)
     for name in ("com.png", "zmp.png", "zmp_top.png", "disturbance.png", "replay.html"):
         assert (tmp_path / name).stat().st_size > 10_000, name
