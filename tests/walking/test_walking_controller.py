@@ -125,3 +125,26 @@ def test_config_validation():
         WalkingConfig(mode="torque")
     with pytest.raises(InvalidParameterError, match="steps"):
         WalkingConfig(steps=-1)
+
+
+def test_a_reset_controller_runs_like_a_fresh_one(small):
+    """Dynamics mode: after a first run, reset() gives the same torques as a new controller."""
+
+    def torques(controller, shift=0.0, n=50):
+        q0 = np.array(small.q0)
+        q0[0] += shift  # the whole robot elsewhere on the floor
+        plant = MujocoPlant(small, q0=q0)
+        state = plant.measure()
+        controller.reset(state.q, state.v)
+        out = []
+        for k in range(n):
+            state = plant.measure()
+            command = controller.step(k * 1e-3, state.q, state.v)
+            plant.step(command.tau)
+            out.append(command.tau)
+        return np.array(out)
+
+    used = WalkingController(small, WalkingConfig(mode="dynamics"))
+    torques(used)  # stands at the origin: the QP holds its soles there
+    fresh = WalkingController(small, WalkingConfig(mode="dynamics"))
+    np.testing.assert_allclose(torques(used, 0.05), torques(fresh, 0.05), atol=1e-9)

@@ -136,20 +136,25 @@ class WalkingController:
         )
         self._id: InverseDynamicsController | None = None
         if config.mode == "dynamics":
-            sole = SoleRectangle.inside(robot.foot_length, robot.foot_width, robot.spec.foot.offset)
-            self._id = InverseDynamicsController(
-                robot.make_placo_robot(),
-                robot.model,
-                self.com_controller,
-                sole,
-                self.initial_q,
-                gains=config.whole_body_gains(),
-                dt=config.dt,
-                report_achieved=config.anti_windup,
-            )
+            self._id = self._make_inverse_dynamics()
+        self._used = False  # a tick ran since the last reset
         self._status: WalkingStatus | None = None
         self._failed: JointCommand | None = None
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
+
+    def _make_inverse_dynamics(self) -> InverseDynamicsController:
+        robot = self.robot
+        sole = SoleRectangle.inside(robot.foot_length, robot.foot_width, robot.spec.foot.offset)
+        return InverseDynamicsController(
+            robot.make_placo_robot(),
+            robot.model,
+            self.com_controller,
+            sole,
+            self.initial_q,
+            gains=self.config.whole_body_gains(),
+            dt=self.config.dt,
+            report_achieved=self.config.anti_windup,
+        )
 
     # ----------------------------------------------------------------- access
     @property
@@ -192,6 +197,10 @@ class WalkingController:
         self.com_controller.reset()
         self._status = None
         self._failed = None
+        if self._id is not None and self._used:
+            # The QP holds each stance sole where it touched down: start a fresh one.
+            self._id = self._make_inverse_dynamics()
+        self._used = False
         if not self.config.walking:
             pin.centerOfMass(model, self._pin_data, q)
             pin.updateFramePlacements(model, self._pin_data)
@@ -226,6 +235,7 @@ class WalkingController:
         """
         if self._failed is not None:
             return self._failed
+        self._used = True
         sample = self._sample(t)
         if self._id is not None:
             command = self._step_dynamics(t, q, v, sample)
