@@ -45,21 +45,34 @@ def biped_urdf(
     right_ankle_rpy: str = "0 0 0",
     knee_effort: float = 60.0,
     ankle_axis: str = "0 1 0",
+    virtual_hip_roll: bool = False,
+    foot_names: tuple[str, str] = ("l_foot", "r_foot"),
 ) -> Path:
     """Write ``biped.urdf`` in ``folder``: a pelvis and two 3-pitch-joint legs.
 
     A yawed ankle (``*_ankle_rpy = "0 0 1.5708"``) wants ``ankle_axis = "1 0 0"``
-    to stay a pitch joint.
+    to stay a pitch joint. ``virtual_hip_roll`` adds a hip roll joint whose child is
+    a massless link (a URDF's way to chain a 2-DoF hip); ``foot_names`` may take the
+    names of the spec's own frames (``left_foot``, ``right_foot``).
     """
     box = '<origin xyz="0 0 -0.15"/><geometry><box size="0.05 0.05 0.3"/></geometry>'
     foot = '<origin xyz="0.03 0 -0.035"/><geometry><box size="0.2 0.1 0.03"/></geometry>'
     parts = [_link("pelvis", 5.0, GOOD_INERTIA, pelvis_collision)]
-    for side, y, ankle_rpy in (("l", 0.1, left_ankle_rpy), ("r", -0.1, right_ankle_rpy)):
+    sides = (("l", 0.1, left_ankle_rpy, foot_names[0]), ("r", -0.1, right_ankle_rpy, foot_names[1]))
+    for side, y, ankle_rpy, foot_name in sides:
+        hip_parent = "pelvis"
+        if virtual_hip_roll:
+            parts.append(f'\n  <link name="{side}_hip_virtual"/>')
+            parts.append(
+                _joint(f"{side}_hip_roll", "pelvis", f"{side}_hip_virtual", f"0 {y} -0.05",
+                       axis="1 0 0")
+            )  # fmt: skip
+            hip_parent, y = f"{side}_hip_virtual", 0.0
         parts += [
             _link(f"{side}_thigh", 1.0, thigh_inertia, box),
             _link(f"{side}_shank", 1.0, GOOD_INERTIA, box),
-            _link(f"{side}_foot", 0.5, GOOD_INERTIA, foot),
-            _joint(f"{side}_hip", "pelvis", f"{side}_thigh", f"0 {y} -0.05"),
+            _link(foot_name, 0.5, GOOD_INERTIA, foot),
+            _joint(f"{side}_hip", hip_parent, f"{side}_thigh", f"0 {y} -0.05" if y else "0 0 0"),
             _joint(
                 f"{side}_knee",
                 f"{side}_thigh",
@@ -72,7 +85,7 @@ def biped_urdf(
             _joint(
                 f"{side}_ankle",
                 f"{side}_shank",
-                f"{side}_foot",
+                foot_name,
                 "0 0 -0.3",
                 rpy=ankle_rpy,
                 axis=ankle_axis,

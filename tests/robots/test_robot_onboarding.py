@@ -281,3 +281,24 @@ def test_package_uri_with_an_empty_package_name_resolves(tmp_path: Path) -> None
     mesh.write_bytes(b"solid x\nendsolid x\n")
     # Talos' full URDF writes package:///example-robot-data/... (three slashes).
     assert _resolve_mesh("package:///pkg/meshes/torso.STL", tmp_path, [str(tmp_path)]) == mesh
+
+
+def test_massless_moving_link_given_a_gram_and_feet_named_like_the_frames(
+    tmp_path: Path,
+) -> None:
+    from udewalk.plants.mujoco_plant import MujocoPlant
+    from udewalk.robots._urdf import REPAIR_MASSLESS_MASS
+
+    urdf = biped_urdf(tmp_path, virtual_hip_roll=True, foot_names=("left_foot", "right_foot"))
+    result = starter_spec(urdf, spec_dir=tmp_path)
+    assert (result.left.link, result.right.link) == ("left_foot", "right_foot")
+    spec = tmp_path / "spec.toml"
+    spec.write_text(result.text)
+    report = check_spec(spec, stand=False)
+    assert report.ok, [f.line() for f in report.findings]
+    repaired = [f.what for f in report.findings if f.level == "repaired"]
+    assert sorted(w.split("'")[1] for w in repaired) == ["l_hip_virtual", "r_hip_virtual"]
+    robot = load_robot(load_spec(spec))
+    assert robot.mass == pytest.approx(10.0 + 2 * REPAIR_MASSLESS_MASS, rel=1e-12)
+    plant = MujocoPlant(robot)  # MuJoCo refuses massless moving bodies without the repair
+    assert float(np.sum(plant.model.body_mass)) == pytest.approx(robot.mass, rel=1e-9)

@@ -14,6 +14,7 @@ temporary name and renamed, so concurrent processes never read half a file.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -24,10 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from udewalk.errors import RobotSpecError
-from udewalk.robots.spec import BoxCollision, FrameSpec, RobotSpec
+from udewalk.robots.spec import FRAME_NAMES, BoxCollision, FrameSpec, RobotSpec
 
 #: Bump when the generated files change for the same inputs.
-_FORMAT_VERSION = "2"
+_FORMAT_VERSION = "3"
 
 #: Name of MuJoCo's free joint in :func:`mujoco_urdf` (a URDF ``floating`` joint).
 MUJOCO_FREE_JOINT = "floating_base"
@@ -56,6 +57,8 @@ class GeneratedUrdfs:
 
 #: Density [kg/m^3] of the sphere whose inertia replaces a zero inertia (water's).
 REPAIR_DENSITY = 1000.0
+#: Mass [kg] given to a moving link that has none (MuJoCo refuses massless moving bodies).
+REPAIR_MASSLESS_MASS = 1e-3
 #: A principal moment below this fraction of the largest is raised to it.
 REPAIR_MIN_RATIO = 1e-3
 
@@ -138,6 +141,12 @@ def repair_inertias(robot: ET.Element, source: Path) -> list[str]:
       by the same amount until ``a + b = c`` (plus 1e-6 c: MuJoCo checks it after its
       own eigen-decomposition).
 
+    A link that moves (the child of a joint that is not fixed) with no mass in its
+    rigid body (itself and the links fixed to it), which MuJoCo refuses ("mass and
+    inertia of moving bodies must be larger than mjMINVAL"; the example-robot-data
+    human chains its 3-DoF joints through such links), gets
+    :data:`REPAIR_MASSLESS_MASS` at its origin with the sphere inertia above.
+
     A negative moment is not repaired: the model check refuses it
     (:func:`udewalk.robots._model_checks.urdf_masses`). Values that are not
     numbers are left for that check too.
@@ -148,6 +157,7 @@ def repair_inertias(robot: ET.Element, source: Path) -> list[str]:
         for joint in robot.iter("joint")
         if joint.get("type") == "fixed" and (child := joint.find("child")) is not None
     }
+    repairs += _give_massless_moving_links_mass(robot, source)
     for link in robot.iter("link"):
         inertial = link.find("inertial")
         element = None if inertial is None else inertial.find("inertia")
@@ -213,6 +223,55 @@ def repair_inertias(robot: ET.Element, source: Path) -> list[str]:
         }.items():
             element.set(key, _num(float(repaired[i, j])))
         repairs.append(f"repaired: {where}: {rule}")
+    return repairs
+
+
+def _link_mass(link: ET.Element) -> float:
+    element = link.find("inertial/mass")
+    try:
+        mass = float(element.get("value", "0")) if element is not None else 0.0
+    except ValueError:
+        return math.nan
+    return mass
+
+
+def _give_massless_moving_links_mass(robot: ET.Element, source: Path) -> list[str]:
+    links = _links(robot)
+    fixed_children: dict[str, list[str]] = {}
+    moving = set()
+    for joint in robot.iter("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue
+        if joint.get("type") == "fixed":
+            fixed_children.setdefault(parent.get("link", ""), []).append(child.get("link", ""))
+        else:
+            moving.add(child.get("link", ""))
+
+    def body_mass(name: str) -> float:
+        own = _link_mass(links[name]) if name in links else 0.0
+        return own + sum(body_mass(c) for c in fixed_children.get(name, ()))
+
+    repairs = []
+    m = REPAIR_MASSLESS_MASS
+    r = (3.0 * m / (4.0 * np.pi * REPAIR_DENSITY)) ** (1.0 / 3.0)
+    for name in sorted(moving):
+        if name not in links or body_mass(name) != 0.0:
+            continue
+        link = links[name]
+        for old in link.findall("inertial"):
+            link.remove(old)
+        inertial = ET.SubElement(link, "inertial")
+        ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+        ET.SubElement(inertial, "mass", value=_num(m))
+        moment = _num(0.4 * m * r * r)
+        ET.SubElement(
+            inertial, "inertia", ixx=moment, ixy="0", ixz="0", iyy=moment, iyz="0", izz=moment
+        )
+        repairs.append(
+            f"repaired: {source.name}: link {name!r}: moves but has no mass (MuJoCo refuses "
+            f"it): given {m:g} kg, a water-density sphere's inertia"
+        )
     return repairs
 
 
@@ -307,22 +366,36 @@ def _links(robot: ET.Element) -> dict[str, ET.Element]:
     return {link.get("name", ""): link for link in robot.findall("link")}
 
 
+def generated_link_name(link: str) -> str:
+    """Name of a URDF link in the generated copies: ``<name>_urdf`` for a link named like
+    one of the spec's frames (``left_foot``, ``right_foot``, ``trunk``; the example-robot-
+    data human has such feet), whose names the added frames take; else unchanged."""
+    return f"{link}_urdf" if link in FRAME_NAMES else link
+
+
+def _rename_reserved_links(robot: ET.Element) -> None:
+    for link in robot.findall("link"):
+        link.set("name", generated_link_name(link.get("name", "")))
+    for joint in robot.findall("joint"):
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            if element is not None:
+                element.set("link", generated_link_name(element.get("link", "")))
+
+
 def _add_frames(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
+    _rename_reserved_links(robot)
     links = _links(robot)
     for name, frame in spec.frames.items():
-        if frame.parent not in links:
+        parent = generated_link_name(frame.parent)
+        if parent not in links:
             known = ", ".join(sorted(links)[:12]) + (", ..." if len(links) > 12 else "")
             raise RobotSpecError(
                 f"frames.{name}.parent: link {frame.parent!r} not in {path} (links: {known})"
             )
-        if name in links:
-            raise RobotSpecError(
-                f"frames.{name}: {path} already has a link named {name!r}; the spec's frames "
-                "are added under these names"
-            )
         ET.SubElement(robot, "link", name=name)
         joint = ET.SubElement(robot, "joint", name=f"{name}_frame_joint", type="fixed")
-        ET.SubElement(joint, "parent", link=frame.parent)
+        ET.SubElement(joint, "parent", link=parent)
         ET.SubElement(joint, "child", link=name)
         ET.SubElement(joint, "origin", xyz=_vec(frame.xyz), rpy=_vec(frame.rpy))
 
@@ -358,7 +431,7 @@ def _make_mujoco(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
 
     links = _links(robot)
     for frame in (spec.left_foot, spec.right_foot):
-        link = links[frame.parent]
+        link = links[generated_link_name(frame.parent)]
         for collision in link.findall("collision"):
             link.remove(collision)
         _add_foot_collision(link, frame, spec)
@@ -370,10 +443,11 @@ def foot_geom_names(spec: RobotSpec) -> dict[str, tuple[str, ...]]:
     for side, frame in (("left", spec.left_foot), ("right", spec.right_foot)):
         shape = spec.foot.collision
         if isinstance(shape, BoxCollision):
-            names[side] = (f"{frame.parent}_sole_box",)
+            names[side] = (f"{generated_link_name(frame.parent)}_sole_box",)
         else:
             names[side] = tuple(
-                f"{frame.parent}_sole_sphere_{i}" for i in range(len(shape.centers))
+                f"{generated_link_name(frame.parent)}_sole_sphere_{i}"
+                for i in range(len(shape.centers))
             )
     return names
 

@@ -252,15 +252,19 @@ class Robot:
                 f"initial_posture: the soles are {abs(p_left[2] - p_right[2]):.6f} m apart in "
                 f"height (> {_LENGTH_TOL:g} m), so they cannot both stand on the floor"
             )
-        # Mirror symmetry about the base's x-z plane: same x and z, opposite y.
+        # Mirror symmetry about the trunk frame's x-z plane (the base's for the shipped
+        # robots; a y-up root link has its own): same x and z, opposite y.
+        T_trunk_base = data.oMf[model.getFrameId("trunk")].inverse()
+        p_trunk_left = (T_trunk_base * T_base_left).translation
+        p_trunk_right = (T_trunk_base * T_base_right).translation
         mirror = np.array([1.0, -1.0, 1.0])
-        asymmetry = np.linalg.norm(T_base_left.translation - mirror * T_base_right.translation)
+        asymmetry = np.linalg.norm(p_trunk_left - mirror * p_trunk_right)
         if asymmetry > _LENGTH_TOL:
             raise RobotSpecError(
-                f"initial_posture: the feet are not symmetric about the base's x-z plane by "
+                f"initial_posture: the feet are not symmetric about the trunk's x-z plane by "
                 f"{asymmetry:.6f} m > {_LENGTH_TOL:g} m (left "
-                f"{np.round(T_base_left.translation, 6).tolist()}, right "
-                f"{np.round(T_base_right.translation, 6).tolist()} in the base frame)"
+                f"{np.round(p_trunk_left, 6).tolist()}, right "
+                f"{np.round(p_trunk_right, 6).tolist()} in the trunk frame)"
             )
         q[:7] = pin.SE3ToXYZQUAT(T_world_base)
         return q

@@ -206,8 +206,8 @@ def _check_posture(robot: Any, add: Any) -> None:
     T_t = robot.frame_placement("trunk")
     parallel = float(np.linalg.norm(pin.log3(T_l.rotation.T @ T_r.rotation)))
     height = abs(float(T_l.translation[2] - T_r.translation[2]))
-    T_b_l = robot.T_world_base.inverse() * T_l
-    T_b_r = robot.T_world_base.inverse() * T_r
+    T_b_l = T_t.inverse() * T_l  # mirror symmetry about the trunk's x-z plane
+    T_b_r = T_t.inverse() * T_r
     mirror = float(
         np.linalg.norm(T_b_l.translation - np.array([1.0, -1.0, 1.0]) * T_b_r.translation)
     )

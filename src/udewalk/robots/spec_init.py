@@ -149,9 +149,9 @@ def starter_spec(
     links = {link.get("name", ""): link for link in root.findall("link")}
     root_link = _root_link(root)
 
-    feet = _find_feet(model, data, links)
-    x_fwd = _forward(model, data, feet)
-    z_up = np.array([0.0, 0.0, 1.0])
+    z_up = _up(model, data)
+    feet = _find_feet(model, data, z_up, links)
+    x_fwd = _forward(model, data, feet, z_up)
     y_left = np.cross(z_up, x_fwd)
     R_base_fwd = np.column_stack([x_fwd, y_left, z_up])
     soles = []
@@ -228,22 +228,62 @@ def _body_frames(model: pin.Model) -> list[int]:
     return [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY]
 
 
+def _named_feet(model: pin.Model, word: str) -> list[int]:
+    return [
+        i
+        for i in _body_frames(model)
+        if word in (name := model.frames[i].name.lower()) and "dh" not in name
+    ]
+
+
+def _up(model: pin.Model, data: pin.Data) -> NDArray[np.float64]:
+    """Up in the base frame at the zero posture: the base axis nearest to CoM minus feet.
+
+    The feet are the links named like ``*sole*``/``*foot*``, else the link farthest
+    from the CoM (a leg is the longest limb). Most URDFs are z-up; some (the
+    example-robot-data human) are y-up.
+    """
+    c = pin.centerOfMass(model, data, pin.neutral(model))
+    feet = _named_feet(model, "sole") or _named_feet(model, "foot")
+    if feet:
+        low = np.mean([data.oMf[i].translation for i in feet], axis=0)
+    else:
+        low = max(
+            (data.oMf[i].translation for i in _body_frames(model)),
+            key=lambda p: np.linalg.norm(p - c),
+        )
+    v = c - low
+    axes = np.vstack([np.eye(3), -np.eye(3)])
+    best = axes[int(np.argmax(axes @ v))]
+    if np.linalg.norm(v) < 1e-6 or float(best @ v) < 0.8 * np.linalg.norm(v):
+        return np.array([0.0, 0.0, 1.0])
+    return np.array(best, dtype=float)
+
+
 def _find_feet(
-    model: pin.Model, data: pin.Data, links: dict[str, ET.Element]
+    model: pin.Model, data: pin.Data, up: NDArray[np.float64], links: dict[str, ET.Element]
 ) -> dict[str, tuple[str, str]]:
-    """``{"left"|"right": (link, how it was chosen)}`` (sides by the sign of base y for now)."""
-    bodies = _body_frames(model)
+    """``{side: (link, how it was chosen)}``; the sides are named for real by the caller.
+
+    A named link counts only when its rigid body has geometry (the example-robot-data
+    human's ``right_foot_virtual`` is a frame above the ankle joint).
+    """
+    shaped = {
+        model.frames[i].parentJoint
+        for i in _body_frames(model)
+        if (link := links.get(model.frames[i].name)) is not None
+        and (link.find("collision") is not None or link.find("visual") is not None)
+    }
     for word in ("sole", "foot"):
-        named = [i for i in bodies if word in model.frames[i].name.lower()]
-        named = [i for i in named if "dh" not in model.frames[i].name.lower()]
-        pair = _one_per_side(named, data)
+        named = [i for i in _named_feet(model, word) if model.frames[i].parentJoint in shaped]
+        pair = _one_per_side(named, data, up)
         if pair is not None:
             return {
                 side: (model.frames[i].name, f'the link named like "*{word}*" on this side')
                 for side, i in pair.items()
             }
-    moving = [i for i in bodies if model.frames[i].parentJoint > 1]
-    pair = _one_per_side(moving, data, lowest=True)
+    moving = [i for i in _body_frames(model) if model.frames[i].parentJoint > 1]
+    pair = _one_per_side(moving, data, up, lowest=True)
     if pair is None:
         raise RobotSpecError(
             "robot init: found no two feet: no links named like *sole* or *foot* on both "
@@ -252,37 +292,50 @@ def _find_feet(
     return {side: (model.frames[i].name, "the lowest link of this leg") for side, i in pair.items()}
 
 
-def _one_per_side(frames: list[int], data: pin.Data, lowest: bool = False) -> dict[str, int] | None:
-    sides: dict[str, list[int]] = {"left": [], "right": []}
-    for i in frames:
-        y = data.oMf[i].translation[1]
-        if abs(y) > 1e-4:
-            sides["left" if y > 0 else "right"].append(i)
-    if not sides["left"] or not sides["right"]:
+def _one_per_side(
+    frames: list[int], data: pin.Data, up: NDArray[np.float64], lowest: bool = False
+) -> dict[str, int] | None:
+    """One frame on each side of the root (the lowest when several), or None."""
+    if not frames:
         return None
-    if not lowest and (len(sides["left"]) > 1 or len(sides["right"]) > 1):
-        # Several: keep the lowest of each side (a sole link below a foot link).
-        lowest = True
+    p = np.array([data.oMf[i].translation for i in frames])
+    lateral = [a for a in np.eye(3) if abs(float(a @ up)) < 0.5]
+    axis = max(lateral, key=lambda a: float(np.mean(np.abs(p @ a))))
+    sides: dict[str, list[int]] = {"a": [], "b": []}
+    for i, pi in zip(frames, p, strict=True):
+        y = float(pi @ axis)
+        if abs(y) > 1e-4:
+            sides["a" if y > 0 else "b"].append(i)
+    if not sides["a"] or not sides["b"]:
+        return None
+    if not lowest and (len(sides["a"]) > 1 or len(sides["b"]) > 1):
+        lowest = True  # several: keep the lowest of each side (a sole link below a foot)
     if lowest:
-        return {s: min(v, key=lambda i: data.oMf[i].translation[2]) for s, v in sides.items()}
+        return {
+            s: min(v, key=lambda i: float(data.oMf[i].translation @ up)) for s, v in sides.items()
+        }
     return {s: v[0] for s, v in sides.items()}
 
 
 def _forward(
-    model: pin.Model, data: pin.Data, feet: dict[str, tuple[str, str]]
+    model: pin.Model, data: pin.Data, feet: dict[str, tuple[str, str]], up: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Forward direction in the base frame: a named sole's x, else the base's x."""
-    link, how = feet["left"]
+    """Forward in the base frame: a named sole's x, else the base's x, made horizontal."""
+    link, how = next(iter(feet.values()))
+    candidates = [np.array([1.0, 0.0, 0.0])]
     if "named" in how:
-        x = data.oMf[model.getFrameId(link)].rotation[:, 0].copy()
-        x[2] = 0.0
+        candidates.insert(0, data.oMf[model.getFrameId(link)].rotation[:, 0].copy())
+    for x in candidates:
+        x = x - float(x @ up) * up
         if np.linalg.norm(x) > 0.9:
             x /= np.linalg.norm(x)
-            for axis in np.vstack([np.eye(3)[:2], -np.eye(3)[:2]]):
+            for axis in np.vstack([np.eye(3), -np.eye(3)]):
                 if np.linalg.norm(x - axis) < 1e-3:
                     return np.array(axis, dtype=float)
             return x
-    return np.array([1.0, 0.0, 0.0])
+    return np.cross(
+        np.array([0.0, 1.0, 0.0]) if abs(up[1]) < 0.5 else np.array([0.0, 0.0, 1.0]), up
+    )
 
 
 @dataclass
