@@ -295,26 +295,32 @@ def _find_feet(
 def _one_per_side(
     frames: list[int], data: pin.Data, up: NDArray[np.float64], lowest: bool = False
 ) -> dict[str, int] | None:
-    """One frame on each side of the root (the lowest when several), or None."""
-    if not frames:
-        return None
-    p = np.array([data.oMf[i].translation for i in frames])
-    lateral = [a for a in np.eye(3) if abs(float(a @ up)) < 0.5]
-    axis = max(lateral, key=lambda a: float(np.mean(np.abs(p @ a))))
-    sides: dict[str, list[int]] = {"a": [], "b": []}
-    for i, pi in zip(frames, p, strict=True):
-        y = float(pi @ axis)
-        if abs(y) > 1e-4:
-            sides["a" if y > 0 else "b"].append(i)
-    if not sides["a"] or not sides["b"]:
-        return None
-    if not lowest and (len(sides["a"]) > 1 or len(sides["b"]) > 1):
-        lowest = True  # several: keep the lowest of each side (a sole link below a foot)
-    if lowest:
-        return {
-            s: min(v, key=lambda i: float(data.oMf[i].translation @ up)) for s, v in sides.items()
-        }
-    return {s: v[0] for s, v in sides.items()}
+    """One frame on each side of the root (the lowest when several), or None.
+
+    The sides are split along the horizontal base axis that puts the two chosen
+    frames farthest from the middle plane (y for most URDFs).
+    """
+    best: tuple[float, dict[str, int]] | None = None
+    for axis in (a for a in np.eye(3) if abs(float(a @ up)) < 0.5):
+        sides: dict[str, list[int]] = {"a": [], "b": []}
+        for i in frames:
+            y = float(data.oMf[i].translation @ axis)
+            if abs(y) > 1e-4:
+                sides["a" if y > 0 else "b"].append(i)
+        if not sides["a"] or not sides["b"]:
+            continue
+        if lowest or len(sides["a"]) > 1 or len(sides["b"]) > 1:
+            # Several: the lowest of each side (a sole link below a foot link).
+            pair = {
+                s: min(v, key=lambda i: float(data.oMf[i].translation @ up))
+                for s, v in sides.items()
+            }
+        else:
+            pair = {s: v[0] for s, v in sides.items()}
+        score = min(abs(float(data.oMf[i].translation @ axis)) for i in pair.values())
+        if best is None or score > best[0]:
+            best = (score, pair)
+    return None if best is None else best[1]
 
 
 def _forward(
