@@ -27,12 +27,13 @@ def _joint(
     upper: float = 1.5,
     effort: float = 60.0,
     axis: str = "0 1 0",
+    velocity: float = 10.0,
 ) -> str:
     return f"""
   <joint name="{name}" type="revolute">
     <parent link="{parent}"/><child link="{child}"/>
     <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>
-    <limit lower="{lower}" upper="{upper}" effort="{effort}" velocity="10"/>
+    <limit lower="{lower}" upper="{upper}" effort="{effort}" velocity="{velocity}"/>
   </joint>"""
 
 
@@ -47,13 +48,15 @@ def biped_urdf(
     ankle_axis: str = "0 1 0",
     virtual_hip_roll: bool = False,
     foot_names: tuple[str, str] = ("l_foot", "r_foot"),
+    velocity_limit: float = 10.0,
 ) -> Path:
     """Write ``biped.urdf`` in ``folder``: a pelvis and two 3-pitch-joint legs.
 
     A yawed ankle (``*_ankle_rpy = "0 0 1.5708"``) wants ``ankle_axis = "1 0 0"``
     to stay a pitch joint. ``virtual_hip_roll`` adds a hip roll joint whose child is
     a massless link (a URDF's way to chain a 2-DoF hip); ``foot_names`` may take the
-    names of the spec's own frames (``left_foot``, ``right_foot``).
+    names of the spec's own frames (``left_foot``, ``right_foot``); ``velocity_limit``
+    [rad/s] is the hips' and ankles'.
     """
     box = '<origin xyz="0 0 -0.15"/><geometry><box size="0.05 0.05 0.3"/></geometry>'
     foot = '<origin xyz="0.03 0 -0.035"/><geometry><box size="0.2 0.1 0.03"/></geometry>'
@@ -72,7 +75,13 @@ def biped_urdf(
             _link(f"{side}_thigh", 1.0, thigh_inertia, box),
             _link(f"{side}_shank", 1.0, GOOD_INERTIA, box),
             _link(foot_name, 0.5, GOOD_INERTIA, foot),
-            _joint(f"{side}_hip", hip_parent, f"{side}_thigh", f"0 {y} -0.05" if y else "0 0 0"),
+            _joint(
+                f"{side}_hip",
+                hip_parent,
+                f"{side}_thigh",
+                f"0 {y} -0.05" if y else "0 0 0",
+                velocity=velocity_limit,
+            ),
             _joint(
                 f"{side}_knee",
                 f"{side}_thigh",
@@ -89,6 +98,7 @@ def biped_urdf(
                 "0 0 -0.3",
                 rpy=ankle_rpy,
                 axis=ankle_axis,
+                velocity=velocity_limit,
             ),
         ]
     text = '<?xml version="1.0"?>\n<robot name="biped">' + "".join(parts) + "\n</robot>\n"
