@@ -1,0 +1,400 @@
+"""Capture-point step adjustment: where and when the next foot must land.
+
+The LIPM's capture point (DCM) ``xi = c + c_dot / omega`` moves away from the
+ZMP ``p``; a disturbance estimate ``d_hat`` [m/s^2] held constant (the UDE's)
+adds a drift:
+
+.. math::
+
+    \\dot\\xi = \\omega (\\xi - p) + \\hat d / \\omega
+             = \\omega \\left(\\xi + \\hat d / \\omega^2 - p\\right).
+
+So the *effective* capture point ``xi_e = xi + d_hat / omega^2`` obeys the
+undisturbed law, and with the ZMP held at the stance sole ``p`` it reaches
+
+.. math::
+
+    \\xi_e(T) = p + (\\xi_e(0) - p)\\, \\sigma, \\qquad \\sigma = e^{\\omega T}
+
+at the touchdown after ``T``. The robot comes to rest over a new foot at ``u``
+(ZMP there, CoM leaning ``d_hat / omega^2`` into the force) when ``xi_e(T) = u``.
+With the DCM offset ``b = xi_e(T) - u`` (Khadiv et al., 2016) this is linear in
+``(u, sigma, b)``:
+
+.. math::
+
+    u + b - r \\sigma = 0, \\qquad r = \\xi_e(0) - p,
+
+and :meth:`StepAdjuster.adjust` solves the QP (``qpsolvers``, solver
+``"proxqp"``) in the stance sole's frame:
+
+.. math::
+
+    \\min\\; w_u \\lVert u - u_0 \\rVert^2 + w_\\sigma (\\sigma - \\sigma_0)^2
+         + w_b \\lVert b - b_0 \\rVert^2
+
+subject to the equality above, the reach box of ``u`` (step length forward and
+back, lateral distance between ``min_width`` and ``max_width`` on the swing
+foot's side: no crossing, no leg collision) and ``sigma`` between the timing
+limits. ``b`` is left free (a large weight): the QP is always feasible, and a
+push beyond the reach gives a step clamped at the limit whose ``b`` is not
+captured (``captured`` False; the next step follows).
+
+:meth:`StepAdjuster.needs_step` is the trigger: the predicted ``xi_e`` at the
+nominal touchdown is farther from where the nominal plan has it than the next
+sole can hold (its half length / width less ``capture_margin``); standing,
+``xi_e`` has left the double-support polygon by more than
+``standing_trigger_margin``.
+
+Without ``use_d_hat`` the prediction takes ``d_hat = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite, finite_array, non_negative, positive
+from udewalk.errors import InvalidParameterError, MissingOptionalDependencyError
+from udewalk.planning.footsteps import Side
+from udewalk.planning.support_polygon import SupportPolygon
+
+#: Gap [m] kept between the soles beyond PlaCo's 1 cm overlap margin on each side.
+LEG_CLEARANCE = 0.03
+
+
+@dataclass(frozen=True)
+class StepAdjusterConfig:
+    """Reach, timing and weights of the step adjustment.
+
+    Attributes:
+        use_d_hat: Include the disturbance estimate in the prediction.
+        check_period: How often the controller asks :meth:`StepAdjuster.needs_step` [s].
+        max_step_length: Largest forward or backward offset of the new sole from
+            the stance sole [m] (the spec's ``walking.max_step_length``).
+        min_width: Smallest lateral distance between the sole centres [m] (no
+            crossing, no leg collision).
+        max_width: Largest lateral distance between the sole centres [m].
+        step_duration: Nominal swing duration of a recovery step [s].
+        min_step_duration: Shortest swing [s].
+        max_step_duration: Longest swing [s].
+        min_remaining: Shortest time to touchdown of a retargeted swing [s].
+        lift_off_delay: Standing: double support before the swing foot lifts,
+            while the ZMP moves to the stance sole [s].
+        double_support_duration: Double support after a recovery touchdown
+            before another recovery step may start [s].
+        capture_margin: Margin [m] inside the sole half-size of the trigger and of
+            ``captured``.
+        standing_trigger_margin: Standing: distance [m] the effective capture
+            point may leave the double-support polygon before a step.
+        max_recovery_steps: Most recovery steps in a row.
+        position_weight: ``w_u`` [1/m^2].
+        timing_weight: ``w_sigma``.
+        offset_weight: ``w_b`` [1/m^2].
+        dcm_convergence_ratio: After touchdown the reference capture point
+            converges to the feet's midpoint at ``ratio * omega`` [-].
+    """
+
+    use_d_hat: bool = True
+    check_period: float = 0.01
+    max_step_length: float = 0.3
+    min_width: float = 0.15
+    max_width: float = 0.45
+    step_duration: float = 0.4
+    min_step_duration: float = 0.25
+    max_step_duration: float = 0.7
+    min_remaining: float = 0.12
+    lift_off_delay: float = 0.03
+    double_support_duration: float = 0.15
+    capture_margin: float = 0.01
+    standing_trigger_margin: float = 0.0
+    max_recovery_steps: int = 4
+    position_weight: float = 1.0
+    timing_weight: float = 0.05
+    offset_weight: float = 1e4
+    dcm_convergence_ratio: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in (
+            "check_period",
+            "max_step_length",
+            "min_width",
+            "max_width",
+            "step_duration",
+            "min_step_duration",
+            "max_step_duration",
+            "min_remaining",
+            "position_weight",
+            "timing_weight",
+            "offset_weight",
+            "dcm_convergence_ratio",
+        ):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in (
+            "lift_off_delay",
+            "double_support_duration",
+            "capture_margin",
+            "standing_trigger_margin",
+        ):
+            object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+        if self.max_width <= self.min_width:
+            raise InvalidParameterError("max_width", self.max_width, "must exceed min_width")
+        if not self.min_step_duration <= self.step_duration <= self.max_step_duration:
+            raise InvalidParameterError(
+                "step_duration",
+                self.step_duration,
+                f"must lie in [{self.min_step_duration}, {self.max_step_duration}]",
+            )
+        if self.dcm_convergence_ratio >= 1.0:
+            raise InvalidParameterError(
+                "dcm_convergence_ratio", self.dcm_convergence_ratio, "must be < 1"
+            )
+        n = self.max_recovery_steps
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise InvalidParameterError("max_recovery_steps", n, "must be an integer >= 1")
+
+    @classmethod
+    def for_robot(
+        cls,
+        max_step_length: float,
+        foot_width: float,
+        feet_spacing: float,
+        **changes: object,
+    ) -> StepAdjusterConfig:
+        """The reach of a robot: its step-length limit forward and back, sideways
+        from ``foot_width + 2 cm + LEG_CLEARANCE`` between the sole centres (no
+        crossing, no leg contact) to ``feet_spacing + max_step_length``.
+
+        Args:
+            max_step_length: The spec's ``walking.max_step_length`` [m].
+            foot_width: Sole width [m].
+            feet_spacing: Nominal lateral distance of the sole centres [m].
+            **changes: Other fields.
+        """
+        length = positive("max_step_length", max_step_length)
+        min_width = min(
+            positive("foot_width", foot_width) + 0.02 + LEG_CLEARANCE,
+            positive("feet_spacing", feet_spacing),
+        )
+        fields: dict[str, object] = {
+            "max_step_length": length,
+            "min_width": min_width,
+            "max_width": feet_spacing + length,
+        }
+        fields.update(changes)
+        return cls(**fields)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class StepAdjustment:
+    """One solved step adjustment (world frame unless said otherwise).
+
+    Attributes:
+        t: Time of the adjustment [s].
+        swing: Side of the foot that lands.
+        p_world_landing: Adjusted landing point of the sole centre [m], shape (2,).
+        p_world_nominal: Nominal landing point [m], shape (2,).
+        t_touchdown: Adjusted touchdown time [s].
+        t_touchdown_nominal: Nominal touchdown time [s].
+        xi_touchdown: Predicted effective capture point at the adjusted touchdown
+            [m], shape (2,).
+        dcm_offset: ``xi_touchdown - p_world_landing`` [m], shape (2,).
+        captured: Whether the offset lies inside the new sole (less the margin).
+        clamped: Whether a reach limit is active (the step is shorter than asked).
+        timing_clamped: Whether a timing limit is active (when they differ).
+        status: ``"optimal"``, or ``"failed"`` (the QP gave no solution; the
+            nominal step stands, clamped to the reach).
+        solve_time: Wall time of the QP [s].
+    """
+
+    t: float
+    swing: Side
+    p_world_landing: NDArray[np.float64]
+    p_world_nominal: NDArray[np.float64]
+    t_touchdown: float
+    t_touchdown_nominal: float
+    xi_touchdown: NDArray[np.float64]
+    dcm_offset: NDArray[np.float64]
+    captured: bool
+    clamped: bool
+    timing_clamped: bool
+    status: str
+    solve_time: float
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready fields."""
+        return {
+            "t": self.t,
+            "swing": self.swing,
+            "planned": self.p_world_landing.tolist(),
+            "nominal": self.p_world_nominal.tolist(),
+            "t_touchdown": self.t_touchdown,
+            "t_touchdown_nominal": self.t_touchdown_nominal,
+            "timing_change_s": self.t_touchdown - self.t_touchdown_nominal,
+            "xi_touchdown": self.xi_touchdown.tolist(),
+            "dcm_offset": self.dcm_offset.tolist(),
+            "captured": self.captured,
+            "clamped": self.clamped,
+            "timing_clamped": self.timing_clamped,
+            "qp_status": self.status,
+            "solve_time_s": self.solve_time,
+        }
+
+
+class StepAdjuster:
+    """Predicts the capture point at touchdown and adjusts the next footstep.
+
+    Args:
+        omega: LIPM frequency ``sqrt(g / z_c)`` [1/s].
+        config: Reach, timing and weights.
+        foot_length: Sole length [m] (the capture region of the trigger).
+        foot_width: Sole width [m].
+    """
+
+    def __init__(
+        self,
+        omega: float,
+        config: StepAdjusterConfig,
+        foot_length: float,
+        foot_width: float,
+    ) -> None:
+        try:
+            import qpsolvers  # noqa: F401
+        except ImportError as exc:  # pragma: no cover - declared dependency
+            raise MissingOptionalDependencyError("qpsolvers", "step adjustment") from exc
+        self.omega = positive("omega", omega)
+        self.config = config
+        self.foot_length = positive("foot_length", foot_length)
+        self.foot_width = positive("foot_width", foot_width)
+
+    # ------------------------------------------------------------ prediction
+    def effective_dcm(self, c: ArrayLike, v: ArrayLike, d_hat: ArrayLike) -> NDArray[np.float64]:
+        """``xi + d_hat / omega^2`` [m] from the CoM ``c``, its velocity ``v`` and
+        ``d_hat`` [m/s^2] (left out without ``use_d_hat``), shape (2,)."""
+        w = self.omega
+        xi = np.asarray(c, dtype=float)[:2] + np.asarray(v, dtype=float)[:2] / w
+        if self.config.use_d_hat:
+            xi = xi + np.asarray(d_hat, dtype=float)[:2] / (w * w)
+        return np.asarray(xi)
+
+    def predict(self, xi_e: ArrayLike, p_zmp: ArrayLike, duration: float) -> NDArray[np.float64]:
+        """The effective capture point after ``duration`` [s] with the ZMP held at ``p_zmp``."""
+        p = np.asarray(p_zmp, dtype=float)[:2]
+        return np.asarray(
+            p + (np.asarray(xi_e, dtype=float)[:2] - p) * math.exp(self.omega * duration)
+        )
+
+    def capture_region(self) -> NDArray[np.float64]:
+        """Half-sizes ``(x, y)`` [m] of the region around a sole centre that holds
+        the capture point (sole half-size less ``capture_margin``, at least 1 mm)."""
+        m = self.config.capture_margin
+        return np.maximum([self.foot_length / 2 - m, self.foot_width / 2 - m], 1e-3)
+
+    def needs_step(
+        self, xi_e_touchdown: ArrayLike, xi_nominal_touchdown: ArrayLike, R_world_sole: ArrayLike
+    ) -> bool:
+        """Whether the predicted capture point at the nominal touchdown is farther from
+        the nominal plan's than the next sole can hold (in the sole's axes)."""
+        R = np.asarray(R_world_sole, dtype=float)[:2, :2]
+        delta = R.T @ (np.asarray(xi_e_touchdown)[:2] - np.asarray(xi_nominal_touchdown)[:2])
+        return bool(np.any(np.abs(delta) > self.capture_region()))
+
+    def standing_needs_step(self, xi_e: ArrayLike, polygon: SupportPolygon) -> bool:
+        """Standing: whether ``xi_e`` left the double-support polygon by more than the margin."""
+        return polygon.margin(np.asarray(xi_e)[:2]) < -self.config.standing_trigger_margin
+
+    # ------------------------------------------------------------ the QP
+    def adjust(
+        self,
+        t: float,
+        xi_e: ArrayLike,
+        T_world_stance: ArrayLike,
+        swing: Side,
+        p_world_nominal: ArrayLike,
+        remaining_nominal: float,
+        remaining_bounds: tuple[float, float],
+        dcm_offset_nominal: ArrayLike = (0.0, 0.0),
+    ) -> StepAdjustment:
+        """Solve for the landing point and the time to touchdown.
+
+        Args:
+            t: Now [s].
+            xi_e: Effective capture point now [m], shape (2,).
+            T_world_stance: Stance sole (its centre holds the ZMP until touchdown), (4, 4).
+            swing: Side of the landing foot.
+            p_world_nominal: Nominal landing point [m], shape (2,).
+            remaining_nominal: Nominal time to touchdown [s].
+            remaining_bounds: Shortest and longest time to touchdown [s].
+            dcm_offset_nominal: Nominal ``xi_e(T) - u`` [m] in world axes, shape (2,).
+        """
+        import qpsolvers
+
+        cfg = self.config
+        w = self.omega
+        T = finite_array("T_world_stance", T_world_stance, (4, 4))
+        R, p = T[:2, :2], T[:2, 3]
+        xi = finite_array("xi_e", xi_e, (2,))
+        u_nom = R.T @ (finite_array("p_world_nominal", p_world_nominal, (2,)) - p)
+        b_nom = R.T @ finite_array("dcm_offset_nominal", dcm_offset_nominal, (2,))
+        r = R.T @ (xi - p)
+        t_lo, t_hi = (positive("remaining_bounds", x) for x in remaining_bounds)
+        if t_hi < t_lo:
+            t_hi = t_lo
+        t_nom = min(max(positive("remaining_nominal", remaining_nominal), t_lo), t_hi)
+        s_lo, s_hi, s_nom = (math.exp(w * x) for x in (t_lo, t_hi, t_nom))
+        sign = 1.0 if swing == "left" else -1.0
+        # Reach box in the stance sole frame.
+        y_lo, y_hi = sorted((sign * cfg.min_width, sign * cfg.max_width))
+        lb = np.array([-cfg.max_step_length, y_lo, s_lo, -np.inf, -np.inf])
+        ub = np.array([cfg.max_step_length, y_hi, s_hi, np.inf, np.inf])
+        # sigma is scaled by 1 / s_nom so that its weight does not depend on omega T.
+        scale = np.array([1.0, 1.0, 1.0 / s_nom, 1.0, 1.0])
+        weights = np.array(
+            [cfg.position_weight] * 2 + [cfg.timing_weight] + [cfg.offset_weight] * 2
+        )
+        z_nom = np.array([u_nom[0], u_nom[1], s_nom, b_nom[0], b_nom[1]])
+        P = np.diag(2.0 * weights * scale**2)
+        q = -2.0 * weights * scale**2 * z_nom
+        A = np.array([[1.0, 0.0, -r[0], 1.0, 0.0], [0.0, 1.0, -r[1], 0.0, 1.0]])
+        b = np.zeros(2)
+        start = time.perf_counter()
+        try:
+            z = qpsolvers.solve_qp(P, q, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
+        except Exception:  # noqa: BLE001 - any solver failure is recorded, not raised
+            z = None
+        solve_time = time.perf_counter() - start
+        status = "optimal"
+        if z is None or not np.all(np.isfinite(z)):
+            status = "failed"
+            u = np.clip(u_nom, lb[:2], ub[:2])
+            sigma = s_nom
+            z = np.array([u[0], u[1], sigma, *(r * sigma - u)])
+        u, sigma, offset = z[:2], float(z[2]), z[3:]
+        tol = 1e-5  # proxqp meets bounds to ~2e-6
+        at_limit = (z[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
+            z[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
+        )
+        clamped = bool(np.any(at_limit[:2]))
+        timing_clamped = bool(at_limit[2]) and s_hi > s_lo
+        remaining = math.log(max(sigma, 1.0)) / w
+        captured = bool(np.all(np.abs(offset) <= self.capture_region() + 1e-9))
+        landing = p + R @ u
+        return StepAdjustment(
+            t=finite("t", t),
+            swing=swing,
+            p_world_landing=landing,
+            p_world_nominal=p + R @ u_nom,
+            t_touchdown=t + remaining,
+            t_touchdown_nominal=t + t_nom,
+            xi_touchdown=landing + R @ offset,
+            dcm_offset=R @ offset,
+            captured=captured,
+            clamped=clamped,
+            timing_clamped=timing_clamped,
+            status=status,
+            solve_time=solve_time,
+        )

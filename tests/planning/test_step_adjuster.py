@@ -1,0 +1,151 @@
+"""The step adjuster against the LIPM: an impulse, a sustained force, the reach limits.
+
+The LIPM ``c'' = omega^2 (c - p) + d`` is integrated here with RK4 (independent of
+the adjuster's closed form); the ZMP is held at the stance sole until touchdown and
+at the landed sole afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from udewalk.errors import InvalidParameterError
+from udewalk.planning.step_adjuster import StepAdjuster, StepAdjusterConfig
+
+Z_C = 0.88
+OMEGA = math.sqrt(9.81 / Z_C)
+MASS = 90.0
+FOOT_LENGTH, FOOT_WIDTH = 0.2, 0.12
+#: Landing point within 1 mm of the analytic capture point (the QP's own tolerance is
+#: ~1e-6 m; the timing weight is what may move it).
+TOLERANCE = 1e-3
+
+
+def _adjuster(max_step_length: float = 0.35, **changes: object) -> StepAdjuster:
+    config = StepAdjusterConfig.for_robot(max_step_length, FOOT_WIDTH, 0.2, **changes)
+    return StepAdjuster(OMEGA, config, FOOT_LENGTH, FOOT_WIDTH)
+
+
+def _lipm(c0, v0, p_of_t, d, duration, h=1e-4):
+    """RK4 of the LIPM; returns c, v at ``duration``."""
+    c, v = np.array(c0, float), np.array(v0, float)
+    t = 0.0
+    w2 = OMEGA**2
+    n = int(round(duration / h))
+    for _ in range(n):
+        p = p_of_t(t)
+
+        def f(c_, v_, p=p):
+            return v_, w2 * (c_ - p) + d
+
+        k1c, k1v = f(c, v)
+        k2c, k2v = f(c + h / 2 * k1c, v + h / 2 * k1v)
+        k3c, k3v = f(c + h / 2 * k2c, v + h / 2 * k2v)
+        k4c, k4v = f(c + h * k3c, v + h * k3v)
+        c = c + h / 6 * (k1c + 2 * k2c + 2 * k3c + k4c)
+        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        t += h
+    return c, v
+
+
+def _stance(y: float) -> np.ndarray:
+    T = np.eye(4)
+    T[1, 3] = y
+    return T
+
+
+def test_impulse_lands_on_the_analytic_capture_point() -> None:
+    """After an impulse ``J`` the CoM moves at ``J / m``; the step lands on
+    ``p + (xi0 - p) e^{omega T}`` and the LIPM then comes to rest over it."""
+    adjuster = _adjuster(use_d_hat=False)
+    stance = _stance(-0.1)  # right foot stance, left foot swings
+    c0 = np.array([0.0, -0.05])
+    v0 = np.array([25.0, 8.0]) / MASS  # impulse 25 N s forward, 8 N s left
+    xi0 = adjuster.effective_dcm(c0, v0, np.zeros(2))
+    T = 0.4
+    nominal = np.array([0.0, 0.1])
+    step = adjuster.adjust(0.0, xi0, stance, "left", nominal, T, (T, T))
+    p = stance[:2, 3]
+    analytic = p + (c0 + v0 / OMEGA - p) * math.exp(OMEGA * T)
+    assert step.status == "optimal"
+    assert step.t_touchdown == pytest.approx(T)
+    np.testing.assert_allclose(step.p_world_landing, analytic, atol=TOLERANCE)
+    assert step.captured and not step.clamped
+    # Independent check: integrate to touchdown with the ZMP on the stance sole, then
+    # with the ZMP on the new sole: the capture point stays on the sole, the CoM stops.
+    c, v = _lipm(c0, v0, lambda t: p, np.zeros(2), T)
+    np.testing.assert_allclose(c + v / OMEGA, step.p_world_landing, atol=TOLERANCE)
+    c, v = _lipm(c, v, lambda t: step.p_world_landing, np.zeros(2), 1.5)
+    assert np.linalg.norm(v) < 0.02
+    assert np.linalg.norm(c - step.p_world_landing) < 0.01
+
+
+def test_sustained_force_shifts_the_step_by_the_analytic_amount() -> None:
+    """A force ``F`` held through the step moves the capture point at touchdown by
+    ``F / (m omega^2) (sigma - 1)`` and the rest CoM by ``-F / (m omega^2)``: the step
+    lands ``F / (m omega^2) sigma`` farther; without d_hat it does not move."""
+    force = np.array([0.0, 60.0])
+    d = force / MASS
+    stance = _stance(-0.1)
+    c0, v0 = np.array([0.0, -0.06]), np.array([0.05, 0.12])
+    T = 0.4
+    sigma = math.exp(OMEGA * T)
+    steps = {}
+    for use in (True, False):
+        adjuster = _adjuster(use_d_hat=use)
+        xi_e = adjuster.effective_dcm(c0, v0, d)
+        steps[use] = adjuster.adjust(0.0, xi_e, stance, "left", [0.0, 0.1], T, (T, T))
+    shift = steps[True].p_world_landing - steps[False].p_world_landing
+    np.testing.assert_allclose(shift, d / OMEGA**2 * sigma, atol=TOLERANCE)
+    # With the force on through touchdown and after, the LIPM comes to rest over the
+    # step that used d_hat (CoM leaning d / omega^2 against the force), and does not
+    # over the one that did not.
+    p = stance[:2, 3]
+    for use, expect_rest in ((True, True), (False, False)):
+        u = steps[use].p_world_landing
+        c, v = _lipm(c0, v0, lambda t: p, d, T)
+        c, v = _lipm(c, v, lambda t, u=u: u, d, 1.5)
+        at_rest = np.linalg.norm(v) < 0.02 and np.linalg.norm(c - (u - d / OMEGA**2)) < 0.01
+        assert at_rest == expect_rest
+
+
+def test_a_step_beyond_the_reach_is_clamped_and_recorded() -> None:
+    adjuster = _adjuster(use_d_hat=False, max_step_length=0.3)
+    stance = _stance(-0.1)
+    xi0 = np.array([0.4, -0.05])  # far ahead: the capture step is ~1 m
+    step = adjuster.adjust(0.0, xi0, stance, "left", [0.0, 0.1], 0.4, (0.25, 0.7))
+    assert step.status == "optimal"
+    assert step.clamped and not step.captured
+    assert step.p_world_landing[0] == pytest.approx(0.3, abs=1e-5)
+    # The timing is at its shortest limit (the capture point runs away: land early).
+    assert step.timing_clamped
+    assert step.t_touchdown == pytest.approx(0.25, abs=1e-4)
+
+
+def test_no_crossing_the_lateral_reach_holds() -> None:
+    """A push toward the stance side cannot make the swing foot cross over."""
+    adjuster = _adjuster(use_d_hat=False)
+    stance = _stance(-0.1)
+    xi0 = np.array([0.0, -0.2])  # capture point beyond the right (stance) foot
+    step = adjuster.adjust(0.0, xi0, stance, "left", [0.0, 0.1], 0.4, (0.25, 0.7))
+    assert step.clamped and not step.captured
+    lateral = step.p_world_landing[1] - stance[1, 3]
+    assert lateral == pytest.approx(adjuster.config.min_width, abs=1e-5)
+
+
+def test_trigger_compares_with_the_nominal_capture_point() -> None:
+    adjuster = _adjuster()
+    R = np.eye(4)
+    half = adjuster.capture_region()
+    assert not adjuster.needs_step([0.1 + 0.9 * half[0], 0.0], [0.1, 0.0], R)
+    assert adjuster.needs_step([0.1, 1.1 * half[1]], [0.1, 0.0], R)
+
+
+def test_config_rejects_inconsistent_limits() -> None:
+    with pytest.raises(InvalidParameterError):
+        StepAdjusterConfig(min_width=0.3, max_width=0.2)
+    with pytest.raises(InvalidParameterError):
+        StepAdjusterConfig(step_duration=0.9, max_step_duration=0.7)
