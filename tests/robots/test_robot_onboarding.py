@@ -302,3 +302,31 @@ def test_massless_moving_link_given_a_gram_and_feet_named_like_the_frames(
     assert robot.mass == pytest.approx(10.0 + 2 * REPAIR_MASSLESS_MASS, rel=1e-12)
     plant = MujocoPlant(robot)  # MuJoCo refuses massless moving bodies without the repair
     assert float(np.sum(plant.model.body_mass)) == pytest.approx(robot.mass, rel=1e-9)
+
+
+def test_y_up_urdf_gets_an_upright_base(tmp_path: Path) -> None:
+    from udewalk.plants.kinematic_plant import base_tilt
+
+    urdf = biped_urdf(tmp_path)
+    # A y-up root above the pelvis: its y axis is the pelvis' z (Rx(-90 deg) e_z = e_y).
+    text = urdf.read_text().replace(
+        '<robot name="biped">',
+        '<robot name="biped">\n  <link name="root_yup"/>\n  <joint name="yup" type="fixed">'
+        '<parent link="root_yup"/><child link="pelvis"/>'
+        f'<origin xyz="0 0 0" rpy="{-math.pi / 2!r} 0 0"/></joint>',
+    )
+    urdf.write_text(text)
+    result = starter_spec(urdf, spec_dir=tmp_path)
+    assert result.trunk_link == "root_yup"
+    np.testing.assert_allclose(result.trunk_rpy, (-math.pi / 2, 0.0, 0.0), atol=1e-12)  # = pelvis
+    assert result.com_height == pytest.approx(
+        DEFAULT_HEIGHT_RATIO * BIPED_STRAIGHT_HEIGHT, abs=1e-5
+    )
+    spec = tmp_path / "spec.toml"
+    spec.write_text(result.text)
+    robot = load_robot(load_spec(spec))
+    # The free flyer's body is the added upright root: no tilt at q0 (the y-up root's
+    # z axis would be horizontal, and every fall criterion would trip at once).
+    assert base_tilt(robot.q0[3:7]) == pytest.approx(0.0, abs=1e-6)
+    report = check_spec(spec)
+    assert report.ok and report.stood, [f.line() for f in report.findings]

@@ -383,8 +383,37 @@ def _rename_reserved_links(robot: ET.Element) -> None:
                 element.set("link", generated_link_name(element.get("link", "")))
 
 
+#: Root link added above a root whose z axis is not the trunk's (a y-up URDF).
+UPRIGHT_ROOT_LINK = "udewalk_upright_root"
+
+
+def _upright_root(robot: ET.Element, spec: RobotSpec) -> None:
+    """Give the free flyer an upright body when the trunk frame tilts on the root link.
+
+    The base (free-flyer body) tilt is what the plants' fall criteria and the
+    balance watch measure; on a y-up URDF (the example-robot-data human) the root's
+    z axis is horizontal when the robot stands. A massless root turned like the
+    trunk (its roll and pitch; yaw is harmless) is added above it with a fixed joint.
+    """
+    children = {j.find("child").get("link") for j in robot.findall("joint")}  # type: ignore[union-attr]
+    roots = [name for name in _links(robot) if name not in children]
+    R = _rpy_matrix(spec.trunk.rpy)
+    if len(roots) != 1 or spec.trunk.parent != roots[0] or R[2, 2] > 1.0 - 1e-9:
+        return
+    ET.SubElement(robot, "link", name=UPRIGHT_ROOT_LINK)
+    joint = ET.SubElement(robot, "joint", name=f"{UPRIGHT_ROOT_LINK}_joint", type="fixed")
+    ET.SubElement(joint, "parent", link=UPRIGHT_ROOT_LINK)
+    ET.SubElement(joint, "child", link=generated_link_name(roots[0]))
+    R_new_root = R.T  # the new root has the trunk's axes: root in it is R^T
+    roll = math.atan2(R_new_root[2, 1], R_new_root[2, 2])
+    pitch = math.asin(max(-1.0, min(1.0, -R_new_root[2, 0])))
+    yaw = math.atan2(R_new_root[1, 0], R_new_root[0, 0])
+    ET.SubElement(joint, "origin", xyz="0 0 0", rpy=_vec((roll, pitch, yaw)))
+
+
 def _add_frames(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
     _rename_reserved_links(robot)
+    _upright_root(robot, spec)
     links = _links(robot)
     for name, frame in spec.frames.items():
         parent = generated_link_name(frame.parent)
