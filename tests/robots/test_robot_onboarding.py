@@ -330,3 +330,17 @@ def test_y_up_urdf_gets_an_upright_base(tmp_path: Path) -> None:
     assert base_tilt(robot.q0[3:7]) == pytest.approx(0.0, abs=1e-6)
     report = check_spec(spec)
     assert report.ok and report.stood, [f.line() for f in report.findings]
+
+
+def test_com_height_auto_is_measured_by_the_loader(tmp_path: Path) -> None:
+    text = starter_spec(biped_urdf(tmp_path), spec_dir=tmp_path).text
+    line = next(x for x in text.splitlines() if x.startswith("com_height = "))
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text.replace(line, 'com_height = "auto"'))
+    assert load_spec(spec).com_height_auto
+    robot = load_robot(load_spec(spec))
+    assert robot.spec.com_height == round(robot.com_height, 4)
+    assert robot.com_height == pytest.approx(DEFAULT_HEIGHT_RATIO * BIPED_STRAIGHT_HEIGHT, abs=1e-5)
+    spec.write_text(text.replace(line, 'com_height = "measured"'))
+    with pytest.raises(RobotSpecError, match='walking.com_height: expected a number or "auto"'):
+        load_spec(spec)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -112,6 +113,8 @@ class Robot:
         self.mass = float(pin.computeTotalMass(self.model))
         p_world_com = pin.centerOfMass(self.model, self.model.createData(), self.q0)
         self.com_height = float(p_world_com[2])
+        if spec.com_height_auto:  # walking.com_height = "auto": the measured one, to 0.1 mm
+            self.spec = spec = dataclasses.replace(spec, com_height=round(self.com_height, 4))
         where = f"{spec.source}: " if spec.source else ""
         check_com_height(spec.com_height, self.com_height, where)
 

@@ -277,7 +277,8 @@ class RobotSpec:
         right_foot: Right sole frame.
         trunk: Trunk frame (x forward, z up).
         foot: Foot rectangle and collision shape (the same for both feet).
-        com_height: Nominal CoM height above the soles [m], the LIPM's ``z_c``.
+        com_height: Nominal CoM height above the soles [m], the LIPM's ``z_c``;
+            NaN with ``com_height_auto`` until the loader measures it.
         max_step_length: Longest step a user may ask for [m].
         initial_posture: ``(joint name, angle [rad])`` pairs; joints not listed
             start at 0 (or at the middle of their range if 0 is outside it).
@@ -285,6 +286,9 @@ class RobotSpec:
             walk's defaults).
         description: One line for humans.
         source: The spec file, or None for a spec built in code.
+        com_height_auto: ``walking.com_height = "auto"``: the loader's
+            :class:`~udewalk.robots.Robot` carries this spec with ``com_height``
+            set to the CoM height it measures at the initial posture.
     """
 
     name: str
@@ -299,11 +303,13 @@ class RobotSpec:
     gait: GaitSpec = GaitSpec()
     description: str = ""
     source: Path | None = None
+    com_height_auto: bool = False
 
     def __post_init__(self) -> None:
         if not self.name:
             raise RobotSpecError("name: must be a non-empty string")
-        object.__setattr__(self, "com_height", _positive("walking.com_height", self.com_height))
+        if not (self.com_height_auto and math.isnan(self.com_height)):
+            object.__setattr__(self, "com_height", _positive("walking.com_height", self.com_height))
         object.__setattr__(
             self, "max_step_length", _positive("walking.max_step_length", self.max_step_length)
         )
@@ -394,7 +400,12 @@ class RobotSpec:
         )
         foot_table.reject_unknown()
         walking = fields.table("walking")
-        com_height = walking.required("com_height", (int, float))
+        com_height = walking.required("com_height", (int, float, str))
+        com_height_auto = isinstance(com_height, str)
+        if com_height_auto and com_height != "auto":
+            raise RobotSpecError(
+                f'walking.com_height: expected a number or "auto", got {com_height!r}'
+            )
         max_step_length = walking.required("max_step_length", (int, float))
         gait = _gait(walking)
         walking.reject_unknown()
@@ -412,7 +423,8 @@ class RobotSpec:
             right_foot=frame_specs["right_foot"],
             trunk=frame_specs["trunk"],
             foot=foot,
-            com_height=com_height,
+            com_height=math.nan if com_height_auto else com_height,
+            com_height_auto=com_height_auto,
             max_step_length=max_step_length,
             gait=gait,
             initial_posture=tuple(
