@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -284,6 +286,87 @@ def test_infeasible_position_limit_is_named_and_raised(small):
     assert isinstance(info.value, SolverError)
     # With the default braking (what the torque can give) the same state is feasible.
     assert _controller(small).step(q, v, _standing_reference(small)).success
+
+
+def _placo_rows_only(controller):
+    """The controller with PlaCo's own braking rows (no per-tick relaxation)."""
+    controller._set_position_limits = lambda rq, rv: None
+    return controller
+
+
+def test_joint_returning_beyond_the_other_limits_envelope_solves(small):
+    """The elbow 0.01 rad past its lower limit, returning at 150 rad/s toward its upper
+    limit 2.41 rad away, whose braking envelope is sqrt(2 a d) = 120 rad/s (G1's ankle
+    roll in an 80 N lateral push): PlaCo's rows ask for qdd >= a and v' <= 120 rad/s at
+    once, infeasible whatever the torques. With the upper row relaxed to braking at
+    ``a`` it solves: the elbow accelerates back at a, its next-tick velocity within
+    the velocity bound |v| + a dt."""
+    from udewalk.errors import QpInfeasibleError
+
+    k = small.joint_names.index("left_elbow_joint")
+    q = np.array(small.q0)
+    q[7 + k] = small.position_lower[k] - 0.01
+    v = np.zeros(small.nv)
+    v[6 + k] = 150.0
+    reference = _standing_reference(small)
+    old = _placo_rows_only(_controller(small, raise_on_failure=True))
+    a, dt = old.joint_braking[k], old.dt
+    assert math.sqrt(2.0 * a * (small.position_upper[k] - q[7 + k])) < v[6 + k] - 10.0
+    with pytest.raises(QpInfeasibleError) as info:
+        old.step(q, v, reference)
+    assert info.value.constraint_group == "joint_position"
+
+    controller = _controller(small, raise_on_failure=True)
+    command = controller.step(q, v, reference)
+    v_next = v[6 + k] + dt * command.qdd[6 + k]
+    bound = np.asarray(controller.robot.model.velocityLimit)[controller._placo_v_idx][k]
+    np.testing.assert_allclose(bound, v[6 + k] + a * dt, rtol=1e-12)
+    assert v_next <= bound * (1.0 + 1e-9)
+    assert v_next >= v[6 + k] + a * dt - 1e-6  # PlaCo's rule past a limit: back at >= a
+    # The limits PlaCo reads are the URDF's again after the solve.
+    upper = np.asarray(controller.robot.model.upperPositionLimit)[controller._placo_q_idx]
+    np.testing.assert_array_equal(upper, controller._placo_upper)
+
+
+def test_joint_beyond_its_braking_envelope_is_asked_for_its_braking_deceleration(small):
+    """The elbow 10 urad below its upper limit at 0.9 v_max: PlaCo's row asks for
+    v' <= sqrt(2 a d) = 0.24 rad/s, a deceleration of 5155 rad/s^2 with a = 3000;
+    relaxed, the row is v' <= v - a dt (the braking of a joint past its limit) and
+    the QP brakes at a. Inside its envelope a joint keeps PlaCo's row."""
+    k = small.joint_names.index("left_elbow_joint")
+    q = np.array(small.q0)
+    q[7 + k] = small.position_upper[k] - 1e-5
+    v = np.zeros(small.nv)
+    v[6 + k] = 0.9 * small.velocity_limit[k]
+    reference = _standing_reference(small)
+    old = _placo_rows_only(_controller(small))
+    a, dt = old.joint_braking[k], old.dt
+    envelope = math.sqrt(2.0 * a * 1e-5)
+    assert (v[6 + k] - envelope) / dt > 1.5 * a
+    old_next = v[6 + k] + dt * old.step(q, v, reference).qdd[6 + k]
+    np.testing.assert_allclose(old_next, envelope, rtol=1e-6)
+
+    controller = _controller(small)
+    rq = np.empty(controller.robot.model.nq)
+    rv = np.empty(controller.robot.model.nv)
+    rq[:7], rv[:6] = q[:7], v[:6]
+    rq[controller._placo_q_idx] = q[controller._model_q_idx]
+    rv[controller._placo_v_idx] = v[controller._model_v_idx]
+    controller._set_position_limits(rq, rv)
+    upper = np.asarray(controller.robot.model.upperPositionLimit)[controller._placo_q_idx]
+    lower = np.asarray(controller.robot.model.lowerPositionLimit)[controller._placo_q_idx]
+    reach = (v[6 + k] - a * dt) ** 2 / (2.0 * a)
+    np.testing.assert_allclose(upper[k], q[7 + k] + reach, rtol=1e-12)
+    others = np.ones(len(upper), dtype=bool)
+    others[k] = False
+    np.testing.assert_array_equal(upper[others], controller._placo_upper[others])
+    np.testing.assert_array_equal(lower, controller._placo_lower)
+    controller._restore_position_limits()
+
+    command = controller.step(q, v, reference)
+    v_next = v[6 + k] + dt * command.qdd[6 + k]
+    assert v_next <= v[6 + k] - a * dt + 1e-6
+    np.testing.assert_allclose(command.qdd[6 + k], -a, rtol=1e-6)
 
 
 def _elbow_swing_peak_velocity(robot, velocity_limits):

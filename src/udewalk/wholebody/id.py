@@ -514,6 +514,10 @@ class InverseDynamicsController:
         self._placo_velocity_limit = placo_robot.model.velocityLimit
         self._placo_lower = np.asarray(placo_robot.model.lowerPositionLimit)[self._placo_q_idx]
         self._placo_upper = np.asarray(placo_robot.model.upperPositionLimit)[self._placo_q_idx]
+        # Views of the limits PlaCo's braking rows read, rewritten around each
+        # solve (see _set_position_limits); the copies above are the URDF's.
+        self._placo_lower_limit = placo_robot.model.lowerPositionLimit
+        self._placo_upper_limit = placo_robot.model.upperPositionLimit
         for name, qdd_safe in zip(self._joint_names, self.joint_braking, strict=True):
             solver.set_qdd_safe(name, qdd_safe)
         self.solver = solver
@@ -744,6 +748,51 @@ class InverseDynamicsController:
                 bound = np.where(past, np.maximum(bound, v + step), bound)
         self._placo_velocity_limit[self._placo_v_idx] = bound
 
+    def _set_position_limits(self, rq: NDArray[np.float64], rv: NDArray[np.float64]) -> None:
+        """This tick's position limits of PlaCo's braking rows, so they never conflict.
+
+        PlaCo bounds the next velocity ``v' = v + qdd dt`` of a joint inside its
+        range by ``v' <= sqrt(2 a d_u)`` and ``v' >= -sqrt(2 a d_l)`` (``d`` the
+        distance to the limit, ``a`` the braking deceleration) and demands
+        ``qdd <= -a`` (``>= a``) of a joint past its upper (lower) limit. A joint
+        that approaches a limit faster than it can brake for it (the plant
+        carried it past its braking envelope: a sole slapping flat, an impact)
+        is asked for more than ``a``, and a joint past one limit that returns
+        fast is outside the envelope of the other: the rows of one joint then
+        contradict each other or the torque limits, and the QP is infeasible.
+        Each row is therefore relaxed to what braking at ``a`` reaches, the
+        distance PlaCo sees widened to
+
+        .. math::
+
+            d'_u = \\max\\left(d_u, \\; \\max(t_u, 0)^2 / (2 a)\\right),
+            \\quad t_u = v - a\\,dt \\;(v + a\\,dt \\text{ past the lower limit})
+
+        (mirrored for ``d_l``). Within its envelope a joint's rows are PlaCo's
+        own; beyond it the joint brakes at ``a`` (the deceleration a joint past
+        its limit gets), ``v' = v - a dt`` stays allowed, which the velocity
+        bound (:meth:`_set_velocity_limits`) admits: the rows are consistent by
+        construction.
+        """
+        q = rq[self._placo_q_idx]
+        v = rv[self._placo_v_idx]
+        a = self.joint_braking
+        step = a * self.dt
+        lower, upper = self._placo_lower, self._placo_upper
+        past_lower, past_upper = q < lower, q > upper
+        t_upper = np.maximum(np.where(past_lower, v + step, v - step), 0.0)
+        t_lower = np.maximum(np.where(past_upper, step - v, -v - step), 0.0)
+        reach_upper = t_upper**2 / (2.0 * a)
+        reach_lower = t_lower**2 / (2.0 * a)
+        beyond_upper = ~past_upper & (reach_upper > upper - q)
+        beyond_lower = ~past_lower & (reach_lower > q - lower)
+        self._placo_upper_limit[self._placo_q_idx] = np.where(beyond_upper, q + reach_upper, upper)
+        self._placo_lower_limit[self._placo_q_idx] = np.where(beyond_lower, q - reach_lower, lower)
+
+    def _restore_position_limits(self) -> None:
+        self._placo_upper_limit[self._placo_q_idx] = self._placo_upper
+        self._placo_lower_limit[self._placo_q_idx] = self._placo_lower
+
     def _try_solve(self) -> tuple[Any, str]:
         """PlaCo's solve: ``(result, "")``, or ``(None, why)`` when it failed."""
         try:
@@ -842,10 +891,16 @@ class InverseDynamicsController:
 
         if self.gains.velocity_limits:
             self._set_velocity_limits(robot.state.q, rv)
-        result, broken = self._try_solve()
+        if self.gains.joint_limits:
+            self._set_position_limits(robot.state.q, rv)
+        try:
+            result, broken = self._try_solve()
+            failure = self._diagnose(broken) if result is None else None
+        finally:
+            if self.gains.joint_limits:
+                self._restore_position_limits()
         nu = self.model.nv - 6
-        if result is None:
-            failure = self._diagnose(broken)
+        if failure is not None:
             if self.raise_on_failure:
                 raise failure
             return WholeBodyCommand(
