@@ -90,3 +90,70 @@ def test_play_ends_on_the_last_sample(toy: Any, live: LiveViewer) -> None:
 def test_show_rejects_a_wrong_configuration(toy: Any, live: LiveViewer) -> None:
     with pytest.raises(InvalidParameterError, match="q"):
         live.show(0.0, np.zeros(3))
+
+
+def _connect_websocket(url: str) -> Any:
+    """A websocket client of the viewer page's server, as a browser tab opens it."""
+    import asyncio
+
+    import tornado.websocket
+
+    async def connect() -> Any:
+        return await tornado.websocket.websocket_connect(url)
+
+    loop = asyncio.new_event_loop()
+    return loop, loop.run_until_complete(connect())
+
+
+def test_wait_for_browser_returns_once_a_page_connects(toy: Any, live: LiveViewer) -> None:
+    import threading
+
+    done = threading.Event()
+    thread = threading.Thread(target=lambda: (live.wait_for_browser(poll=0.05), done.set()))
+    thread.start()
+    assert not done.wait(timeout=1.0)  # no browser yet: still waiting
+    port = re.search(r":(\d+)/static/", live.url).group(1)  # type: ignore[union-attr]
+    loop, ws = _connect_websocket(f"ws://127.0.0.1:{port}/")
+    try:
+        assert done.wait(timeout=30.0)
+        thread.join(timeout=5.0)
+        # The server answers requests again: the scene gets new poses.
+        q = _q(toy, 0.7, 0.2)
+        live.show(0.0, q)
+        sent = _server_transforms(live)
+        expected = _expected(toy, q, "ball_0")
+        np.testing.assert_allclose(sent["/meshcat/robot/visuals/ball_0"], expected, atol=1e-12)
+    finally:
+        ws.close()
+        loop.close()
+
+
+def test_a_running_server_is_used_and_outlives_the_viewer(toy: Any, live: LiveViewer) -> None:
+    zmq_url = live._vis.window.zmq_url
+    with LiveViewer(toy.model, toy.visual_model, zmq_url=zmq_url) as guest:
+        assert guest.server_process is None
+        assert guest.url == live.url
+        q = _q(toy, -0.3, 0.5)
+        guest.show(0.0, q)
+        guest.hold()  # returns at once: not this viewer's server
+    assert live.server_process.poll() is None
+    sent = _server_transforms(live)
+    np.testing.assert_allclose(
+        sent["/meshcat/robot/visuals/arm_0"], _expected(toy, q, "arm_0"), atol=1e-12
+    )
+
+
+def test_hold_keeps_the_server_until_it_ends(toy: Any) -> None:
+    import threading
+
+    viewer = LiveViewer(toy.model, toy.visual_model)
+    try:
+        thread = threading.Thread(target=viewer.hold, kwargs={"poll": 0.05})
+        thread.start()
+        thread.join(timeout=0.5)
+        assert thread.is_alive() and viewer.server_process.poll() is None
+        viewer.server_process.kill()  # what Ctrl-C on the process group does to it
+        thread.join(timeout=10.0)
+        assert not thread.is_alive()
+    finally:
+        viewer.close()

@@ -22,11 +22,19 @@ from collections.abc import Sequence
 from types import FrameType
 from typing import Any
 
+from udewalk import __version__
 from udewalk.errors import UdewalkError
 
 # Each module defines ``register(subparsers)`` adding a parser whose ``func``
 # default takes the parsed namespace and returns an exit status.
-_SUBCOMMANDS = ("paper", "robots", "robot", "walk", "push")
+_SUBCOMMANDS = ("paper", "robots", "robot", "walk", "push", "plot", "replay")
+
+
+_DESCRIPTION = (
+    "Robust humanoid walking: UDE+SFC (or SFC) CoM control on the 3D-LIPM, PlaCo's "
+    "walk pattern and whole-body QP, on a LIPM or MuJoCo plant. "
+    "`udewalk COMMAND --help` lists a command's options, their defaults and units."
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,7 +46,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available subcommand."""
-    parser = _Parser(prog="udewalk", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(prog="udewalk", description=_DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"udewalk {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in _SUBCOMMANDS:
         try:

@@ -8,8 +8,9 @@ import sys
 import time
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any
 
+from udewalk.cli._progress import ProgressBar
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.io import dumps_strict
 from udewalk.viewers.base import Viewer
@@ -72,7 +73,23 @@ def register(subparsers: Any) -> None:
     for flag, name, what in _GAIT_FLAGS:
         gait.add_argument(flag, dest=name, type=float, default=None, metavar="X", help=what)
     p.add_argument("--out", type=Path, default=None, help="output folder (default: out/walk-...)")
-    p.add_argument("--meshcat", action="store_true", help="show the walk live in meshcat")
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the walk live in meshcat (in real time; the page stays up until Ctrl-C)",
+    )
+    p.add_argument(
+        "--wait",
+        action="store_true",
+        help="with --meshcat: start the walk once a browser shows the page",
+    )
+    p.add_argument(
+        "--zmq-url",
+        default=None,
+        metavar="URL",
+        help="with --meshcat: draw in a running meshcat-server (its zmq_url, e.g. "
+        "tcp://127.0.0.1:6000) instead of starting one (default: start one)",
+    )
     p.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -117,34 +134,6 @@ _REPORT_MUJOCO = (
     ("plant_ms_median", "{:.3f} ms"),
     ("real_time_factor", "{:.2f}"),
 )
-
-
-class _ProgressLine:
-    """One progress line on ``stream``, rewritten in place at most every ``period`` s."""
-
-    def __init__(self, label: str, stream: TextIO, period: float = 0.25) -> None:
-        self.label = label
-        self.stream = stream
-        self.period = period
-        self._last = -float("inf")
-        self._shown = False
-
-    def __call__(self, progress: Any) -> None:
-        now = time.monotonic()
-        if now - self._last < self.period and progress.fraction < 1.0:
-            return
-        self._last = now
-        self.stream.write(
-            f"\r{self.label}: t={progress.t:6.2f}/{progress.t_end:.2f} s "
-            f"({100 * progress.fraction:3.0f}%), wall {progress.wall:5.1f} s"
-        )
-        self.stream.flush()
-        self._shown = True
-
-    def close(self) -> None:
-        if self._shown:
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 class _RealTime(Viewer):
@@ -206,21 +195,30 @@ def run(args: argparse.Namespace) -> int:
         args.out if args.out is not None else Path("out") / f"walk-{robot_name}-{config.controller}"
     )
     viewer: _RealTime | None = None
-    if args.meshcat:
+    if args.meshcat or args.wait or args.zmq_url is not None:
         from udewalk.viewers import LiveViewer
 
         robot = load_walk_robot(config.robot)
-        viewer = _RealTime(LiveViewer(robot.model, robot.visual_model))
+        viewer = _RealTime(LiveViewer(robot.model, robot.visual_model, zmq_url=args.zmq_url))
         sys.stderr.write(f"meshcat: {viewer.viewer.url} (the walk runs in real time)\n")
-    progress = _ProgressLine(f"walk {robot_name} {config.controller}", sys.stderr)
+        if args.wait:
+            sys.stderr.write("meshcat: waiting for a browser to open that page (Ctrl-C: quit)\n")
+            try:
+                viewer.viewer.wait_for_browser()
+            except BaseException:
+                viewer.close()
+                raise
+    progress = ProgressBar(f"walk {robot_name} {config.controller}", sys.stderr)
     previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
     try:
         result = run_walk(config, out, progress=progress, viewer=viewer)
+    except BaseException:
+        if viewer is not None:
+            viewer.close()
+        raise
     finally:
         signal.signal(signal.SIGTERM, previous)
         progress.close()
-        if viewer is not None:
-            viewer.close()
     summary = result.summary
     if args.json:
         print(dumps_strict(summary))
@@ -233,4 +231,12 @@ def run(args: argparse.Namespace) -> int:
         if summary.get("failure"):
             print(f"  failure: {summary['failure']['message']}")
         print(f"  written to {out}")
+    if viewer is not None:
+        if viewer.viewer.server_process is not None:
+            sys.stdout.flush()
+            sys.stderr.write(
+                f"meshcat: the walk is over; {viewer.viewer.url} stays up until Ctrl-C\n"
+            )
+            viewer.viewer.hold()
+        viewer.close()
     return 0 if result.outcome == "completed" else 1

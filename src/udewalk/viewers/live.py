@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from typing import Any
+from urllib.parse import urlsplit
 
 import numpy as np
 import pinocchio as pin
@@ -15,14 +16,28 @@ from udewalk.viewers._transforms import check_times, frame_indices
 from udewalk.viewers.base import Viewer
 
 
+def _has_client(port: int | None) -> bool:
+    """Whether a TCP connection to the local ``port`` is established (a browser tab)."""
+    import psutil
+
+    return any(
+        c.status == psutil.CONN_ESTABLISHED and c.laddr and c.laddr.port == port
+        for c in psutil.net_connections(kind="tcp")
+    )
+
+
 class LiveViewer(Viewer):
     """Shows the robot in a meshcat server, updated at most ``rate`` times per second.
 
     Constructing it starts meshcat's server as a subprocess (meshcat prints the URL,
     ``http://127.0.0.1:7000/static/`` unless that port is taken, then the next free
-    one), or connects to a running server when ``zmq_url`` is given. meshcat 0.3.2's
-    ``Visualizer.close()`` raises, so :meth:`close` ends the server process itself;
-    use the viewer as a context manager.
+    one), or connects to a running server when ``zmq_url`` is given (``meshcat-server``
+    prints its ``zmq_url``; that server, and the scene, outlive this process).
+    meshcat 0.3.2's ``Visualizer.close()`` raises, so :meth:`close` ends the server
+    process itself; use the viewer as a context manager. A run shown live is over
+    before a browser opens the page unless the caller first waits with
+    :meth:`wait_for_browser`, and the page goes with the server: :meth:`hold` keeps
+    the server up until Ctrl-C.
 
     Args:
         model: Robot model (free-flyer root).
@@ -59,6 +74,37 @@ class LiveViewer(Viewer):
     def url(self) -> str:
         """Address of the viewer page, ``http://127.0.0.1:<port>/static/``."""
         return str(self._vis.url())
+
+    def wait_for_browser(self, poll: float = 0.2) -> None:
+        """Block until a browser has the page open (Ctrl-C raises KeyboardInterrupt).
+
+        A page holds a websocket to the server's web port; this waits for an
+        established TCP connection to that port. (meshcat's own ``wait`` request
+        leaves its 0.3.2 server deaf to further commands with pyzmq 27: the reply is
+        sent outside the server's zmq stream callback.)
+
+        Args:
+            poll: How often the connections are checked [s].
+        """
+        poll = positive("poll", poll)
+        port = urlsplit(self.url).port
+        while not _has_client(port):
+            if self._server is not None and self._server.poll() is not None:
+                raise RuntimeError("the meshcat server ended while waiting for a browser")
+            time.sleep(poll)
+
+    def hold(self, poll: float = 0.2) -> None:
+        """Keep the server (and the page) up until Ctrl-C or SIGTERM; returns then.
+
+        Returns at once when the viewer is connected to a server it did not start
+        (that one stays up anyway).
+        """
+        poll = positive("poll", poll)
+        try:
+            while self._server is not None and self._server.poll() is None:
+                time.sleep(poll)
+        except KeyboardInterrupt:
+            return
 
     @property
     def server_process(self) -> Any:
@@ -99,8 +145,12 @@ class LiveViewer(Viewer):
         T_world_feet: Sequence[NDArray[np.float64]],
         foot_length: float = 0.22,
         foot_width: float = 0.13,
+        sides: Sequence[str] = (),
     ) -> None:
-        """Draw footsteps as thin flat boxes (replaces those drawn before)."""
+        """Draw footsteps as thin flat boxes (replaces those drawn before).
+
+        ``sides`` (``"left"``/``"right"`` per footstep) colours them blue/red.
+        """
         from udewalk.viewers._scene import add_footsteps
 
         self._vis["footsteps"].delete()
@@ -109,6 +159,7 @@ class LiveViewer(Viewer):
             T_world_feet,
             positive("foot_length", foot_length),
             positive("foot_width", foot_width),
+            sides,
         )
 
     def play(

@@ -1,0 +1,166 @@
+"""A saved run: the ``trajectory.npz`` schema, loading it back, and signals derived from it.
+
+``udewalk walk --out DIR`` writes ``DIR/summary.json`` (strict JSON, the run's settings
+and metrics) and ``DIR/trajectory.npz`` (NumPy arrays, ``numpy.load``). ``udewalk plot
+DIR`` and ``udewalk replay DIR`` rebuild the plots and ``replay.html`` from them.
+
+Conventions of ``trajectory.npz``: SI units (m, s, N, N m, rad); positions, forces and
+velocities in the world frame (x forward at the start, z up, the ground at z = 0)
+unless the key says otherwise; one row per control tick (``n`` ticks, ``dt`` apart,
+``summary.json``'s ``dt_s``), row ``k`` holds the state measured at the start of tick
+``k`` and what the controller and the plant did over it; the balance signals are the
+plant's ground truth after the tick. NaN marks a value that does not exist on that
+tick or plant (e.g. a CoP without contact).
+
+Per tick (first axis ``n``):
+
+=======================  ===========  =====================================================
+key                      shape        meaning
+=======================  ===========  =====================================================
+``t``                    (n,)         time [s]
+``q``                    (n, nq)      configuration, Pinocchio layout: base position [m],
+                                      base quaternion (x, y, z, w), then joints [rad] in
+                                      ``joint_names`` order; (n, 0) on the LIPM-only runs
+``com``                  (n, 3)       CoM the controller measured [m]
+``com_ref``              (n, 3)       reference CoM of the walk pattern [m]
+``com_wholebody``        (n, 3)       CoM the whole-body layer reached [m]
+``zmp``                  (n, 2)       ZMP applied to the plant [m]
+``zmp_cmd``              (n, 2)       ZMP the CoM controller commanded [m]
+``zmp_ref``              (n, 2)       planned ZMP [m]
+``zmp_contact``          (n, 2)       ZMP of the measured contact forces [m] (NaN: none)
+``support``              (n,)         planned support, int8 (``support_codes``)
+``feet_in_contact``      (n, 2)       bool, left and right foot touching the ground
+``d``                    (n, 2)       true disturbance, push force / mass [m/s^2]
+``d_hat``                (n, 2)       UDE estimate of ``d`` [m/s^2] (0 for SFC)
+``a_commanded``          (n, 2)       commanded horizontal CoM acceleration [m/s^2]
+``a_achieved``           (n, 2)       achieved horizontal CoM acceleration [m/s^2]
+``clamped``              (n,)         bool, the commanded ZMP was clamped to the support
+``wholebody_com_error``  (n,)         whole-body CoM minus reference, norm [m]
+``wholebody_solve_time`` (n,)         whole-body QP solve time [s]
+``push_force``           (n, 3)       external push force [N]
+``ctrl_time``            (n,)         controller wall time per tick [s]
+``plant_time``           (n,)         plant wall time per tick [s]
+``base_height``          (n,)         base (floating joint) height [m]
+``base_tilt``            (n,)         angle between base z axis and world z [rad]
+``com_speed``            (n,)         horizontal CoM speed [m/s]
+``dcm_margin``           (n,)         capture point to the support polygon's edge [m],
+                                      > 0 inside (NaN before the balance watch starts)
+``non_foot_contact``     (n,)         bool, a body other than a sole touches the ground
+``min_leg_distance``     (n,)         smallest left-right leg geometry distance [m]
+``tau``                  (n, nu)      joint torques [N m] (MuJoCo plant only)
+``contact_force``        (n, 2, 3)    contact force per foot (left, right) [N]
+``cop_in_sole``          (n, 2, 2)    centre of pressure per foot in its sole frame [m]
+``touching``             (n, 2)       bool, as ``feet_in_contact`` (MuJoCo plant)
+=======================  ===========  =====================================================
+
+Constants: ``footsteps`` (N, 4, 4) sole transforms ``T_world_sole`` of the plan (the two
+initial soles first, the flying foot first; z up, x forward); ``footstep_sides`` (N,)
+``"left"``/``"right"``; ``phases`` (P, 3) rows ``(t_start [s], t_end [s], support code)``;
+``support_codes`` strings ``"<code>=<name>"`` (0 double, 1 left, 2 right stance);
+``joint_names`` (nu,) actuated joints in ``q``/``tau`` order; on MuJoCo also ``tau_limit``
+(nu,) [N m], ``friction`` (mu), ``sole_bounds`` (x_min, x_max, y_min, y_max) [m] in the
+sole frame and ``feet`` (``"left"``, ``"right"``).
+
+Steps: ``--steps N`` plans N swing phases; the first and the last bring a foot beside
+the other, so N steps advance the robot by ``(N - 1) * step_length``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk.errors import InvalidParameterError
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+@dataclass(frozen=True)
+class SavedRun:
+    """A run folder read back.
+
+    Attributes:
+        path: The folder.
+        summary: ``summary.json``.
+        data: The arrays of ``trajectory.npz`` (keys as in the module docstring).
+    """
+
+    path: Path
+    summary: dict[str, Any]
+    data: dict[str, NDArray[Any]]
+
+
+def load_run(path: str | Path) -> SavedRun:
+    """Read ``summary.json`` and ``trajectory.npz`` of a run folder.
+
+    Raises:
+        InvalidParameterError: The folder has no readable summary or trajectory.
+    """
+    folder = Path(path)
+    summary_path, trajectory_path = folder / "summary.json", folder / "trajectory.npz"
+    for p in (summary_path, trajectory_path):
+        if not p.is_file():
+            raise InvalidParameterError("run", str(folder), f"has no {p.name} (not a run folder?)")
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+        with np.load(trajectory_path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except (ValueError, OSError) as e:
+        raise InvalidParameterError("run", str(folder), f"cannot be read: {e}") from e
+    if "t" not in data or not isinstance(summary, dict):
+        raise InvalidParameterError("run", str(folder), "trajectory.npz has no 't'")
+    return SavedRun(folder, summary, data)
+
+
+def capture_point(
+    t: ArrayLike,
+    p_world_com: ArrayLike,
+    *,
+    ground_height: float = 0.0,
+    gravity: float = GRAVITY,
+) -> NDArray[np.float64]:
+    """Instantaneous capture point of a sampled CoM motion, shape (n, 2) [m].
+
+    .. math:: \\xi = c + \\dot c / \\omega, \\quad \\omega = \\sqrt{g / (c_z - z_0)}
+
+    with the CoM velocity from central differences of the samples (one-sided at the
+    ends) and ``omega`` from each sample's height above the ground ``z_0``.
+
+    Args:
+        t: Sample times [s], strictly increasing, shape (n,), n >= 2.
+        p_world_com: CoM positions [m], shape (n, 3).
+        ground_height: Ground height ``z_0`` [m].
+        gravity: [m/s^2].
+    """
+    times = np.asarray(t, dtype=float)
+    c = np.asarray(p_world_com, dtype=float)
+    if times.ndim != 1 or times.size < 2 or c.shape != (times.size, 3):
+        raise InvalidParameterError(
+            "p_world_com", f"shape {c.shape} with t of shape {times.shape}", "needs (n>=2, 3)"
+        )
+    height = c[:, 2] - ground_height
+    if np.any(height <= 0.0):
+        raise InvalidParameterError("p_world_com", "CoM at or below the ground", "needs z > z_0")
+    v = np.gradient(c[:, :2], times, axis=0)
+    omega = np.sqrt(gravity / height)
+    return np.asarray(c[:, :2] + v / omega[:, None])
+
+
+def footstep_sides(T_world_soles: ArrayLike) -> list[str]:
+    """Side of each planned footstep from the plan's order (flying foot first, then
+    alternating) and the initial soles' lateral offset.
+
+    The left initial sole is the one further along the other's y axis.
+    """
+    T = np.asarray(T_world_soles, dtype=float)
+    if T.ndim != 3 or T.shape[1:] != (4, 4) or len(T) < 2:
+        raise InvalidParameterError("T_world_soles", f"shape {T.shape}", "needs (N>=2, 4, 4)")
+    y_first_in_second = T[1, :3, :3].T @ (T[0, :3, 3] - T[1, :3, 3])
+    first = "left" if y_first_in_second[1] > 0.0 else "right"
+    other = "right" if first == "left" else "left"
+    return [first if k % 2 == 0 else other for k in range(len(T))]

@@ -1,0 +1,57 @@
+"""CLI conventions: --version, ``python -m udewalk``, the top-level help, progress only on a tty."""
+
+from __future__ import annotations
+
+import io
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import udewalk
+from udewalk.cli._progress import ProgressBar
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "udewalk", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_version_and_python_dash_m() -> None:
+    out = _run("--version")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == f"udewalk {udewalk.__version__}"
+
+
+def test_top_level_help_is_for_users() -> None:
+    out = _run("--help")
+    assert out.returncode == 0, out.stderr
+    assert "register" not in out.stdout and "``" not in out.stdout
+    assert "--version" in out.stdout and "walk" in out.stdout
+
+
+@dataclass
+class _Progress:
+    t: float
+    t_end: float
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_is_drawn_only_on_a_terminal() -> None:
+    piped = io.StringIO()
+    bar = ProgressBar("walk", piped)
+    for t in (0.0, 1.0, 2.0):
+        bar(_Progress(t, 2.0))
+    bar.close()
+    assert piped.getvalue() == ""
+
+    tty = _Tty()
+    bar = ProgressBar("walk", tty, period=0.0)
+    for t in (0.0, 1.0, 2.5):  # past t_end: the bar stretches
+        bar(_Progress(t, 2.0))
+    assert "t=2.50/2.50 s" in tty.getvalue()
+    bar.close()
