@@ -200,8 +200,11 @@ class Robot:
         """
         import placo
 
+        from udewalk._native_stderr import PLACO_OPTIONAL_FRAME_WARNINGS, dropped_stderr_lines
+
         try:
-            robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
+            with dropped_stderr_lines(PLACO_OPTIONAL_FRAME_WARNINGS):
+                robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
             for name, angle in zip(self.joint_names, self.q0[7:], strict=True):
                 robot.set_joint(name, float(angle))
             robot.set_T_world_fbase(self.T_world_base.homogeneous)
