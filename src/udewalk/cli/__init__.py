@@ -27,7 +27,7 @@ from udewalk.errors import UdewalkError
 
 # Each module defines ``register(subparsers)`` adding a parser whose ``func``
 # default takes the parsed namespace and returns an exit status.
-_SUBCOMMANDS = ("paper", "robots", "robot", "walk", "push", "plot", "replay")
+_SUBCOMMANDS = ("paper", "robots", "robot", "walk", "push", "plot", "replay", "sweep", "bench")
 
 
 _DESCRIPTION = (
