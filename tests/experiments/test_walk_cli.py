@@ -38,7 +38,7 @@ def test_json_summary_on_stdout_and_progress_on_stderr(capsys, tmp_path):
     assert summary["steps"] == 2 and summary["step_length_m"] == 0.05
     assert summary["distance_m"] == pytest.approx(0.05, abs=1e-3)
     assert summary["pushes"][0]["force_in_world"] == [0.0, 1.0, 0.0]
-    assert "walk small_humanoid sfc: t=" in err and "100%" in err
+    assert "walk small_humanoid sfc" not in err  # progress is drawn only on a terminal
     assert json.loads((tmp_path / "summary.json").read_text())["outcome"] == "completed"
 
 

@@ -164,3 +164,183 @@ def footstep_sides(T_world_soles: ArrayLike) -> list[str]:
     first = "left" if y_first_in_second[1] > 0.0 else "right"
     other = "right" if first == "left" else "left"
     return [first if k % 2 == 0 else other for k in range(len(T))]
+
+
+@dataclass(frozen=True)
+class GeometryPhase:
+    """A support phase as plots and the replay draw it.
+
+    Attributes:
+        t_start: Start time [s].
+        t_end: End time [s].
+        stance: ``"double"``, ``"left"`` or ``"right"``.
+        vertices: Counter-clockwise support polygon [m], shape (M, 2).
+    """
+
+    t_start: float
+    t_end: float
+    stance: str
+    vertices: NDArray[np.float64]
+
+    @property
+    def is_double(self) -> bool:
+        """Whether both feet are on the ground."""
+        return self.stance == "double"
+
+
+@dataclass(frozen=True)
+class GeometryFootstep:
+    """A planned footstep: its side, sole frame (4, 4) and sole rectangle (4, 2) [m]."""
+
+    side: str
+    T_world_sole: NDArray[np.float64]
+    corners: NDArray[np.float64]
+
+    @property
+    def p_world_sole(self) -> NDArray[np.float64]:
+        """Sole centre [m], shape (3,)."""
+        return np.asarray(self.T_world_sole[:3, 3])
+
+
+_CODE_STANCES = {0: "double", 1: "left", 2: "right"}
+
+
+@dataclass(frozen=True)
+class WalkGeometry:
+    """The planned supports and footsteps of a walk, from its plan or a saved run.
+
+    Attributes:
+        phases: Support phases in time order.
+        footsteps: Footsteps in plan order.
+    """
+
+    phases: tuple[GeometryPhase, ...]
+    footsteps: tuple[GeometryFootstep, ...]
+
+    @classmethod
+    def from_reference(cls, reference: Any) -> WalkGeometry:
+        """From a planned ``WalkReference`` (its phases and footstep plan)."""
+        phases = tuple(
+            GeometryPhase(p.t_start, p.t_end, p.stance, np.asarray(p.polygon.vertices))
+            for p in reference.phases
+        )
+        footsteps = tuple(
+            GeometryFootstep(
+                f.side,
+                np.asarray(f.T_world_sole),
+                np.asarray(reference.footstep_polygon(f).vertices),
+            )
+            for f in reference.footstep_plan.footsteps
+        )
+        return cls(phases, footsteps)
+
+    def arrays(self) -> dict[str, NDArray[Any]]:
+        """The ``trajectory.npz`` constants that rebuild it (see the module docstring)."""
+        m = max((len(p.vertices) for p in self.phases), default=3)
+        polygons = np.full((len(self.phases), m, 2), np.nan)
+        for k, p in enumerate(self.phases):
+            polygons[k, : len(p.vertices)] = p.vertices
+        return {
+            "footsteps": np.array([f.T_world_sole for f in self.footsteps]),
+            "footstep_sides": np.array([f.side for f in self.footsteps]),
+            "footstep_corners": np.array([f.corners for f in self.footsteps]),
+            "phase_polygons": polygons,
+        }
+
+    @classmethod
+    def from_arrays(cls, data: dict[str, NDArray[Any]]) -> WalkGeometry:
+        """From the arrays of a saved run (``phases``, ``phase_polygons``, ``footstep_*``)."""
+        missing = [
+            k
+            for k in ("phases", "phase_polygons", "footsteps", "footstep_corners")
+            if k not in data
+        ]
+        if missing:
+            raise InvalidParameterError(
+                "trajectory.npz", f"no {', '.join(missing)}", "was saved by an older udewalk"
+            )
+        phases = []
+        for (t0, t1, code), polygon in zip(data["phases"], data["phase_polygons"], strict=True):
+            vertices = polygon[np.all(np.isfinite(polygon), axis=1)]
+            phases.append(GeometryPhase(float(t0), float(t1), _CODE_STANCES[int(code)], vertices))
+        T = data["footsteps"]
+        sides = (
+            [str(s) for s in data["footstep_sides"]]
+            if "footstep_sides" in data
+            else footstep_sides(T)
+        )
+        footsteps = tuple(
+            GeometryFootstep(side, T_k, corners)
+            for side, T_k, corners in zip(sides, T, data["footstep_corners"], strict=True)
+        )
+        return cls(tuple(phases), footsteps)
+
+
+def pushes_from_summary(summary: dict[str, Any]) -> list[Any]:
+    """The run's pushes (plant ``Push`` objects) from ``summary.json``'s ``pushes``."""
+    from udewalk.plants.push import Push
+
+    return [
+        Push(
+            np.asarray(p["force_in_world"], dtype=float),
+            float(p["t"]),
+            float(p["duration"]),
+            body=str(p.get("body", "trunk")),
+        )
+        for p in summary.get("pushes") or ()
+    ]
+
+
+def write_run_replay(
+    path: Path,
+    robot: Any,
+    data: dict[str, NDArray[Any]],
+    geometry: WalkGeometry,
+    pushes: Any,
+    title: str,
+) -> Path:
+    """Write ``replay.html`` of a walk from its recorded arrays.
+
+    Args:
+        path: Output file.
+        robot: The loaded robot (``model``, ``visual_model``, ``foot_length``...).
+        data: Recorded arrays (``t``, ``q``, ``com``, ``com_ref``, ``com_wholebody``, ``zmp``).
+        geometry: The walk's supports and footsteps.
+        pushes: Plant pushes, drawn as arrows.
+        title: Page title.
+    """
+    from udewalk.viewers import PushMarker, ReplayPhase, write_replay_html
+
+    t = data["t"]
+    com = data["com_wholebody"] if np.all(np.isfinite(data["com_wholebody"])) else data["com"]
+    length, width = 0.22, 0.13  # [m] drawn when the plan has no footsteps
+    if geometry.footsteps:
+        first = geometry.footsteps[0]
+        in_sole = (first.corners - first.T_world_sole[:2, 3]) @ first.T_world_sole[:2, :2]
+        length, width = (float(x) for x in np.ptp(in_sole, axis=0))
+    labels = {
+        "double": "double support",
+        "left": "single support: left",
+        "right": "single support: right",
+    }
+    replay = write_replay_html(
+        path,
+        robot.model,
+        robot.visual_model,
+        t,
+        data["q"].T,
+        footsteps=[f.T_world_sole for f in geometry.footsteps],
+        footstep_sides=[f.side for f in geometry.footsteps],
+        foot_length=length,
+        foot_width=width,
+        com=com.T,
+        com_ref=data["com_ref"].T,
+        pushes=[PushMarker.from_push(p) for p in pushes],
+        zmp=data["zmp"].T,
+        capture_point=capture_point(t, data["com"]).T,
+        phases=[
+            ReplayPhase(p.t_start, p.t_end, labels[p.stance], p.vertices) for p in geometry.phases
+        ],
+        title=title,
+    )
+    return replay.path

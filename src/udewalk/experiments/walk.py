@@ -348,7 +348,10 @@ def _run_prepared(
     show_footsteps = getattr(viewer, "show_footsteps", None)
     if show_footsteps is not None:
         show_footsteps(
-            list(reference.footstep_plan.T_world_soles), reference.foot_length, reference.foot_width
+            list(reference.footstep_plan.T_world_soles),
+            reference.foot_length,
+            reference.foot_width,
+            [f.side for f in reference.footstep_plan.footsteps],
         )
     on_tick = None
     if viewer is not None:
@@ -485,6 +488,11 @@ def _finish(
         data["friction"] = np.array(rigid.friction)
         data["sole_bounds"] = rigid.sole.bounds()
         data["feet"] = np.array(FEET)
+    if config.whole_body:  # [rad], (2, nu): lower, upper, in joint_names order
+        data["joint_position_limits"] = np.stack(
+            [robot.model.lowerPositionLimit[7:], robot.model.upperPositionLimit[7:]]
+        )
+        data["joint_names"] = np.array(robot.joint_names)
     if not config.whole_body:
         data["q"] = data["q"][:, :0]
     files: dict[str, Path] = {}
@@ -504,12 +512,13 @@ def _finish(
 def _write_trajectory(
     prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder
 ) -> dict[str, Path]:
+    from udewalk.experiments.saved_run import WalkGeometry
+
     config, robot = prepared.config, prepared.robot
     reference = prepared.reference
     files: dict[str, Path] = {"summary": folder.summary_path}
     arrays = dict(data)
-    arrays["footsteps"] = reference.footstep_plan.T_world_soles
-    arrays["footstep_sides"] = np.array([f.side for f in reference.footstep_plan.footsteps])
+    arrays.update(WalkGeometry.from_reference(reference).arrays())  # footsteps, polygons
     arrays["phases"] = np.array(
         [[p.t_start, p.t_end, STANCE_CODES[p.stance]] for p in reference.phases]
     )
@@ -545,30 +554,18 @@ def _write_figures(
 
 
 def _write_replay(prepared: PreparedWalk, data: dict[str, Any], out: Path) -> dict[str, Path]:
-    from udewalk.experiments.saved_run import capture_point
-    from udewalk.viewers import PushMarker, write_replay_html
+    from udewalk.experiments.saved_run import WalkGeometry, write_run_replay
 
     robot = prepared.robot
-    reference = prepared.reference
-    replay = write_replay_html(
+    path = write_run_replay(
         out / "replay.html",
-        robot.model,
-        robot.visual_model,
-        data["t"],
-        data["q"].T,
-        footsteps=list(reference.footstep_plan.T_world_soles),
-        foot_length=reference.foot_length,
-        foot_width=reference.foot_width,
-        com=data["com_wholebody"].T,
-        com_ref=data["com_ref"].T,
-        pushes=[PushMarker.from_push(p) for p in prepared.config.pushes],
+        robot,
+        data,
+        WalkGeometry.from_reference(prepared.reference),
+        prepared.config.pushes,
         title=f"udewalk walk: {robot.name}, {prepared.config.controller}",
-        footstep_sides=[f.side for f in reference.footstep_plan.footsteps],
-        zmp=data["zmp"].T,
-        capture_point=capture_point(data["t"], data["com"]).T,
-        phases=reference.phases,
     )
-    return {"replay": replay.path}
+    return {"replay": path}
 
 
 def known_plants() -> Sequence[str]:

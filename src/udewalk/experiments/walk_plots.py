@@ -1,4 +1,6 @@
-"""Figures of a walk (matplotlib, Agg backend): CoM, ZMP in time and from above, d and d_hat.
+"""Figures of a walk (matplotlib, Agg backend): CoM, ZMP in time and from above, d and d_hat,
+the capture point against the support, CoM and base height, base orientation, joints
+against their limits.
 
 A walk on a rigid-body plant adds the foot contact forces against the friction
 cone, each foot's CoP against its sole rectangle, and the joint torques against
@@ -14,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from udewalk.experiments.saved_run import WalkGeometry, capture_point
 from udewalk.io import atomic_path
 from udewalk.planning.base import WalkReference
 from udewalk.plants.push import Push
@@ -37,19 +40,48 @@ def _shade_pushes(ax: Any, pushes: Sequence[Push]) -> None:
         )
 
 
+def _shade_supports(ax: Any, geometry: WalkGeometry, axis: int) -> None:
+    """Each phase's support polygon extent along ``axis``, darker in double support."""
+    labelled: set[bool] = set()
+    for phase in geometry.phases:
+        lo, hi = float(phase.vertices[:, axis].min()), float(phase.vertices[:, axis].max())
+        ax.fill_between(
+            [phase.t_start, phase.t_end],
+            lo,
+            hi,
+            color="tab:gray",
+            alpha=0.35 if phase.is_double else 0.2,
+            lw=0,
+            label=None
+            if phase.is_double in labelled
+            else ("support, double" if phase.is_double else "support, single"),
+        )
+        labelled.add(phase.is_double)
+
+
+def _contact_switches(data: dict[str, NDArray[Any]]) -> NDArray[np.float64]:
+    """Times [s] at which a foot touched down or lifted off (measured contact)."""
+    contact = np.asarray(data["feet_in_contact"], dtype=bool)
+    changed = np.any(contact[1:] != contact[:-1], axis=1)
+    return np.asarray(data["t"][1:][changed])
+
+
 def write_walk_plots(
     out_dir: Path,
     data: dict[str, NDArray[Any]],
-    reference: WalkReference,
+    reference: WalkReference | WalkGeometry,
     pushes: Sequence[Push],
     title: str,
 ) -> list[Path]:
-    """Write ``com.png``, ``zmp.png``, ``zmp_top.png`` and ``disturbance.png``.
+    """Write ``com.png``, ``zmp.png``, ``zmp_top.png``, ``disturbance.png``,
+    ``capture_point.png``, ``com_height.png``, ``base_orientation.png`` (when the run
+    has whole-body configurations) and ``joints.png`` (when it also has the joint
+    limits).
 
     Args:
         out_dir: Output folder.
-        data: The recorded arrays (:meth:`WalkRecorder.arrays`).
-        reference: The planned walk (support polygons, footsteps).
+        data: The recorded arrays (``trajectory.npz``'s keys).
+        reference: The planned walk, or its supports and footsteps read back.
         pushes: The pushes of the run (shaded in time plots).
         title: Figure title prefix.
 
@@ -59,6 +91,9 @@ def write_walk_plots(
     plt = _pyplot()
     out_dir.mkdir(parents=True, exist_ok=True)
     t = data["t"]
+    geometry = (
+        reference if isinstance(reference, WalkGeometry) else WalkGeometry.from_reference(reference)
+    )
     paths: list[Path] = []
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
@@ -86,18 +121,7 @@ def write_walk_plots(
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
-        for k, phase in enumerate(reference.phases):
-            lo = float(phase.polygon.vertices[:, i].min())
-            hi = float(phase.polygon.vertices[:, i].max())
-            ax.fill_between(
-                [phase.t_start, phase.t_end],
-                lo,
-                hi,
-                color="tab:gray",
-                alpha=0.35 if phase.is_double else 0.2,
-                lw=0,
-                label="support polygon" if k == 0 else None,
-            )
+        _shade_supports(ax, geometry, i)
         ax.plot(t, data["zmp_ref"][:, i], "k--", lw=1.0, label="planned ZMP")
         ax.plot(t, data["zmp_cmd"][:, i], "tab:orange", lw=0.6, alpha=0.7, label="commanded ZMP")
         ax.plot(t, data["zmp"][:, i], "tab:blue", lw=1.0, label="applied ZMP")
@@ -110,8 +134,8 @@ def write_walk_plots(
     paths.append(_save(fig, out_dir / "zmp.png", plt))
 
     fig, ax = plt.subplots(figsize=(10, 5))
-    for k, footstep in enumerate(reference.footstep_plan.footsteps):
-        corners = reference.footstep_polygon(footstep).vertices
+    for k, footstep in enumerate(geometry.footsteps):
+        corners = footstep.corners
         closed = np.vstack([corners, corners[:1]])
         color = "tab:blue" if footstep.side == "left" else "tab:red"
         ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15)
@@ -129,18 +153,119 @@ def write_walk_plots(
     ax.set_title(f"{title}: top view (footsteps: blue left, red right)")
     paths.append(_save(fig, out_dir / "zmp_top.png", plt))
 
+    switches = _contact_switches(data)
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
+        for k, ts in enumerate(switches):
+            ax.axvline(
+                ts,
+                color="tab:gray",
+                lw=0.5,
+                alpha=0.5,
+                label="foot contact switch" if k == 0 else None,
+            )
         ax.plot(t, data["d"][:, i], "k", lw=1.2, label="d (true push F/m)")
         ax.plot(t, data["d_hat"][:, i], "tab:blue", lw=1.0, label="d_hat (UDE)")
+        _shade_pushes(ax, pushes)
         ax.set_ylabel(f"d {_AXES[i]} [m/s^2]")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"{title}: disturbance and its estimate")
+    fig.suptitle(
+        f"{title}: disturbance and its estimate\n(d_hat also sees what the LIPM does not model: "
+        "impacts and foot-force changes at contact switches)",
+        fontsize=10,
+    )
     paths.append(_save(fig, out_dir / "disturbance.png", plt))
+
+    xi = capture_point(t, data["com"])
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        _shade_supports(ax, geometry, i)
+        ax.plot(t, data["com"][:, i], "tab:orange", lw=0.8, alpha=0.8, label="CoM")
+        ax.plot(t, xi[:, i], "tab:purple", lw=1.0, label="capture point c + v / omega")
+        _shade_pushes(ax, pushes)
+        ax.set_ylabel(f"{_AXES[i]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}: capture point against the planned support (extent per axis)")
+    paths.append(_save(fig, out_dir / "capture_point.png", plt))
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(t, data["com_ref"][:, 2], "k--", lw=1.0, label="reference CoM z")
+    ax.plot(t, data["com"][:, 2], "tab:blue", lw=1.0, label="CoM z")
+    if np.any(data["base_height"]):
+        ax.plot(t, data["base_height"], "tab:green", lw=1.0, label="base height")
+    _shade_pushes(ax, pushes)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("height [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"{title}: CoM and base height")
+    paths.append(_save(fig, out_dir / "com_height.png", plt))
+
+    q = data["q"]
+    if q.ndim == 2 and q.shape[1] > 7:
+        fig, ax = plt.subplots(figsize=(9, 4))
+        rpy = _roll_pitch_yaw(q[:, 3:7])
+        for k, name in enumerate(("roll", "pitch", "yaw")):
+            ax.plot(t, rpy[:, k], lw=1.0, label=f"base {name}")
+        ax.plot(t, data["base_tilt"], "k:", lw=1.0, label="base tilt (z axis to vertical)")
+        _shade_pushes(ax, pushes)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("[rad]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        fig.suptitle(f"{title}: base orientation (roll, pitch, yaw about fixed x, y, z)")
+        paths.append(_save(fig, out_dir / "base_orientation.png", plt))
+        if "joint_position_limits" in data:
+            paths.append(_joints_plot(out_dir, data, pushes, title, plt))
     return paths
 
+
+#: Number of joints shown against their position limits (those closest to them).
+JOINT_PLOT_JOINTS = 6
+
+
+def _roll_pitch_yaw(quaternions_xyzw: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Roll, pitch, yaw [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)) of (n, 4) (x, y, z, w)."""
+    x, y, z, w = quaternions_xyzw.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def _joints_plot(
+    out_dir: Path, data: dict[str, NDArray[Any]], pushes: Sequence[Push], title: str, plt: Any
+) -> Path:
+    """Joint positions as a fraction of their range (0: lower, 1: upper limit)."""
+    t = data["t"]
+    lower, upper = data["joint_position_limits"]
+    joints = data["q"][:, 7:]
+    names = [str(n) for n in data.get("joint_names", ())]
+    span = np.where(upper > lower, upper - lower, np.nan)
+    fraction = (joints - lower) / span
+    closeness = np.nanmax(np.abs(fraction - 0.5), axis=0)  # 0.5: at a limit
+    worst = [j for j in np.argsort(np.nan_to_num(closeness))[::-1] if np.isfinite(span[j])]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for j in worst[:JOINT_PLOT_JOINTS]:
+        ax.plot(t, fraction[:, j], lw=0.9, label=names[j] if j < len(names) else f"joint {j}")
+    ax.axhline(0.0, color="k", ls="--", lw=1.0, label="position limits")
+    ax.axhline(1.0, color="k", ls="--", lw=1.0)
+    _shade_pushes(ax, pushes)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("(q - q_min) / (q_max - q_min)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    n = min(JOINT_PLOT_JOINTS, len(worst))
+    fig.suptitle(f"{title}: joints against their position limits ({n} closest)")
+    return _save(fig, out_dir / "joints.png", plt)
+
+
+#: Share of the run's peak normal force below which a foot's CoP is not drawn.
+COP_MIN_LOAD = 0.05
 
 #: Number of joints shown in the torque figure (those closest to their limits).
 TORQUE_PLOT_JOINTS = 6
@@ -177,9 +302,17 @@ def write_dynamics_plots(
     for i, ax in enumerate(axes):
         force = np.where(data["touching"][:, i : i + 1], data["contact_force"][:, i], np.nan)
         f_t = np.linalg.norm(force[:, :2], axis=1)
+        # The cone bound is a wide pale band under the lines: with mu = 1 it is f_z.
+        ax.plot(
+            t,
+            mu * force[:, 2],
+            color="tab:gray",
+            lw=4.0,
+            alpha=0.35,
+            label=f"cone bound mu f_z (mu = {mu:g})",
+        )
         ax.plot(t, force[:, 2], "tab:blue", lw=1.0, label="normal f_z")
         ax.plot(t, f_t, "tab:orange", lw=1.0, label="tangential |f_t|")
-        ax.plot(t, mu * force[:, 2], "k--", lw=0.8, label=f"cone bound mu f_z (mu = {mu:g})")
         _shade_pushes(ax, pushes)
         ax.set_ylabel(f"{feet[i]} foot [N]")
         ax.grid(alpha=0.3)
@@ -189,11 +322,12 @@ def write_dynamics_plots(
     paths.append(_save(fig, out_dir / "contact_forces.png", plt))
 
     bounds = data["sole_bounds"]
+    cop = loaded_cop(data["contact_force"], data["cop_in_sole"])
     fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey="row")
     for row, axis in enumerate(_AXES):
         for col, foot in enumerate(feet):
             ax = axes[row, col]
-            ax.plot(t, 1e3 * data["cop_in_sole"][:, col, row], "tab:blue", lw=1.0, label="CoP")
+            ax.plot(t, 1e3 * cop[:, col, row], "tab:blue", lw=1.0, label="CoP")
             for k, bound in enumerate(bounds[row]):
                 ax.axhline(
                     1e3 * bound, color="k", ls="--", lw=0.8, label="sole edge" if k == 0 else None
@@ -207,7 +341,10 @@ def write_dynamics_plots(
     axes[0, 0].legend(loc="best", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle(f"{title}: CoP of each loaded foot against its sole rectangle (sole frame)")
+    fig.suptitle(
+        f"{title}: CoP of each loaded foot against its sole rectangle (sole frame; "
+        f"f_z >= {100 * COP_MIN_LOAD:g} % of the peak)"
+    )
     paths.append(_save(fig, out_dir / "cop.png", plt))
 
     ratio = np.abs(data["tau"]) / data["tau_limit"]
@@ -226,6 +363,20 @@ def write_dynamics_plots(
     fig.suptitle(f"{title}: joint torques against their limits ({len(worst)} closest)")
     paths.append(_save(fig, out_dir / "torques.png", plt))
     return paths
+
+
+def loaded_cop(
+    contact_force: NDArray[np.float64], cop_in_sole: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Each foot's CoP (n, 2, 2) [m], NaN while its normal force is under
+    ``COP_MIN_LOAD`` of the run's peak (and under 1 N).
+
+    The CoP of an almost unloaded foot (lift-off, touchdown) is a ratio of two small
+    numbers that jumps to the sole edge; it says nothing about balance.
+    """
+    f_z = np.nan_to_num(contact_force[:, :, 2])
+    threshold = max(COP_MIN_LOAD * float(f_z.max(initial=0.0)), 1.0)
+    return np.where((f_z >= threshold)[:, :, None], cop_in_sole, np.nan)
 
 
 def _save(fig: Any, path: Path, plt: Any) -> Path:

@@ -1,0 +1,47 @@
+"""``udewalk plot DIR``: rebuild the plots of a saved walk from its trajectory.npz."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``plot`` subcommand."""
+    p = subparsers.add_parser(
+        "plot",
+        help="rebuild the PNG plots of a saved walk (summary.json + trajectory.npz)",
+        description=(
+            "Read DIR/summary.json and DIR/trajectory.npz written by `udewalk walk --out DIR` "
+            "and write the plots again (into DIR unless --to is given)."
+        ),
+    )
+    p.add_argument("run", type=Path, metavar="DIR", help="the folder of a saved walk")
+    p.add_argument(
+        "--to", type=Path, default=None, metavar="OUT", help="where to write (default: DIR)"
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the plots; print one line per file."""
+    from udewalk.experiments.saved_run import WalkGeometry, load_run, pushes_from_summary
+    from udewalk.experiments.walk_plots import write_dynamics_plots, write_walk_plots
+
+    saved = load_run(args.run)
+    out = args.run if args.to is None else args.to
+    summary, data = saved.summary, saved.data
+    if len(data["t"]) < 2:
+        print(f"udewalk plot: {args.run} has fewer than two ticks; nothing to plot")
+        return 1
+    pushes = pushes_from_summary(summary)
+    robot, controller = summary.get("robot", "?"), summary.get("controller", "?")
+    title = f"{robot} {controller} ({summary.get('plant', '?')})"
+    paths = write_walk_plots(out, data, WalkGeometry.from_arrays(data), pushes, title)
+    if "tau" in data:
+        names = [str(n) for n in data["joint_names"]]
+        paths += write_dynamics_plots(out, data, names, pushes, title)
+    for path in paths:
+        print(path)
+    return 0
