@@ -7,6 +7,7 @@ direction's ``max_recovered_all_below`` independently of the sweep machinery.
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -45,6 +46,21 @@ FORCES = tuple(float(f) for f in range(0, 31, 3))
 def cluster():
     with local_cluster(2) as c:
         yield c
+
+
+@pytest.fixture(scope="module")
+def certificate(tmp_path_factory):
+    """A self-signed certificate for 127.0.0.1 (its own CA), made with openssl."""
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl not installed")
+    folder = tmp_path_factory.mktemp("tls")
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+         "-keyout", str(folder / "key.pem"), "-out", str(folder / "cert.pem"),
+         "-subj", "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1"],
+        check=True, capture_output=True, timeout=60,
+    )  # fmt: skip
+    return folder / "cert.pem", folder / "key.pem"
 
 
 def _grid(**axes):
@@ -100,6 +116,38 @@ def test_local_cluster_listens_on_localhost_only(cluster):
     ]
     assert len(listening) >= 5  # scheduler, its HTTP server, 2 nannies, 2 workers
     assert {a.ip for a in listening} == {"127.0.0.1"}, listening
+
+
+def test_sweep_on_a_tls_cluster_with_a_security_file(certificate, tmp_path):
+    """--scheduler tls://...: the same sweep with Dask's TLS settings from a config file."""
+    from distributed import Security
+
+    from udewalk.sweeps import load_security
+
+    cert, key = (str(p) for p in certificate)
+    server = Security(
+        tls_ca_file=cert, tls_scheduler_cert=cert, tls_scheduler_key=key,
+        tls_worker_cert=cert, tls_worker_key=key, tls_client_cert=cert, tls_client_key=key,
+        require_encryption=True,
+    )  # fmt: skip
+    config = tmp_path / "security.yaml"
+    config.write_text(
+        "distributed:\n  comm:\n    require-encryption: true\n    tls:\n"
+        f"      ca-file: {cert}\n      client:\n        cert: {cert}\n        key: {key}\n"
+    )
+    setups = _grid(direction_deg=(0.0,), force=(0.0, 30.0)).setups()
+    with local_cluster(1, protocol="tls://", security=server) as tls_cluster:
+        address = tls_cluster.scheduler_address
+        assert address.startswith("tls://127.0.0.1:")
+        store = ResultStore(tmp_path / "store")
+        run = run_sweep(setups, store, scheduler=address, security=load_security(config))
+        assert (run.trials_run, run.trials_failed, run.scheduler) == (2, 0, address)
+        assert {r["force"]: r["outcome"] for r in store.rows()} == {0.0: "recovered", 30.0: "fell"}
+        # Without the certificates the scheduler cannot be reached.
+        with pytest.raises(TypeError, match="TLS"):
+            run_sweep(setups, ResultStore(tmp_path / "other"), scheduler=address)
+    with pytest.raises(InvalidParameterError, match="security"):
+        load_security(tmp_path / "missing.yaml")
 
 
 def test_raising_trial_is_stored_as_error_and_not_rerun(cluster, tmp_path):

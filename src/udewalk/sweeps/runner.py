@@ -28,7 +28,7 @@ from typing import Any
 from udewalk.errors import InvalidParameterError, MissingOptionalDependencyError
 from udewalk.sweeps.setup import TrialSetup, identity, setup_key
 from udewalk.sweeps.store import ResultStore
-from udewalk.sweeps.trial import SINGLE_THREAD_ENV, Trial, execute_trial, run_trial
+from udewalk.sweeps.trial import SINGLE_THREAD_ENV, Trial, execute_trial, flatten, run_trial
 
 
 @dataclass
@@ -129,7 +129,7 @@ def load_security(path: str | Path | None) -> Any:
         raise InvalidParameterError("security", str(path), f"cannot be read ({exc})") from None
     if not isinstance(config, dict):
         raise InvalidParameterError("security", str(path), "is not a Dask config mapping")
-    with dask.config.set(config):
+    with dask.config.set(flatten(config)):  # dotted keys: merged into Dask's config, not over it
         return distributed.Security()
 
 
