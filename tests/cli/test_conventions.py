@@ -55,3 +55,27 @@ def test_progress_is_drawn_only_on_a_terminal() -> None:
         bar(_Progress(t, 2.0))
     assert "t=2.50/2.50 s" in tty.getvalue()
     bar.close()
+
+
+def test_every_option_of_every_command_says_what_it_is_and_its_default() -> None:
+    import argparse
+
+    from udewalk.cli import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    missing = []
+    for name, command in sub.choices.items():
+        formatter = command._get_formatter()
+        for action in command._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            text = formatter._get_help_string(action) % {"default": action.default}
+            if not text.strip():
+                missing.append(f"{name} {action.option_strings[0]}: no help")
+            has_default = action.default not in (None, False, []) and not isinstance(
+                action, argparse._StoreTrueAction
+            )
+            if has_default and "default" not in text:
+                missing.append(f"{name} {action.option_strings[0]}: default not shown")
+    assert not missing, missing

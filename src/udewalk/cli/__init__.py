@@ -23,6 +23,7 @@ from types import FrameType
 from typing import Any
 
 from udewalk import __version__
+from udewalk.cli._help import DefaultsHelpFormatter
 from udewalk.errors import UdewalkError
 
 # Each module defines ``register(subparsers)`` adding a parser whose ``func``
@@ -38,6 +39,11 @@ _DESCRIPTION = (
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        # Every command's --help states each option's default (cli/_help.py).
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # type: ignore[override]
         # One line, status 2 (argparse prints usage too; we keep it to one line).
         sys.stderr.write(f"udewalk: error: {message}\n")

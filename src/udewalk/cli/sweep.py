@@ -43,9 +43,13 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--config", type=Path, help="TOML grid file ([sweep] table); flags override")
     p.add_argument("--robot", nargs="+", help="robot names or spec file paths")
-    p.add_argument("--controller", nargs="+", choices=CONTROLLER_KINDS)
+    p.add_argument(
+        "--controller", nargs="+", choices=CONTROLLER_KINDS, help="CoM controllers to sweep"
+    )
     p.add_argument("--stepping", nargs="+", choices=("off",), help="(stepping is not built yet)")
-    p.add_argument("--phase", nargs="+", choices=("standing", "walking"))
+    p.add_argument(
+        "--phase", nargs="+", choices=("standing", "walking"), help="push phases to sweep"
+    )
     p.add_argument("--start", nargs="+", type=float, help="push starts [s] (default: the trial's)")
     p.add_argument("--direction", nargs="+", type=float, help="push directions [deg], 0 forward")
     p.add_argument("--force", nargs="+", type=float, help="push forces [N]")

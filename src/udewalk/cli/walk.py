@@ -41,7 +41,8 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--robot",
         default=None,
-        help="robot name (see `udewalk robots`) or a spec file's path (my_bot.toml)",
+        help="robot name (see `udewalk robots`) or a spec file's path (my_bot.toml); "
+        "required unless --config names one",
     )
     p.add_argument(
         "--config",
@@ -51,9 +52,19 @@ def register(subparsers: Any) -> None:
         help="walk file: robot, controller, steps, ..., [gait] (flags given replace its values)",
     )
     p.add_argument(
-        "--controller", choices=CONTROLLER_KINDS, default=None, help="(default: ude-sfc)"
+        "--controller",
+        choices=CONTROLLER_KINDS,
+        default=None,
+        help="CoM controller: sfc (state feedback), ude-sfc (SFC plus the UDE's "
+        "disturbance estimate), dcm-pi (default: ude-sfc)",
     )
-    p.add_argument("--steps", type=int, default=None, help="number of steps (default: 10)")
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help="number of steps; the last brings the feet side by side, so N steps "
+        "walk (N - 1) x --step-length (default: 10)",
+    )
     p.add_argument(
         "--step-length",
         type=float,
@@ -65,14 +76,33 @@ def register(subparsers: Any) -> None:
         action="append",
         default=[],
         metavar="SPEC",
-        help='push, e.g. "t=2.0,fx=0,fy=30,duration=0.2" [s, N]; repeatable',
+        help='push "t=START,fx=FX,fy=FY,fz=FZ,duration=D,body=LINK": start [s], '
+        "world-frame force [N] (missing components 0), duration [s] (default 0.1), "
+        "body a URDF link (default: trunk; the LIPM plant pushes its CoM whatever "
+        'the body), e.g. "t=2.0,fy=30,duration=0.2"; repeatable',
     )
-    p.add_argument("--plant", choices=known_plants(), default=None, help="(default: lipm)")
-    p.add_argument("--settling-time", type=float, default=None, help="CoM error settling time [s]")
+    p.add_argument(
+        "--plant",
+        choices=known_plants(),
+        default=None,
+        help="lipm: the 3D-LIPM, joints from whole-body IK; mujoco: rigid bodies driven "
+        "by whole-body inverse dynamics (default: lipm)",
+    )
+    p.add_argument(
+        "--settling-time",
+        type=float,
+        default=None,
+        help="CoM error settling time [s] (default: the robot's walk tuning)",
+    )
     gait = p.add_argument_group("gait (default: the robot spec's [walking] table, then rules)")
     for flag, name, what in _GAIT_FLAGS:
         gait.add_argument(flag, dest=name, type=float, default=None, metavar="X", help=what)
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: out/walk-...)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: out/walk-ROBOT-CONTROLLER)",
+    )
     p.add_argument(
         "--meshcat",
         action="store_true",
