@@ -113,3 +113,13 @@ def test_replay_rebuilds_the_page(saved_walk: Path, tmp_path: Path) -> None:
 def test_plot_of_a_folder_without_a_run_is_bad_input(tmp_path: Path, capsys: Any) -> None:
     assert main(["plot", str(tmp_path)]) == 2
     assert "has no summary.json" in capsys.readouterr().err
+
+
+def test_every_saved_key_is_documented(saved_walk: Path) -> None:
+    import udewalk.experiments.saved_run as schema
+
+    assert schema.__doc__ is not None
+    keys = load_run(saved_walk).data
+    assert [k for k in keys if f"``{k}``" not in schema.__doc__] == []
+    doc = (Path(__file__).parents[2] / "docs" / "trajectory.md").read_text(encoding="utf-8")
+    assert [k for k in keys if f"`{k}`" not in doc] == []

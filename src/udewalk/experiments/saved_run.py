@@ -55,14 +55,18 @@ key                      shape        meaning
 
 Constants: ``footsteps`` (N, 4, 4) sole transforms ``T_world_sole`` of the plan (the two
 initial soles first, the flying foot first; z up, x forward); ``footstep_sides`` (N,)
-``"left"``/``"right"``; ``phases`` (P, 3) rows ``(t_start [s], t_end [s], support code)``;
-``support_codes`` strings ``"<code>=<name>"`` (0 double, 1 left, 2 right stance);
-``joint_names`` (nu,) actuated joints in ``q``/``tau`` order; on MuJoCo also ``tau_limit``
-(nu,) [N m], ``friction`` (mu), ``sole_bounds`` (x_min, x_max, y_min, y_max) [m] in the
-sole frame and ``feet`` (``"left"``, ``"right"``).
+``"left"``/``"right"``; ``footstep_corners`` (N, 4, 2) each sole rectangle's corners
+(x, y) [m], counter-clockwise; ``phases`` (P, 3) rows ``(t_start [s], t_end [s], support
+code)``; ``phase_polygons`` (P, M, 2) each phase's support polygon (x, y) [m],
+counter-clockwise, rows of NaN after its last vertex; ``support_codes`` strings
+``"<code>=<name>"`` (0 double, 1 left, 2 right stance); ``joint_names`` (nu,) actuated
+joints in ``q``/``tau`` order; ``joint_position_limits`` (2, nu) lower and upper joint
+limits [rad] (whole-body runs); on MuJoCo also ``tau_limit`` (nu,) [N m], ``friction``
+(mu), ``sole_bounds`` (2, 2) rows x and y, each (min, max) [m] in the sole frame, and
+``feet`` (``"left"``, ``"right"``).
 
-Steps: ``--steps N`` plans N swing phases; the first and the last bring a foot beside
-the other, so N steps advance the robot by ``(N - 1) * step_length``.
+Steps: ``--steps N`` plans N swing phases; the last brings the feet side by side,
+so N steps advance the robot by ``(N - 1) * step_length``.
 """
 
 from __future__ import annotations
