@@ -224,13 +224,14 @@ def test_joint_limits_hold_a_joint_driven_past_its_limit(small):
 
 def test_infeasible_velocity_limit_is_named(small):
     """The elbow at 5 v_max, to be braked back under v_max within a tick (a braking
-    deceleration of 1e5 rad/s^2, 24000 needed) with a 0.01 N m torque limit: relaxing
-    the velocity limits (or the torques) solves it; the failure names the velocity limits."""
+    deceleration of 1e7 rad/s^2, 24000 needed, also at the fallback's softer braking)
+    with a 0.01 N m torque limit: relaxing the velocity limits (or the torques) solves
+    it; the failure names the velocity limits."""
     controller = _controller(small)
     k = small.joint_names.index("left_elbow_joint")
     v = np.zeros(small.nv)
     v[6 + k] = 5.0 * small.velocity_limit[k]
-    controller.joint_braking[k] = 1e5
+    controller.joint_braking[k] = 1e7
     controller.solver.set_torque_limit("left_elbow_joint", 0.01)
     command = controller.step(small.q0, v, _standing_reference(small))
     assert not command.success
@@ -267,8 +268,9 @@ def test_velocity_bound_brakes_a_joint_past_its_limit_at_its_braking_deceleratio
 
 def test_infeasible_position_limit_is_named_and_raised(small):
     """The elbow 0.05 rad past its upper limit, with PlaCo's rule to accelerate it back
-    at 1e5 rad/s^2 and a 0.1 N m torque limit: the position limits make it infeasible
-    (relaxing the torque limit also solves it); ``raise_on_failure`` raises it."""
+    at 4e6 rad/s^2 (62500 at the fallback's softest braking) and a 0.1 N m torque
+    limit: the position limits make it infeasible (relaxing the torque limit also
+    solves it); ``raise_on_failure`` raises it."""
     from udewalk.errors import QpInfeasibleError, SolverError
 
     controller = _controller(small, raise_on_failure=True)
@@ -276,8 +278,8 @@ def test_infeasible_position_limit_is_named_and_raised(small):
     q = np.array(small.q0)
     q[7 + k] = small.position_upper[k] + 0.05
     v = np.zeros(small.nv)
-    controller.joint_braking[k] = 1e5
-    controller.solver.set_qdd_safe("left_elbow_joint", 1e5)
+    controller.joint_braking[k] = 4e6
+    controller.solver.set_qdd_safe("left_elbow_joint", 4e6)
     controller.solver.set_torque_limit("left_elbow_joint", 0.1)
     with pytest.raises(QpInfeasibleError, match="joint_position constraints") as info:
         controller.step(q, v, _standing_reference(small))
@@ -290,7 +292,7 @@ def test_infeasible_position_limit_is_named_and_raised(small):
 
 def _placo_rows_only(controller):
     """The controller with PlaCo's own braking rows (no per-tick relaxation)."""
-    controller._set_position_limits = lambda rq, rv: None
+    controller._set_position_limits = lambda rq, rv, braking=None: None
     return controller
 
 
@@ -318,6 +320,7 @@ def test_joint_returning_beyond_the_other_limits_envelope_solves(small):
 
     controller = _controller(small, raise_on_failure=True)
     command = controller.step(q, v, reference)
+    assert command.limits_relaxed and command.braking_scale == 1.0
     v_next = v[6 + k] + dt * command.qdd[6 + k]
     bound = np.asarray(controller.robot.model.velocityLimit)[controller._placo_v_idx][k]
     np.testing.assert_allclose(bound, v[6 + k] + a * dt, rtol=1e-12)
@@ -330,9 +333,10 @@ def test_joint_returning_beyond_the_other_limits_envelope_solves(small):
 
 def test_joint_beyond_its_braking_envelope_is_asked_for_its_braking_deceleration(small):
     """The elbow 10 urad below its upper limit at 0.9 v_max: PlaCo's row asks for
-    v' <= sqrt(2 a d) = 0.24 rad/s, a deceleration of 5155 rad/s^2 with a = 3000;
-    relaxed, the row is v' <= v - a dt (the braking of a joint past its limit) and
-    the QP brakes at a. Inside its envelope a joint keeps PlaCo's row."""
+    v' <= sqrt(2 a d) = 0.24 rad/s, a deceleration of 5155 rad/s^2 with a = 3000.
+    The torques give it, so the QP keeps PlaCo's rows; the relaxed row would be
+    v' <= v - a dt (the braking of a joint past its limit), the other joints' and
+    the other side's rows unchanged."""
     k = small.joint_names.index("left_elbow_joint")
     q = np.array(small.q0)
     q[7 + k] = small.position_upper[k] - 1e-5
@@ -364,9 +368,33 @@ def test_joint_beyond_its_braking_envelope_is_asked_for_its_braking_deceleration
     controller._restore_position_limits()
 
     command = controller.step(q, v, reference)
-    v_next = v[6 + k] + dt * command.qdd[6 + k]
-    assert v_next <= v[6 + k] - a * dt + 1e-6
-    np.testing.assert_allclose(command.qdd[6 + k], -a, rtol=1e-6)
+    assert not command.limits_relaxed
+    np.testing.assert_allclose(v[6 + k] + dt * command.qdd[6 + k], envelope, rtol=1e-6)
+
+
+def test_braking_the_torques_cannot_give_falls_back_to_softer_braking(small):
+    """The elbow 0.05 rad past its upper limit, to be accelerated back at 1e5 rad/s^2
+    with a 0.1 N m torque limit: infeasible at that braking and at a quarter of it, it
+    solves at 1/16 (6250 rad/s^2), the elbow pushed back at least that hard; the next
+    tick's rows are the nominal ones again."""
+    k = small.joint_names.index("left_elbow_joint")
+    q = np.array(small.q0)
+    q[7 + k] = small.position_upper[k] + 0.05
+    v = np.zeros(small.nv)
+    controller = _controller(small)
+    controller.joint_braking[k] = 1e5
+    controller.solver.set_qdd_safe("left_elbow_joint", 1e5)
+    controller.solver.set_torque_limit("left_elbow_joint", 0.1)
+    command = controller.step(q, v, _standing_reference(small))
+    assert command.success and command.limits_relaxed
+    assert command.braking_scale == 0.0625
+    assert command.qdd[6 + k] <= -0.0625 * 1e5 * (1.0 - 1e-9)
+    assert abs(command.tau[k]) <= 0.1 * (1.0 + 1e-9)
+    bound = np.asarray(controller.robot.model.velocityLimit)[controller._placo_v_idx][k]
+    np.testing.assert_allclose(bound, 1e5 * controller.dt, rtol=1e-12)  # |v| + a dt
+    # A feasible tick keeps the nominal braking.
+    quiet = controller.step(small.q0, np.zeros(small.nv), _standing_reference(small))
+    assert not quiet.limits_relaxed and quiet.braking_scale == 1.0
 
 
 def _elbow_swing_peak_velocity(robot, velocity_limits):

@@ -17,7 +17,10 @@ One PlaCo ``DynamicsSolver`` QP per tick over ``x = [qdd, f_1, f_2, ...]``:
 - the swing foot, the trunk orientation and the posture as soft PD tasks;
 - torque limits, joint position limits (a braking constraint) and joint
   velocity limits on the next tick's velocity, ``|v + qdd dt| <= v_max``, as
-  constraints.
+  constraints. When PlaCo's braking rows make the QP infeasible (a joint beyond
+  its braking envelope), it is solved again with the rows relaxed to the
+  joints' braking decelerations (consistent by construction), then with softer
+  braking.
 
 A QP without a solution is diagnosed: each constraint group is relaxed alone
 and the problem solved again; the first group whose relaxation makes it
@@ -77,6 +80,10 @@ CONSTRAINT_GROUPS: tuple[str, ...] = (
     "contact_wrench",
     "torque",
 )
+#: Braking scales tried, in order, when the QP is infeasible with the joints'
+#: braking decelerations (several joints braked at once may need more torque
+#: than each one's ``tau_max / M_jj`` leaves).
+BRAKING_FALLBACK: tuple[float, ...] = (0.25, 0.0625, 0.015625)
 #: Relaxed CoP rectangle [m] and friction coefficient of the diagnosis.
 _RELAXED_SOLE, _RELAXED_MU = 1e3, 1e6
 
@@ -283,10 +290,13 @@ class InverseDynamicsGains:
             thousands of rad/s^2, which blows up the simulation.
         joint_limits: Keep the joints inside their URDF position limits with
             PlaCo's braking constraint ``qd + dt qdd <= sqrt(2 d a)`` (``d`` the
-            distance to the limit, ``a`` the joint's braking deceleration). A
-            joint that starts exactly at a limit makes it infeasible (the
-            simulator lets it drift past; PlaCo then demands ``a`` back): robot
-            postures start inside their ranges.
+            distance to the limit, ``a`` the joint's braking deceleration); a
+            joint past a limit is accelerated back at ``a``. When these rows
+            make the QP infeasible (a joint the plant carried beyond its braking
+            envelope, asked for more than ``a``; rows of one joint that
+            contradict each other or the velocity bound), it is solved again
+            with rows consistent by construction, then with softer braking
+            (``InverseDynamicsController._solve_relaxed``).
         joint_limit_braking: The braking deceleration ``a`` of each joint as a
             fraction of what its effort limit gives the inertia it moves,
             ``tau_max / M_jj`` at the posture (:func:`joint_braking_decelerations`).
@@ -409,6 +419,12 @@ class WholeBodyCommand:
             ``(f, m)`` [N, N m], shape (6,).
         cop_in_world: CoP of each stance foot [m], shape (3,).
         solve_time: Wall time of this tick [s].
+        limits_relaxed: PlaCo's joint-limit rows made the QP infeasible and it
+            was solved with rows consistent by construction
+            (``InverseDynamicsController._solve_relaxed``).
+        braking_scale: Fraction of the joints' braking decelerations the
+            joint-limit and velocity rows asked for: 1, or less when the QP
+            was infeasible with them and solved with softer braking.
         failure: When ``success`` is False, the diagnosed failure (its
             ``constraint_group`` and message); None otherwise.
     """
@@ -426,6 +442,8 @@ class WholeBodyCommand:
     cop_in_world: Mapping[str, NDArray[np.float64]]
     solve_time: float
     failure: QpInfeasibleError | None = None
+    limits_relaxed: bool = False
+    braking_scale: float = 1.0
 
 
 class InverseDynamicsController:
@@ -724,7 +742,12 @@ class InverseDynamicsController:
         p_com, v_com = self._load_state(q, v)
         return self._solve_loaded(p_com, v_com, reference, com, start)
 
-    def _set_velocity_limits(self, rq: NDArray[np.float64], rv: NDArray[np.float64]) -> None:
+    def _set_velocity_limits(
+        self,
+        rq: NDArray[np.float64],
+        rv: NDArray[np.float64],
+        braking: NDArray[np.float64] | None = None,
+    ) -> None:
         """This tick's velocity bound of each joint (PlaCo order), so the QP stays feasible.
 
         .. math::
@@ -739,7 +762,7 @@ class InverseDynamicsController:
         makes accelerate back at ``a_j``, may do so: ``|v_j| + a_j dt``.
         """
         v = np.abs(rv[self._placo_v_idx])
-        step = self.joint_braking * self.dt
+        step = (self.joint_braking if braking is None else braking) * self.dt
         bound = np.maximum(self.velocity_limit, v - step)
         if self.gains.joint_limits:
             q = rq[self._placo_q_idx]
@@ -748,7 +771,12 @@ class InverseDynamicsController:
                 bound = np.where(past, np.maximum(bound, v + step), bound)
         self._placo_velocity_limit[self._placo_v_idx] = bound
 
-    def _set_position_limits(self, rq: NDArray[np.float64], rv: NDArray[np.float64]) -> None:
+    def _set_position_limits(
+        self,
+        rq: NDArray[np.float64],
+        rv: NDArray[np.float64],
+        braking: NDArray[np.float64] | None = None,
+    ) -> None:
         """This tick's position limits of PlaCo's braking rows, so they never conflict.
 
         PlaCo bounds the next velocity ``v' = v + qdd dt`` of a joint inside its
@@ -773,10 +801,13 @@ class InverseDynamicsController:
         its limit gets), ``v' = v - a dt`` stays allowed, which the velocity
         bound (:meth:`_set_velocity_limits`) admits: the rows are consistent by
         construction.
+
+        ``braking`` replaces the joints' braking decelerations ``a`` (PlaCo's
+        ``qdd_safe`` must be set to the same values).
         """
         q = rq[self._placo_q_idx]
         v = rv[self._placo_v_idx]
-        a = self.joint_braking
+        a = self.joint_braking if braking is None else braking
         step = a * self.dt
         lower, upper = self._placo_lower, self._placo_upper
         past_lower, past_upper = q < lower, q > upper
@@ -788,6 +819,43 @@ class InverseDynamicsController:
         beyond_lower = ~past_lower & (reach_lower > q - lower)
         self._placo_upper_limit[self._placo_q_idx] = np.where(beyond_upper, q + reach_upper, upper)
         self._placo_lower_limit[self._placo_q_idx] = np.where(beyond_lower, q - reach_lower, lower)
+
+    def _set_braking(self, braking: NDArray[np.float64]) -> None:
+        for name, qdd_safe in zip(self._joint_names, braking, strict=True):
+            self.solver.set_qdd_safe(name, float(qdd_safe))
+
+    def _solve_relaxed(self, rq: NDArray[np.float64], rv: NDArray[np.float64]) -> tuple[Any, float]:
+        """Solve a QP that PlaCo's rows made infeasible with rows consistent by construction.
+
+        First the braking rows relaxed to the joints' braking decelerations
+        (:meth:`_set_position_limits`), then with those decelerations scaled by
+        :data:`BRAKING_FALLBACK`: every joint-limit and velocity row asks at most
+        the scaled deceleration of its joint, so the demands shrink toward none
+        (a joint past its limit: no further acceleration outward). Returns
+        ``(result, scale)``, the result None when nothing solves; the nominal
+        rows are restored either way.
+        """
+        g = self.gains
+        result, scale = None, 1.0
+        try:
+            for scale in (1.0, *BRAKING_FALLBACK):
+                braking = scale * self.joint_braking
+                if scale != 1.0:
+                    self._set_braking(braking)
+                    if g.velocity_limits:
+                        self._set_velocity_limits(rq, rv, braking)
+                if g.joint_limits:
+                    self._set_position_limits(rq, rv, braking)
+                result, _ = self._try_solve()
+                if result is not None:
+                    break
+        finally:
+            self._set_braking(self.joint_braking)
+            if g.velocity_limits:
+                self._set_velocity_limits(rq, rv)
+            if g.joint_limits:
+                self._restore_position_limits()
+        return result, scale
 
     def _restore_position_limits(self) -> None:
         self._placo_upper_limit[self._placo_q_idx] = self._placo_upper
@@ -891,14 +959,13 @@ class InverseDynamicsController:
 
         if self.gains.velocity_limits:
             self._set_velocity_limits(robot.state.q, rv)
-        if self.gains.joint_limits:
-            self._set_position_limits(robot.state.q, rv)
-        try:
-            result, broken = self._try_solve()
-            failure = self._diagnose(broken) if result is None else None
-        finally:
-            if self.gains.joint_limits:
-                self._restore_position_limits()
+        g = self.gains
+        relaxed, scale = False, 1.0
+        result, broken = self._try_solve()
+        if result is None and not broken and (g.joint_limits or g.velocity_limits):
+            result, scale = self._solve_relaxed(robot.state.q, rv)
+            relaxed = result is not None
+        failure = self._diagnose(broken) if result is None else None
         nu = self.model.nv - 6
         if failure is not None:
             if self.raise_on_failure:
@@ -950,4 +1017,6 @@ class InverseDynamicsController:
             wrenches=wrenches,
             cop_in_world=cops,
             solve_time=time.perf_counter() - start,
+            limits_relaxed=relaxed,
+            braking_scale=scale,
         )
