@@ -178,7 +178,7 @@ def write_replay_html(
     opens offline in any browser, with no server. No meshcat server is started to
     write it either. The trajectory is subsampled to about ``fps`` frames per second
     (Talos: ~3.3 MB of gzipped meshes and viewer script, plus ~20 kB per second at
-    25 fps: a 14 s walk makes 3.6 MB).
+    25 fps: a 14 s walk makes 3.6 MB, a 31 s walk 3.9 MB).
 
     The page waits until its meshes are built, then plays and loops; it has its own
     play/pause button, time slider and speed menu, and an overlay with the time, the
