@@ -149,14 +149,14 @@ def _schema(rows: list[dict[str, Any]]) -> Any:
 def _read_rows(path: Path) -> list[dict[str, Any]]:
     """The rows of a store file; refuses any column that is not bool, float64 or string."""
     pa = _pyarrow()
-    table = pa.parquet.read_table(path)
+    schema = pa.parquet.read_schema(path)  # checked before any data is read
     allowed = (pa.bool_(), pa.float64(), pa.string(), pa.large_string(), pa.null())
-    for f in table.schema:
+    for f in schema:
         if f.type not in allowed:
             raise InvalidParameterError(
                 "store", str(path), f"column {f.name!r} has type {f.type}, not a plain column"
             )
-    if "key" not in table.column_names:
+    if "key" not in schema.names:
         raise InvalidParameterError("store", str(path), "has no 'key' column")
-    rows: list[dict[str, Any]] = table.to_pylist()
+    rows: list[dict[str, Any]] = pa.parquet.read_table(path).to_pylist()
     return rows
