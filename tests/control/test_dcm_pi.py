@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from udewalk.control import CONTROLLER_KINDS, ComController, DcmPiAxis, FeedbackGains
+from udewalk.control.dcm_pi import DEFAULT_SATURATION_TOLERANCE
 from udewalk.errors import InvalidParameterError
 from udewalk.model import LipmParameters
 
@@ -20,14 +21,19 @@ def _lipm_tick(c, v, zmp, d, dt):
     return z + (c - z) * ch + v / W * sh, (c - z) * W * sh + v * ch
 
 
-def _run(axis, c0, v0, d, t_end, dt, *, zmp_limit=math.inf, report=True):
-    """Regulate to rest at 0; returns t, DCM error, CoM, ZMP applied, integral per tick."""
+def _run(axis, c0, v0, d, t_end, dt, *, zmp_limit=math.inf, report=True, commands=None):
+    """Regulate to rest at 0; returns t, DCM error, CoM, ZMP applied, integral per tick.
+
+    ``commands``, a list, receives the commanded ZMP of every tick.
+    """
     c, v = c0, v0
     out = []
     for k in range(int(round(t_end / dt))):
         cmd = axis.step(c, v, 0.0, 0.0, 0.0)
         zmp = c - cmd.acceleration / W**2
         applied = min(max(zmp, -zmp_limit), zmp_limit)
+        if commands is not None:
+            commands.append(zmp)
         if report:
             axis.report_applied(W**2 * (c - applied))
         out.append((k * dt, c + v / W, c, applied, axis.integral))
@@ -98,14 +104,20 @@ def test_anti_windup_stops_the_integral_while_saturated():
     k_p, k_i, dt, limit = 3.0, 5.0, 1e-3, 0.05
     # A disturbance beyond what the sole can hold: d / w^2 > limit, the DCM runs away.
     d = 1.5 * limit * W**2
-    _, _, _, zmp, held = _run(DcmPiAxis(W, k_p, k_i, dt), 0.0, 0.0, d, 0.5, dt, zmp_limit=limit)
+    commands = []
+    _, _, _, zmp, held = _run(
+        DcmPiAxis(W, k_p, k_i, dt), 0.0, 0.0, d, 0.5, dt, zmp_limit=limit, commands=commands
+    )
     *_, wound = _run(
         DcmPiAxis(W, k_p, k_i, dt), 0.0, 0.0, d, 0.5, dt, zmp_limit=limit, report=False
     )
-    saturated = np.flatnonzero(zmp >= limit)
+    # Frozen from the first tick whose command passes the edge by more than the tolerance.
+    excess = np.array(commands) - zmp
+    saturated = np.flatnonzero(excess > DEFAULT_SATURATION_TOLERANCE)
     assert saturated.size > 0 and saturated[0] < zmp.size // 2
+    assert np.all(excess[saturated[0] :] > DEFAULT_SATURATION_TOLERANCE)
     k_sat = int(saturated[0])
-    np.testing.assert_allclose(held[k_sat:], held[k_sat - 1], rtol=0, atol=1e-15)  # frozen
+    np.testing.assert_allclose(held[k_sat:], held[k_sat - 1], rtol=0, atol=1e-15)
     assert wound[-1] > 10 * held[-1] > 0.0
     # Unsaturated (a disturbance the sole can hold) the reports change nothing.
     ok = _run(DcmPiAxis(W, k_p, k_i, dt), 0.0, 0.0, 0.3 * d, 3.0, dt, zmp_limit=limit)[-1]
@@ -139,3 +151,18 @@ def test_dcm_pi_rejects_bad_gains():
         DcmPiAxis(0.0, 2.0)
     with pytest.raises(InvalidParameterError, match="feedforward"):
         ComController.create("dcm-pi", PARAMS, feedforward="velocity")
+
+
+def test_tick_mean_acceleration_reports_do_not_freeze_the_integral():
+    """The kinematic walking loop reports a tick's mean acceleration (ZMP off by v dt / 2)."""
+    k_p, k_i, dt, d = 3.0, 5.0, 1e-3, 0.5
+    reported, silent = DcmPiAxis(W, k_p, k_i, dt), DcmPiAxis(W, k_p, k_i, dt)
+    c, v = 0.0, 0.6  # fast: v dt / 2 = 0.3 mm, under the tolerance
+    for _ in range(2000):
+        cmd = reported.step(c, v, 0.0, 0.0, 0.0)
+        silent.step(c, v, 0.0, 0.0, 0.0)
+        c_next, v_next = _lipm_tick(c, v, c - cmd.acceleration / W**2, d, dt)
+        reported.report_applied((v_next - v) / dt - d)  # the model part, without d
+        c, v = c_next, v_next
+    np.testing.assert_allclose(reported.integral, silent.integral, rtol=1e-12)
+    np.testing.assert_allclose(reported.integral, d / (W**2 * k_i), rtol=0.05)

@@ -39,8 +39,10 @@ from udewalk.control.axis_controller import AxisCommand, AxisController, check_f
 from udewalk.control.gains import FeedbackGains
 from udewalk.errors import InvalidParameterError
 
-#: ZMP difference [m] between command and achievement above which the command counts as saturated.
-DEFAULT_SATURATION_TOLERANCE = 1e-4
+#: ZMP difference [m] between command and achievement above which the command counts as
+#: saturated. Above the ``v dt / 2`` (0.25 mm at 0.5 m/s, 1 ms) by which a tick's mean
+#: acceleration (what the kinematic walking loop reports) differs from its start value.
+DEFAULT_SATURATION_TOLERANCE = 1e-3
 
 
 class DcmPiAxis(AxisController):
