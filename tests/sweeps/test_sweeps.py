@@ -144,8 +144,16 @@ def test_sweep_on_a_tls_cluster_with_a_security_file(certificate, tmp_path):
         assert (run.trials_run, run.trials_failed, run.scheduler) == (2, 0, address)
         assert {r["force"]: r["outcome"] for r in store.rows()} == {0.0: "recovered", 30.0: "fell"}
         # Without the certificates the scheduler cannot be reached.
-        with pytest.raises(TypeError, match="TLS"):
+        with pytest.raises(InvalidParameterError, match="needs TLS settings"):
             run_sweep(setups, ResultStore(tmp_path / "other"), scheduler=address)
+    with pytest.raises(InvalidParameterError, match="cannot be reached"):
+        run_sweep(
+            setups,
+            ResultStore(tmp_path / "other"),
+            scheduler=address,  # closed now
+            security=load_security(config),
+            connect_timeout=1,
+        )
     with pytest.raises(InvalidParameterError, match="security"):
         load_security(tmp_path / "missing.yaml")
 

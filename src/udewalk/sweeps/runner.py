@@ -135,7 +135,10 @@ def load_security(path: str | Path | None) -> Any:
 
 @contextlib.contextmanager
 def open_client(
-    workers: int | None = None, scheduler: str | None = None, security: Any = None
+    workers: int | None = None,
+    scheduler: str | None = None,
+    security: Any = None,
+    connect_timeout: float = 30.0,
 ) -> Iterator[Any]:
     """A Dask client: on a new local cluster (localhost only), or on ``scheduler``.
 
@@ -143,10 +146,26 @@ def open_client(
         workers: Local worker processes (None: the cores); ignored with ``scheduler``.
         scheduler: Address of an existing scheduler.
         security: ``distributed.Security`` (None: Dask's configuration).
+        connect_timeout: How long to try reaching ``scheduler`` [s].
+
+    Raises:
+        InvalidParameterError: ``scheduler`` cannot be reached, or needs TLS
+            settings that are missing.
     """
     distributed = _distributed()
     if scheduler is not None:
-        client = distributed.Client(scheduler, security=security, timeout="30s")
+        try:
+            client = distributed.Client(scheduler, security=security, timeout=f"{connect_timeout}s")
+        except TypeError as exc:  # distributed's word for a tls:// address without a context
+            raise InvalidParameterError(
+                "scheduler",
+                scheduler,
+                f"needs TLS settings (--security FILE or Dask config): {exc}",
+            ) from None
+        except (OSError, TimeoutError) as exc:
+            raise InvalidParameterError(
+                "scheduler", scheduler, f"cannot be reached ({exc})"
+            ) from None
         try:
             yield client
         finally:
@@ -209,6 +228,7 @@ def run_sweep(
     trial: Trial = run_trial,
     retry_errors: bool = False,
     on_progress: Callable[[SweepProgress], None] | None = None,
+    connect_timeout: float = 30.0,
 ) -> SweepRun:
     """Run the trials of ``setups`` the store lacks (module docstring).
 
@@ -221,6 +241,7 @@ def run_sweep(
         trial: ``TrialSetup -> dict`` run by the workers (picklable).
         retry_errors: Run again the trials stored as ``error``.
         on_progress: Called (in this process) after each finished trial.
+        connect_timeout: How long to try reaching ``scheduler`` [s].
     """
     start = time.perf_counter()
     by_key = {setup_key(s): s for s in setups}
@@ -231,7 +252,7 @@ def run_sweep(
     setup_s, n_workers, address = 0.0, 0, None
     failed_run = 0
     if missing:
-        with open_client(workers, scheduler, security) as client:
+        with open_client(workers, scheduler, security, connect_timeout) as client:
             setup_s = time.perf_counter() - start
             info = client.scheduler_info()
             n_workers, address = len(info.get("workers", {})), info.get("address")
