@@ -88,7 +88,9 @@ def test_sustained_lateral_push_sfc_offset_and_ude_rejection(small):
 
 def test_find_max_push_reaches_the_capture_point_bound(small):
     """The largest 0.1 s forward push recovered lies near the ankle-strategy bound."""
-    setup = PushSetup(robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=2.0)
+    setup = PushSetup(
+        robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=2.0, stepping=False
+    )
     found = find_max_push(setup, resolution=2.0, robot=small)
     assert found.min_fallen - found.max_survived <= 2.0
     assert 0.6 <= found.ratio_to_bound <= 1.25, found.to_dict()

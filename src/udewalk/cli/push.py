@@ -71,6 +71,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="let the inverse dynamics drive joints into their stops (standing runs)",
     )
+    _stepping_flags(p)
     p.add_argument(
         "--find-max",
         action="store_true",
@@ -90,6 +91,23 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
+
+
+def _stepping_flags(p: argparse.ArgumentParser) -> None:
+    """``--stepping {on,off}`` and ``--step-d-hat {on,off}`` (also ``udewalk walk``'s)."""
+    p.add_argument(
+        "--stepping",
+        choices=("on", "off"),
+        default="on",
+        help="reactive stepping: adjust the next footstep and its timing when the capture "
+        "point runs away, step when standing (default on)",
+    )
+    p.add_argument(
+        "--step-d-hat",
+        choices=("on", "off"),
+        default="on",
+        help="the step adjuster predicts with the UDE estimate as a sustained force (default on)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -113,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
         filter_time_constant=args.filter_time_constant,
         anti_windup=not args.no_anti_windup,
         gains=InverseDynamicsGains(joint_limits=not args.no_joint_limits),
+        stepping=args.stepping == "on",
+        use_d_hat=args.step_d_hat == "on",
     )
     if args.find_max:
         return _find_max(setup, args)
@@ -142,8 +162,30 @@ def run(args: argparse.Namespace) -> int:
                 else f" (walking, push at {result.setup.push_start} s)"
             )
         )
+        if result.stepping.get("enabled"):
+            print(_stepping_line(result.stepping))
     sys.stdout.flush()
     return 0 if result.recovered else 1
+
+
+def _stepping_line(stepping: dict[str, Any]) -> str:
+    """One line per run: steps taken, each step planned vs landed, timing, QP status."""
+    parts = [f"stepping: {stepping['steps_taken']} step(s) taken"]
+    for step in stepping["steps"]:
+        landed = step.get("landed")
+        where = "not landed" if landed is None else f"landed ({landed[0]:.3f}, {landed[1]:.3f})"
+        parts.append(
+            f"{step['swing']} planned ({step['planned'][0]:.3f}, {step['planned'][1]:.3f}) "
+            f"{where}, touchdown {step['timing_change_s']:+.3f} s vs nominal, "
+            f"QP {step['qp_status']}{', clamped' if step['clamped'] else ''}"
+        )
+    ticks = stepping.get("recovery_tick_ms") or {}
+    if ticks.get("ticks"):
+        parts.append(
+            f"controller tick during recovery p50 {ticks['p50_ms']:.3f} ms, "
+            f"p99.9 {ticks['p999_ms']:.3f} ms, max {ticks['max_ms']:.3f} ms"
+        )
+    return "; ".join(parts)
 
 
 def _find_max(setup: Any, args: argparse.Namespace) -> int:

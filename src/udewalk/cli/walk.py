@@ -120,6 +120,9 @@ def register(subparsers: Any) -> None:
         help="with --meshcat: draw in a running meshcat-server (its zmq_url, e.g. "
         "tcp://127.0.0.1:6000) instead of starting one (default: start one)",
     )
+    from udewalk.cli.push import _stepping_flags
+
+    _stepping_flags(p)
     p.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -219,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
         gait=GaitOverrides(**{name: getattr(args, name) for _, name, _ in _GAIT_FLAGS}),
         write_plots=not args.no_plots,
         write_replay=not args.no_replay,
+        stepping=args.stepping == "on",
+        use_d_hat=args.step_d_hat == "on",
     )
     robot_name = Path(config.robot).stem  # a spec path's stem, or the name itself
     out = (

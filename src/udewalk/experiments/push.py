@@ -52,6 +52,7 @@ from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOpti
 from udewalk.plants.push import Push, PushSchedule
 from udewalk.runner import RunResult, Scenario, run
 from udewalk.walking import WalkingConfig, WalkingController
+from udewalk.walking.stepping import default_adjuster_config, stepping_summary
 from udewalk.wholebody.id import InverseDynamicsGains
 
 #: Push start [s] and CoM settling time [s] of a standing run by default.
@@ -117,6 +118,10 @@ class PushSetup:
         filter_time_constant: UDE filter time constant ``tau`` [s].
         anti_windup: Report the QP's achieved CoM acceleration to the UDE.
         gains: Whole-body QP gains.
+        stepping: Reactive stepping (:mod:`udewalk.walking.stepping`); False
+            leaves the ankle and the upper body alone against the push.
+        use_d_hat: The step adjuster predicts with the UDE estimate as a
+            sustained force.
     """
 
     robot: str = "talos"
@@ -135,6 +140,8 @@ class PushSetup:
     filter_time_constant: float = 0.005
     anti_windup: bool = True
     gains: InverseDynamicsGains = field(default_factory=InverseDynamicsGains)
+    stepping: bool = True
+    use_d_hat: bool = True
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_KINDS:
@@ -322,6 +329,7 @@ class PushResult:
         balance_figures: Max base tilt, CoM drop, smallest leg distance, ...
             (:func:`~udewalk.metrics.balance.balance_summary`).
         failure: Time, message and constraint group of a failure, else None.
+        stepping: Recovery steps (:func:`~udewalk.walking.stepping.stepping_summary`).
     """
 
     setup: PushSetup
@@ -340,6 +348,7 @@ class PushResult:
     balance: dict[str, Any] | None = None
     balance_figures: dict[str, Any] = field(default_factory=dict)
     failure: dict[str, Any] | None = None
+    stepping: dict[str, Any] = field(default_factory=dict)
 
     @property
     def recovered(self) -> bool:
@@ -371,6 +380,7 @@ class PushResult:
                 "max_force_estimate": self.max_force_estimate,
                 "capture_point_bound": asdict(self.bound),
                 "timing": asdict(self.timing),
+                "stepping": self.stepping,
             }
         )
 
@@ -488,6 +498,8 @@ def run_push(
             dt=1e-3,
             anti_windup=setup.anti_windup,
             gains=setup.gains,
+            stepping=setup.stepping,
+            step_adjuster=_step_adjuster(robot, setup),
         ),
     )
     plant = MujocoPlant(robot, setup.schedule(), options=plant_options)
@@ -503,7 +515,15 @@ def run_push(
     )
     result = run(controller, plant, scenario)
     data = result.recorder.arrays()
-    return _push_result(setup, robot, result.outcome, result, data, bound, plant.dt, record)
+    pushed = _push_result(setup, robot, result.outcome, result, data, bound, plant.dt, record)
+    return replace(pushed, stepping=stepping_summary(controller.stepping, data))
+
+
+def _step_adjuster(robot: Any, setup: PushSetup) -> Any:
+    """The robot's step-adjuster settings with the setup's ``use_d_hat`` (None: defaults)."""
+    if setup.use_d_hat:
+        return None
+    return default_adjuster_config(robot, use_d_hat=False)
 
 
 def _push_result(
@@ -594,6 +614,8 @@ def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> 
         filter_time_constant=setup.filter_time_constant,
         write_plots=False,
         write_replay=False,
+        stepping=setup.stepping,
+        use_d_hat=setup.use_d_hat,
     )
     walk = run_walk(config)
     # The bound of a walk: the stance sole of the planned support at the push.
@@ -623,7 +645,7 @@ def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> 
         initial_base_height=math.nan,
     )
     result = _push_result(setup, robot, outcome, run_result, walk.data, bound, 1e-3, record)
-    return replace(result, balance=balance)
+    return replace(result, balance=balance, stepping=walk.summary.get("stepping", {}))
 
 
 @dataclass(frozen=True)

@@ -58,6 +58,7 @@ from udewalk.robots.spec import GaitOverrides
 from udewalk.runner import FEET, JointPlant, Progress, RunResult, Scenario, run
 from udewalk.viewers.base import Viewer
 from udewalk.walking import WalkingConfig, WalkingController
+from udewalk.walking.stepping import default_adjuster_config, stepping_summary
 
 #: The plants ``WalkConfig.plant`` accepts: the kinematic plant (IK, the CoM on
 #: the pushed LIPM) and MuJoCo (inverse dynamics, torques).
@@ -107,6 +108,8 @@ class WalkConfig:
             studies of the CoM loop; the loop runs the whole body anyway).
         write_plots: Write the PNG figures.
         write_replay: Write ``replay.html``.
+        stepping: Reactive stepping (:mod:`udewalk.walking.stepping`).
+        use_d_hat: The step adjuster predicts with the UDE estimate.
     """
 
     robot: str
@@ -124,6 +127,8 @@ class WalkConfig:
     whole_body: bool = True
     write_plots: bool = True
     write_replay: bool = True
+    stepping: bool = True
+    use_d_hat: bool = True
 
     def __post_init__(self) -> None:
         if isinstance(self.robot, os.PathLike):
@@ -210,8 +215,9 @@ class PreparedWalk:
 
     @property
     def reference(self) -> WalkReference:
-        """The planned walk."""
-        return self.controller.reference
+        """The planned walk (the nominal one: recovery steps are in the controller's
+        ``stepping`` log)."""
+        return self.controller.nominal_reference
 
     def make_plant(self) -> JointPlant:
         """The plant of ``config.plant``, at the controller's start pose."""
@@ -295,6 +301,10 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             damping_ratio=tuning.damping_ratio,
             filter_time_constant=tuning.filter_time_constant,
             dt=config.dt,
+            stepping=config.stepping,
+            step_adjuster=None
+            if config.use_d_hat
+            else default_adjuster_config(robot, use_d_hat=False),
         ),
     )
     return PreparedWalk(
@@ -473,6 +483,7 @@ def _finish(
                 else None,
             )
         )
+    summary["stepping"] = stepping_summary(prepared.controller.stepping, data)
     # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
     kinematic = config.plant != "mujoco" and config.whole_body
     summary.update(
@@ -548,6 +559,19 @@ def _write_figures(
 
             for path in write_dynamics_plots(out, data, robot.joint_names, config.pushes, title):
                 files[path.stem] = path
+        stepping = prepared.controller.stepping
+        if stepping is not None and stepping.log:
+            from udewalk.experiments.walk_plots import write_stepping_plot
+
+            path = write_stepping_plot(
+                out,
+                data,
+                reference,
+                stepping_summary(stepping, data),
+                title,
+                prepared.controller.reference,
+            )
+            files[path.stem] = path
     if config.write_replay and config.whole_body and replay:
         files.update(_write_replay(prepared, data, out))
     return files

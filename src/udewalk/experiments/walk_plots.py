@@ -385,3 +385,81 @@ def _save(fig: Any, path: Path, plt: Any) -> Path:
         fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
+
+
+def write_stepping_plot(
+    out: Path,
+    data: dict[str, NDArray[Any]],
+    nominal: WalkReference,
+    stepping: dict[str, Any],
+    title: str,
+    followed: WalkReference | None = None,
+) -> Path:
+    """``stepping.png``: footsteps from above, nominal (gray), adjusted as first
+    planned (orange, dashed) and as last retargeted (orange), landed (measured,
+    green), the capture point's path, and the support it ends in (the followed
+    reference's last polygon, the capture point's region).
+
+    Args:
+        out: Folder.
+        data: The recorded arrays (``t``, ``com``).
+        nominal: The nominal plan (its footsteps).
+        stepping: :func:`~udewalk.walking.stepping.stepping_summary` of the run.
+        title: Figure title.
+        followed: The reference followed at the end (a recovery step's).
+    """
+    from udewalk.planning.support_polygon import foot_rectangle
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 6))
+    length, width = nominal.foot_length, nominal.foot_width
+
+    def sole(xy: Any, yaw_T: NDArray[np.float64] | None = None) -> NDArray[Any]:
+        T = np.eye(4) if yaw_T is None else np.array(yaw_T, dtype=float)
+        T[:2, 3] = xy
+        corners = foot_rectangle(T, length, width)
+        return np.vstack([corners, corners[:1]])
+
+    for i, f in enumerate(nominal.footstep_plan.footsteps):
+        c = sole(f.p_world_sole[:2], f.T_world_sole)
+        ax.plot(c[:, 0], c[:, 1], color="tab:gray", lw=1, label="nominal" if i == 0 else None)
+    for i, step in enumerate(stepping.get("steps", [])):
+        first = sole(step["first_planned"])
+        ax.plot(
+            first[:, 0],
+            first[:, 1],
+            "--",
+            color="tab:orange",
+            lw=1,
+            label="adjusted (first plan)" if i == 0 else None,
+        )
+        last = sole(step["planned"])
+        ax.plot(
+            last[:, 0],
+            last[:, 1],
+            color="tab:orange",
+            lw=1.5,
+            label="adjusted (last plan)" if i == 0 else None,
+        )
+        if step.get("landed") is not None:
+            landed = sole(step["landed"])
+            ax.plot(
+                landed[:, 0],
+                landed[:, 1],
+                color="tab:green",
+                lw=2,
+                label="landed (measured)" if i == 0 else None,
+            )
+    if len(data["t"]) >= 2:
+        xi = capture_point(data["t"], data["com"], ground_height=0.0)
+        ax.plot(xi[:, 0], xi[:, 1], color="tab:blue", lw=1, label="capture point")
+    if followed is not None:
+        region = followed.phases[-1].polygon.vertices
+        closed = np.vstack([region, region[:1]])
+        ax.fill(closed[:, 0], closed[:, 1], color="tab:green", alpha=0.15, label="final support")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{title}: {stepping.get('steps_taken', 0)} recovery step(s)")
+    ax.legend(loc="best", fontsize=8)
+    return _save(fig, out / "stepping.png", plt)

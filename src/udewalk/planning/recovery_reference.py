@@ -124,7 +124,8 @@ class RecoveryStepReference(WalkReference):
         self.stance = stance
         self.swing_side = swing_side
         # CoM before touchdown: ZMP held at p.
-        p = stance.T_world_sole[:2, 3] + finite_array("zmp_shift", zmp_shift, (2,))
+        self.zmp_shift = finite_array("zmp_shift", zmp_shift, (2,)).copy()
+        p = stance.T_world_sole[:2, 3] + self.zmp_shift
         xi0 = c0 + v0 / w
         self._p = p
         self._A = (xi0 - p) / 2.0

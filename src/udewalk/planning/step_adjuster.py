@@ -40,10 +40,13 @@ limits. ``b`` is left free (a large weight): the QP is always feasible, and a
 push beyond the reach gives a step clamped at the limit whose ``b`` is not
 captured (``captured`` False; the next step follows).
 
-:meth:`StepAdjuster.needs_step` is the trigger: the predicted ``xi_e`` at the
-nominal touchdown is farther from where the nominal plan has it than the next
-sole can hold (its half length / width less ``capture_margin``); standing,
-``xi_e`` has left the double-support polygon by more than
+:meth:`StepAdjuster.needs_step` is the trigger: ``xi_e`` is farther from the
+plan's capture point than a sole can hold (its half length / width less
+``capture_margin``, in the sole's axes). The deviation ``delta`` grows as
+``sigma``; with the stance ZMP up to that room ``r`` off the plan's it is
+``|delta| sigma - r (sigma - 1)`` at touchdown, which the next sole holds while
+it is below ``r``, i.e. while ``|delta| <= r``, whatever the time left.
+Standing, ``xi_e`` has left the double-support polygon by more than
 ``standing_trigger_margin``.
 
 Without ``use_d_hat`` the prediction takes ``d_hat = 0``.
@@ -97,6 +100,13 @@ class StepAdjusterConfig:
         offset_weight: ``w_b`` [1/m^2].
         dcm_convergence_ratio: After touchdown the reference capture point
             converges to the feet's midpoint at ``ratio * omega`` [-].
+        d_hat_filter_time: Time constant of the low-pass on ``d_hat`` before the
+            prediction [s] (a touchdown's impact is a spike of the estimate).
+        confirm_checks: Checks in a row a trigger must hold before a step.
+        max_timing_advance: A walk's adjusted touchdown comes at most this much
+            before the planned one [s] (a swing cut short lands hard).
+        standing_horizon: Standing, the trigger predicts the capture point this
+            far ahead with ``d_hat`` held and the ZMP on the capture point [s].
     """
 
     use_d_hat: bool = True
@@ -105,10 +115,10 @@ class StepAdjusterConfig:
     min_width: float = 0.15
     max_width: float = 0.45
     step_duration: float = 0.4
-    min_step_duration: float = 0.25
+    min_step_duration: float = 0.3
     max_step_duration: float = 0.7
     min_remaining: float = 0.12
-    lift_off_delay: float = 0.03
+    lift_off_delay: float = 0.0
     double_support_duration: float = 0.15
     capture_margin: float = 0.01
     standing_trigger_margin: float = 0.0
@@ -117,6 +127,10 @@ class StepAdjusterConfig:
     timing_weight: float = 0.05
     offset_weight: float = 1e4
     dcm_convergence_ratio: float = 0.3
+    d_hat_filter_time: float = 0.02
+    confirm_checks: int = 2
+    max_timing_advance: float = 0.05
+    standing_horizon: float = 0.1
 
     def __post_init__(self) -> None:
         for name in (
@@ -132,6 +146,7 @@ class StepAdjusterConfig:
             "timing_weight",
             "offset_weight",
             "dcm_convergence_ratio",
+            "d_hat_filter_time",
         ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         for name in (
@@ -139,6 +154,8 @@ class StepAdjusterConfig:
             "double_support_duration",
             "capture_margin",
             "standing_trigger_margin",
+            "max_timing_advance",
+            "standing_horizon",
         ):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
         if self.max_width <= self.min_width:
@@ -153,9 +170,10 @@ class StepAdjusterConfig:
             raise InvalidParameterError(
                 "dcm_convergence_ratio", self.dcm_convergence_ratio, "must be < 1"
             )
-        n = self.max_recovery_steps
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise InvalidParameterError("max_recovery_steps", n, "must be an integer >= 1")
+        for name in ("max_recovery_steps", "confirm_checks"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                raise InvalidParameterError(name, n, "must be an integer >= 1")
 
     @classmethod
     def for_robot(
@@ -294,13 +312,11 @@ class StepAdjuster:
         m = self.config.capture_margin
         return np.maximum([self.foot_length / 2 - m, self.foot_width / 2 - m], 1e-3)
 
-    def needs_step(
-        self, xi_e_touchdown: ArrayLike, xi_nominal_touchdown: ArrayLike, R_world_sole: ArrayLike
-    ) -> bool:
-        """Whether the predicted capture point at the nominal touchdown is farther from
-        the nominal plan's than the next sole can hold (in the sole's axes)."""
+    def needs_step(self, xi_e: ArrayLike, xi_nominal: ArrayLike, R_world_sole: ArrayLike) -> bool:
+        """Whether the effective capture point is farther from the plan's (same
+        instant) than a sole can hold, in the axes of ``R_world_sole``."""
         R = np.asarray(R_world_sole, dtype=float)[:2, :2]
-        delta = R.T @ (np.asarray(xi_e_touchdown)[:2] - np.asarray(xi_nominal_touchdown)[:2])
+        delta = R.T @ (np.asarray(xi_e)[:2] - np.asarray(xi_nominal)[:2])
         return bool(np.any(np.abs(delta) > self.capture_region()))
 
     def standing_needs_step(self, xi_e: ArrayLike, polygon: SupportPolygon) -> bool:

@@ -10,6 +10,7 @@ from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.footsteps import FOOTSTEP_PLANNERS
 from udewalk.planning.gait import GaitParameters
+from udewalk.planning.step_adjuster import StepAdjusterConfig
 from udewalk.wholebody.id import InverseDynamicsGains
 from udewalk.wholebody.ik import IkSettings
 
@@ -54,6 +55,11 @@ class WalkingConfig:
             walking, the defaults when standing.
         ik: Inverse-kinematics settings (kinematic mode and the start pose of
             a walk); None: the defaults at ``dt``.
+        stepping: Reactive stepping (:mod:`udewalk.walking.stepping`): adjust the
+            next footstep and its timing when the capture point runs away, and
+            step when standing.
+        step_adjuster: Settings of the step adjustment (``use_d_hat``, reach,
+            timing); None: the robot's (:meth:`StepAdjusterConfig.for_robot`).
     """
 
     controller: str = "ude-sfc"
@@ -70,6 +76,8 @@ class WalkingConfig:
     anti_windup: bool = True
     gains: InverseDynamicsGains | None = None
     ik: IkSettings | None = None
+    stepping: bool = True
+    step_adjuster: StepAdjusterConfig | None = None
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_KINDS:

@@ -52,6 +52,7 @@ from udewalk.planning.placo_planner import PlacoWalkPlanner
 from udewalk.robots import Robot
 from udewalk.walking.joint_command import JointCommand
 from udewalk.walking.standing_reference import StandingReference
+from udewalk.walking.stepping import Stepping
 from udewalk.walking.walking_config import WalkingConfig
 from udewalk.walking.walking_status import WalkingStatus
 from udewalk.wholebody.base import WholeBodyTargets
@@ -138,6 +139,13 @@ class WalkingController:
         if config.mode == "dynamics":
             self._id = self._make_inverse_dynamics()
         self._used = False  # a tick ran since the last reset
+        self._nominal_reference = self._reference
+        self.stepping: Stepping | None = None
+        if config.stepping:
+            foot_height = config.gait.foot_height if config.gait is not None else 0.06 * com_height
+            self.stepping = Stepping(
+                robot, self.params.omega, config.dt, config.step_adjuster, foot_height
+            )
         self._status: WalkingStatus | None = None
         self._failed: JointCommand | None = None
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
@@ -165,6 +173,14 @@ class WalkingController:
         return self._reference
 
     @property
+    def nominal_reference(self) -> WalkReference:
+        """The plan given or made before the run (:attr:`reference` until a
+        recovery step replaces it)."""
+        if self._nominal_reference is None:
+            return self.reference
+        return self._nominal_reference
+
+    @property
     def status(self) -> WalkingStatus | None:
         """Internals of the last tick (None before the first)."""
         return self._status
@@ -182,6 +198,7 @@ class WalkingController:
     def replan(self, reference: WalkReference) -> None:
         """Follow ``reference`` from the next tick on (same clock as :meth:`step`'s ``t``)."""
         self._reference = reference
+        self._nominal_reference = reference
 
     # ----------------------------------------------------------------- loop
     def reset(self, q: ArrayLike, v: ArrayLike) -> None:
@@ -201,6 +218,9 @@ class WalkingController:
             # The QP holds each stance sole where it touched down: start a fresh one.
             self._id = self._make_inverse_dynamics()
         self._used = False
+        if self.stepping is not None:
+            self.stepping.reset(q)
+            self._reference = self._nominal_reference
         if not self.config.walking:
             pin.centerOfMass(model, self._pin_data, q)
             pin.updateFramePlacements(model, self._pin_data)
@@ -214,6 +234,7 @@ class WalkingController:
                 sole.length,
                 sole.width,
             )
+            self._nominal_reference = self._reference
         if self._ik is not None and not np.array_equal(q, self.initial_q):
             self._ik.robot.state.q = self.configuration_map.q_to_placo(q)
             self._ik.robot.update_kinematics()
@@ -236,6 +257,18 @@ class WalkingController:
         if self._failed is not None:
             return self._failed
         self._used = True
+        if self.stepping is not None:
+            d_hat = self._status.d_hat if self._status is not None else np.zeros(2)
+            replanned = self.stepping.check(
+                t,
+                np.asarray(q, dtype=float),
+                np.asarray(v, dtype=float),
+                d_hat,
+                self.reference,
+                self._sample,
+            )
+            if replanned is not None:
+                self._reference = replanned
         sample = self._sample(t)
         if self._id is not None:
             command = self._step_dynamics(t, q, v, sample)

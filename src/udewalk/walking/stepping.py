@@ -1,0 +1,456 @@
+"""Reactive stepping of the walking controller: when and where a recovery step goes.
+
+:class:`Stepping` runs inside :meth:`~udewalk.walking.WalkingController.step`
+every ``check_period`` (100 Hz by default) on the measured CoM state and the CoM
+loop's own estimate ``d_hat`` (never the plant's ground truth):
+
+- in a single support (a walk's, or a recovery step's) it predicts the
+  effective capture point at the planned touchdown
+  (:class:`~udewalk.planning.step_adjuster.StepAdjuster`); when the next sole
+  cannot hold its deviation from the plan's, the QP moves the landing point
+  and the touchdown time and the reference becomes a
+  :class:`~udewalk.planning.recovery_reference.RecoveryStepReference` from the
+  measured state, the swing foot retargeted from where it is (no jump);
+- standing (the last, endless double support of a plan), when the capture
+  point leaves the double-support polygon, it lifts the foot on the side the
+  capture point runs to and steps; after a touchdown the same check may start
+  a second step (up to ``max_recovery_steps``).
+
+A recovery ends standing, both feet down: a walk's remaining nominal steps are
+dropped.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from udewalk.planning.base import ReferenceSample, WalkReference
+from udewalk.planning.footsteps import Footstep, Side
+from udewalk.planning.recovery_reference import RecoveryStepReference
+from udewalk.planning.step_adjuster import StepAdjuster, StepAdjusterConfig, StepAdjustment
+
+
+def default_adjuster_config(robot: Any, **changes: object) -> StepAdjusterConfig:
+    """:meth:`StepAdjusterConfig.for_robot` for ``robot``: its step-length limit, sole
+    width and the spacing of its soles at its initial posture, with ``changes``."""
+    left = np.asarray(robot.frame_placement("left_foot").translation)
+    right = np.asarray(robot.frame_placement("right_foot").translation)
+    spacing = float(np.linalg.norm((left - right)[:2]))
+    return StepAdjusterConfig.for_robot(
+        robot.spec.max_step_length, robot.foot_width, spacing, **changes
+    )
+
+
+#: Gravity [m/s^2]: the bound of the estimate the prediction takes as a force.
+GRAVITY = 9.81
+
+
+class Stepping:
+    """The step-adjustment state of one controller run.
+
+    Args:
+        robot: The robot (model, sole frames, step limit).
+        omega: LIPM frequency of the CoM loop [1/s].
+        dt: Control period [s].
+        config: Adjuster settings; None: :meth:`StepAdjusterConfig.for_robot`
+            with the feet spacing found at :meth:`reset`.
+        foot_height: Clearance of a swing that starts on the ground [m].
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        omega: float,
+        dt: float,
+        config: StepAdjusterConfig | None,
+        foot_height: float,
+    ) -> None:
+        self.robot = robot
+        self.omega = float(omega)
+        self.dt = float(dt)
+        self._given = config
+        self.foot_height = float(foot_height)
+        self._data = robot.model.createData()
+        self._sole_ids = {
+            side: robot.model.getFrameId(f"{side}_foot") for side in ("left", "right")
+        }
+        self.adjuster: StepAdjuster | None = None
+        self.log: list[dict[str, Any]] = []
+        self.check_times: list[float] = []
+        self._pending: tuple[RecoveryStepReference, dict[str, Any]] | None = None
+        self._tick = 0
+        self._every = 1
+        self.recovery_steps = 0
+        self._d_filtered = np.zeros(2)
+        self._alpha = 1.0
+        self._armed = 0
+
+    @property
+    def steps_taken(self) -> int:
+        """Recovery steps that touched down."""
+        return sum(1 for entry in self.log if entry.get("landed") is not None)
+
+    @property
+    def steps(self) -> list[dict[str, Any]]:
+        """One entry per recovery step: its first plan, the last retarget's plan and
+        timing, where it landed (measured), and how many retargets it had."""
+        out: list[dict[str, Any]] = []
+        for entry in self.log:
+            if entry["kind"] == "retarget" and out:
+                out[-1].update(
+                    planned=entry["planned"],
+                    t_touchdown=entry["t_touchdown"],
+                    timing_change_s=entry["t_touchdown"] - out[-1]["t_touchdown_nominal"],
+                    captured=entry["captured"],
+                    clamped=entry["clamped"] or out[-1]["clamped"],
+                    qp_status=entry["qp_status"],
+                    landed=entry["landed"],
+                    landing_error_m=entry.get("landing_error_m"),
+                    retargets=out[-1].get("retargets", 0) + 1,
+                )
+            else:
+                out.append({**entry, "first_planned": entry["planned"], "retargets": 0})
+        return out
+
+    def reset(self, q: NDArray[np.float64]) -> None:
+        """Forget earlier steps; make the adjuster for the soles of ``q``."""
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, q)
+        left = data.oMf[self._sole_ids["left"]].translation
+        right = data.oMf[self._sole_ids["right"]].translation
+        spacing = float(np.linalg.norm((left - right)[:2]))
+        config = self._given or StepAdjusterConfig.for_robot(
+            self.robot.spec.max_step_length, self.robot.foot_width, spacing
+        )
+        self.adjuster = StepAdjuster(
+            self.omega, config, self.robot.foot_length, self.robot.foot_width
+        )
+        # The first QP imports and sets up the solver (~10 ms): not inside a tick.
+        self.adjuster.adjust(0.0, np.zeros(2), np.eye(4), "left", np.zeros(2), 0.3, (0.2, 0.4))
+        self._every = max(1, int(round(config.check_period / self.dt)))
+        self._alpha = 1.0 - math.exp(-self.dt / config.d_hat_filter_time)
+        self._d_filtered = np.zeros(2)
+        self._armed = 0
+        self._tick = 0
+        self.log = []
+        self.check_times = []
+        self._pending = None
+        self.recovery_steps = 0
+
+    # ------------------------------------------------------------ per tick
+    def check(
+        self,
+        t: float,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        d_hat: NDArray[np.float64],
+        reference: WalkReference,
+        sample_at: Any,
+    ) -> WalkReference | None:
+        """At the check rate: the new reference when a step is (re)planned, else None.
+
+        Args:
+            t: Now [s].
+            q: Measured configuration.
+            v: Measured velocity.
+            d_hat: The CoM loop's disturbance estimate [m/s^2], shape (2,).
+            reference: The reference followed.
+            sample_at: ``t -> ReferenceSample`` of the followed reference (cached).
+        """
+        self._tick += 1
+        if self.adjuster is None:
+            return None
+        # d_hat low-passed for the prediction: a touchdown's impact is a few
+        # milliseconds of tens of m/s^2 in the estimate, not a sustained force.
+        d = np.asarray(d_hat, dtype=float)
+        if np.all(np.isfinite(d)):
+            # Clipped to 1 g: beyond it the "force" is an impact, not a push to plan for.
+            norm = float(np.hypot(d[0], d[1]))
+            d2 = d[:2] * min(1.0, GRAVITY / norm) if norm > 0.0 else d[:2]
+            self._d_filtered += self._alpha * (d2 - self._d_filtered)
+        if (self._tick - 1) % self._every != 0:
+            return None
+        start = time.perf_counter()
+        try:
+            return self._check(t, q, v, self._d_filtered.copy(), reference, sample_at)
+        finally:
+            self.check_times.append(time.perf_counter() - start)
+
+    def _check(
+        self,
+        t: float,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        d_hat: NDArray[np.float64],
+        reference: WalkReference,
+        sample_at: Any,
+    ) -> WalkReference | None:
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        model, data = self.robot.model, self._data
+        if self._pending is not None and t >= self._pending[0].t_touchdown:
+            pin.framesForwardKinematics(model, data, q)
+            ref, entry = self._pending
+            landed = data.oMf[self._sole_ids[ref.swing_side]].translation[:2]
+            entry["landed"] = [float(landed[0]), float(landed[1])]
+            entry["landing_error_m"] = float(np.linalg.norm(landed - ref.landed.p_world_sole[:2]))
+            self._pending = None
+        if self.recovery_steps >= cfg.max_recovery_steps:
+            return None
+        pin.centerOfMass(model, data, q, v)
+        c, cd = data.com[0], data.vcom[0]
+        d = np.asarray(d_hat, dtype=float) if np.all(np.isfinite(d_hat)) else np.zeros(2)
+        xi_e = adjuster.effective_dcm(c, cd, d)
+        sample: ReferenceSample = sample_at(t)
+        phase = sample.phase
+        if phase.is_double:
+            if phase is not reference.phases[-1]:
+                return None
+            if isinstance(reference, RecoveryStepReference) and (
+                t - phase.t_start < cfg.double_support_duration
+            ):
+                return None
+            # Standing, the trigger takes d_hat as held for ``standing_horizon`` only
+            # (the ZMP holding the capture point meanwhile): a short push under the
+            # ankle bound does not ask for a step. The step itself is planned with
+            # d_hat sustained, and retargeted once the estimate falls.
+            w = adjuster.omega
+            xi_h = xi_e
+            if cfg.use_d_hat:
+                xi_h = xi_e - d / (w * w) * (2.0 - math.exp(w * cfg.standing_horizon))
+            if not self._persists(adjuster.standing_needs_step(xi_h, phase.polygon)):
+                return None
+            return self._standing_step(t, c, cd, d, xi_e, sample)
+        remaining = phase.t_end - t
+        if remaining < cfg.min_remaining:
+            return None
+        stance = phase.footsteps[0]
+        swing: Side = "left" if stance.side == "right" else "right"
+        # The deviation d of the capture point from the reference's grows as
+        # e^{omega T} (sigma) whatever ZMP plan both follow; the stance ankle, its ZMP
+        # up to ``room`` off the plan's, takes (sigma - 1) room of it by touchdown,
+        # and the next sole holds ``room``: a step is needed once |d| > room (per
+        # axis of the sole, the capture region of the adjuster).
+        if isinstance(reference, RecoveryStepReference):
+            landing = reference.landed
+            xi_ref = reference.dcm(t) - reference.zmp_shift
+        else:
+            after = reference.phase_at(phase.t_end + 1e-6)
+            found = [f for f in after.footsteps if f.side == swing]
+            if not found or after is phase:
+                return None
+            landing = found[0]
+            xi_ref = sample.p_world_com[:2] + sample.v_world_com[:2] / reference.omega
+        p_stance = stance.p_world_sole[:2]
+        nominal_xi = adjuster.predict(xi_ref, p_stance, remaining)
+        if not self._persists(adjuster.needs_step(xi_e, xi_ref, landing.T_world_sole)):
+            return None
+        elapsed = t - phase.t_start
+        lo = max(cfg.min_remaining, cfg.min_step_duration - elapsed)
+        if not isinstance(reference, RecoveryStepReference):
+            # A walk's swing lands at most max_timing_advance before its plan.
+            lo = max(lo, remaining - cfg.max_timing_advance)
+        hi = max(lo, max(cfg.max_step_duration, phase.duration) - elapsed)
+        u_nom = landing.p_world_sole[:2]
+        # A walk's own offset at touchdown is the nominal one; a recovery step aims
+        # the capture point at the sole.
+        offset = np.zeros(2) if isinstance(reference, RecoveryStepReference) else nominal_xi - u_nom
+        adjustment = adjuster.adjust(
+            t, xi_e, stance.T_world_sole, swing, u_nom, remaining, (lo, hi), offset
+        )
+        T_swing = sample.T_world_foot(swing)
+        later = reference.sample(t + self.dt)
+        v_swing = (later.T_world_foot(swing)[:3, 3] - T_swing[:3, 3]) / self.dt
+        return self._recovery(
+            "walking" if not isinstance(reference, RecoveryStepReference) else "retarget",
+            adjustment,
+            t,
+            c,
+            cd,
+            d,
+            stance,
+            T_swing,
+            v_swing,
+            t,
+            sample,
+            reference,
+        )
+
+    def _persists(self, triggered: bool) -> bool:
+        """Whether the trigger held for ``confirm_checks`` checks in a row."""
+        assert self.adjuster is not None
+        self._armed = self._armed + 1 if triggered else 0
+        if self._armed >= self.adjuster.config.confirm_checks:
+            self._armed = 0
+            return True
+        return False
+
+    def _standing_step(
+        self,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        xi_e: NDArray[np.float64],
+        sample: ReferenceSample,
+    ) -> WalkReference:
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        feet = {f.side: f for f in sample.phase.footsteps}
+        mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+        R = feet["left"].T_world_sole[:2, :2]
+        lateral = float((R.T @ (xi_e - mid))[1])
+        delay = cfg.lift_off_delay
+        # Both feet are tried; the step that captures (else the smaller offset left)
+        # wins, the side the capture point runs to on a tie.
+        best: tuple[tuple[bool, float, bool], StepAdjustment, Footstep] | None = None
+        for swing in ("left", "right"):
+            stance = feet["right" if swing == "left" else "left"]
+            trial = adjuster.adjust(
+                t,
+                xi_e,
+                stance.T_world_sole,
+                swing,
+                feet[swing].p_world_sole[:2],
+                delay + cfg.step_duration,
+                (delay + cfg.min_step_duration, delay + cfg.max_step_duration),
+            )
+            key = (
+                not trial.captured,
+                round(float(np.linalg.norm(trial.dcm_offset)), 3),
+                (swing == "left") != (lateral >= 0.0),
+            )
+            if best is None or key < best[0]:
+                best = (key, trial, stance)
+        assert best is not None
+        _, adjustment, stance = best
+        swing = adjustment.swing
+        return self._recovery(
+            "standing",
+            adjustment,
+            t,
+            c,
+            cd,
+            d,
+            stance,
+            feet[swing].T_world_sole,
+            np.zeros(3),
+            t + delay,
+            sample,
+            None,
+        )
+
+    def _recovery(
+        self,
+        kind: str,
+        adjustment: StepAdjustment,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        stance: Footstep,
+        T_swing: NDArray[np.float64],
+        v_swing: NDArray[np.float64],
+        t_lift: float,
+        sample: ReferenceSample,
+        previous: WalkReference | None,
+    ) -> WalkReference:
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        w = self.omega
+        shift = -d / (w * w) if cfg.use_d_hat else np.zeros(2)
+        t_td = max(adjustment.t_touchdown, t_lift + cfg.min_remaining)
+        reference = RecoveryStepReference(
+            t0=t,
+            omega=w,
+            p_world_com=c,
+            v_world_com=cd,
+            com_height=float(sample.p_world_com[2]),
+            stance=stance,
+            T_world_swing=T_swing,
+            v_world_swing=v_swing,
+            p_world_landing=adjustment.p_world_landing,
+            t_lift=t_lift,
+            t_touchdown=t_td,
+            R_world_trunk=sample.R_world_trunk,
+            foot_length=self._reference_foot(sample)[0],
+            foot_width=self._reference_foot(sample)[1],
+            foot_height=self.foot_height,
+            zmp_shift=shift,
+            convergence_ratio=cfg.dcm_convergence_ratio,
+        )
+        entry: dict[str, Any] = {"kind": kind, **adjustment.as_dict(), "landed": None}
+        # A retarget moves the step under way (its entry is kept, its landing is the
+        # step's); the others start a step.
+        self.log.append(entry)
+        if kind != "retarget":
+            self.recovery_steps += 1
+        self._pending = (reference, entry)
+        return reference
+
+    def _reference_foot(self, sample: ReferenceSample) -> tuple[float, float]:
+        return float(self.robot.foot_length), float(self.robot.foot_width)
+
+
+def stepping_summary(stepping: Stepping | None, data: dict[str, Any]) -> dict[str, Any]:
+    """JSON-ready stepping figures of a run: ``enabled``, ``use_d_hat``,
+    ``steps_taken``, each step (first and last plan, nominal, landed, timing
+    change, QP status, retargets), the adjuster's own time per check and the
+    controller's tick times during recoveries (from the loop's ``ctrl_time``)."""
+    if stepping is None or stepping.adjuster is None:
+        return {"enabled": False, "steps_taken": 0, "steps": []}
+    checks = np.asarray(stepping.check_times, dtype=float) * 1e3
+    t = np.asarray(data.get("t", []), dtype=float)
+    ctrl = np.asarray(data.get("ctrl_time", np.full(t.shape, np.nan)), dtype=float)
+    cfg = stepping.adjuster.config
+    return {
+        "enabled": True,
+        "use_d_hat": cfg.use_d_hat,
+        "steps_taken": stepping.steps_taken,
+        "adjustments": len(stepping.log),
+        "steps": stepping.steps,
+        "check_ms": {
+            "checks": int(checks.size),
+            "p50": float(np.median(checks)) if checks.size else None,
+            "p999": float(np.percentile(checks, 99.9)) if checks.size else None,
+            "max": float(checks.max()) if checks.size else None,
+        },
+        "recovery_tick_ms": recovery_tick_times(t, ctrl, stepping.log, cfg.double_support_duration),
+    }
+
+
+def recovery_tick_times(
+    t: NDArray[np.float64], ctrl_time: NDArray[np.float64], log: list[dict[str, Any]], after: float
+) -> dict[str, Any]:
+    """The controller's tick times during recoveries: from each adjustment to
+    ``after`` [s] past its touchdown.
+
+    Returns:
+        ``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms`` (None without recoveries).
+    """
+    t = np.asarray(t, dtype=float)
+    ctrl = np.asarray(ctrl_time, dtype=float)
+    mask = np.zeros(t.shape, dtype=bool)
+    for entry in log:
+        mask |= (t >= entry["t"]) & (t <= entry["t_touchdown"] + after)
+    chosen = ctrl[mask & np.isfinite(ctrl)]
+    if chosen.size == 0:
+        return {"ticks": 0, "p50_ms": None, "p99_ms": None, "p999_ms": None, "max_ms": None}
+    q = np.percentile(chosen, [50, 99, 99.9]) * 1e3
+    return {
+        "ticks": int(chosen.size),
+        "p50_ms": float(q[0]),
+        "p99_ms": float(q[1]),
+        "p999_ms": float(q[2]),
+        "max_ms": float(chosen.max() * 1e3),
+        "over_1ms": int(np.sum(chosen > 1e-3)),
+    }
