@@ -207,7 +207,7 @@ def test_cli_walk_of_a_spec_path_with_a_walk_file_and_gait_flags(
     assert s["robot"] == "my_bot" and s["steps"] == 2
     assert (s["single_support_s"], s["feet_spacing_m"], s["swing_height_m"]) == (0.6, 0.12, 0.03)
     assert s["duration_s"] == pytest.approx(2 * 0.9 + 2 * 0.6 + 0.2, abs=1e-9)
-    assert "walk my_bot ude-sfc: t=" in err
+    assert "walk my_bot" not in err  # progress is drawn only on a terminal
 
 
 @pytest.mark.parametrize(

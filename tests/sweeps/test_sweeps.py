@@ -289,9 +289,8 @@ def test_resume_after_killing_the_client(tmp_path):
     )
     try:
         deadline = time.monotonic() + 120
-        parts = store_dir / "parts"
         while time.monotonic() < deadline and proc.poll() is None:
-            if parts.is_dir() and len(list(parts.glob("*.parquet"))) >= n // 3:
+            if len(ResultStore(store_dir).keys()) >= n // 3:  # finished parts, not temporaries
                 break
             time.sleep(0.05)
         assert proc.poll() is None, "the sweep ended before it could be killed"
