@@ -33,6 +33,7 @@ test: install system-deps lint
 	$(VENV)/bin/pytest -q
 
 bench: install
+	$(VENV)/bin/udewalk bench
 	$(PY) scripts/bench.py
 
 clean:

@@ -48,7 +48,7 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> NDArray[np.fl
         raise InvalidParameterError(name, value, "must be an array of real numbers") from None
     if arr.shape != shape:
         raise ShapeError(name, shape, arr.shape)
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():  # the method: no dispatch through np.all (~1 us a call)
         raise InvalidParameterError(name, arr.tolist(), "must be finite (no NaN or inf)")
     return arr
 

@@ -80,6 +80,9 @@ class PlantTruth:
         base_tilt: Angle between the base z axis and the world z axis [rad].
         min_leg_distance: Smallest distance between the legs [m] (NaN when
             not known).
+        self_penetration: Deepest penetration between two robot bodies [m]
+            (0 without self contact or when not modelled).
+        leg_contact: Whether the two legs touch each other.
     """
 
     t: float
@@ -95,3 +98,5 @@ class PlantTruth:
     base_height: float
     base_tilt: float
     min_leg_distance: float = float("nan")
+    self_penetration: float = 0.0
+    leg_contact: bool = False

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from udewalk._validation import finite_array, positive
+from udewalk._validation import finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, RobotSpecError
 from udewalk.plants.base import ComMeasurement, Plant, PlantTruth
 from udewalk.plants.push import PushSchedule
@@ -179,6 +179,18 @@ class GroundTruth:
     min_leg_distance_m: float = math.nan
 
 
+@dataclass(frozen=True, eq=False)
+class _ContactTruth:
+    """The last step's contacts as arrays (left, right)."""
+
+    foot_force_in_world: NDArray[np.float64]  # (2, 3) [N]
+    cop_in_world: NDArray[np.float64]  # (2, 3) [m], NaN when unloaded
+    n_points: NDArray[np.int_]  # (2,)
+    non_foot_contact: bool  # a body not allowed on the floor touches it
+    self_penetration: float  # deepest robot-robot penetration [m]
+    leg_contact: bool  # the two legs touch
+
+
 @dataclass(frozen=True)
 class MujocoPlantOptions:
     """Simulation settings.
@@ -204,6 +216,13 @@ class MujocoPlantOptions:
             controller models it flat. 5 ms (5 ticks; MuJoCo needs at least 2)
             sinks it 0.2 mm and rolls it 6 mrad.
         fall: Fall-detection criteria.
+        leg_distance_period: :meth:`MujocoPlant.truth` computes the legs'
+            distance (``mj_geomDistance`` over leg geom pairs, ~0.1 ms on Talos)
+            every this many ticks, and every tick while it is below
+            ``leg_distance_near`` or the legs touch; between, it repeats the last
+            value (a leg moving at 2 m/s closes 2 cm in 10 ticks). Contacts and
+            penetration come from MuJoCo's contacts every tick. 1: every tick.
+        leg_distance_near: Leg distance [m] below which it is computed every tick.
     """
 
     dt: float = 1e-3
@@ -212,9 +231,17 @@ class MujocoPlantOptions:
     noslip_iterations: int = 5
     contact_time_constant: float = 0.005
     fall: FallCriteria = field(default_factory=FallCriteria)
+    leg_distance_period: int = 10
+    leg_distance_near: float = 0.01
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "dt", positive("dt", self.dt))
+        period = self.leg_distance_period
+        if isinstance(period, bool) or not isinstance(period, int) or period < 1:
+            raise InvalidParameterError("leg_distance_period", period, "must be an integer >= 1")
+        object.__setattr__(
+            self, "leg_distance_near", non_negative("leg_distance_near", self.leg_distance_near)
+        )
         object.__setattr__(self, "friction", positive("friction", self.friction))
         tc = positive("contact_time_constant", self.contact_time_constant)
         if tc < 2.0 * self.dt:
@@ -302,6 +329,7 @@ class MujocoPlant(Plant):
         self.pin_data = self.pin_model.createData()
         self.model, self.spec = self._build(Path(robot.mujoco_urdf_path))
         self.data = mujoco.MjData(self.model)
+        self._steps = 0  # steps and state changes so far (keys the per-step contact cache)
         self._map_joints()
         self._foot_bodies = {side: self._body_of_frame(name) for side, name in FOOT_FRAMES.items()}
         self._floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
@@ -315,6 +343,7 @@ class MujocoPlant(Plant):
             self._push_target(push.body)
         self._last_push = np.zeros(3)
         self._fall = FallStatus()
+        self._index_truth()
         self.reset(q0, v0)
 
     # ------------------------------------------------------------------ build
@@ -543,6 +572,7 @@ class MujocoPlant(Plant):
         )
         mujoco.mj_resetData(self.model, self.data)
         self.set_state(q, v)
+        self._leg_distance, self._leg_distance_age = math.nan, 0
         self._initial_base_height = float(q[2])
         self._fall = FallStatus()
         self._last_push = np.zeros(3)
@@ -561,6 +591,7 @@ class MujocoPlant(Plant):
         d.qpos[self._mj_q_idx] = q[self._pin_q_idx]
         d.qvel[self._mj_v_idx] = v[self._pin_v_idx]
         self._mj.mj_forward(self.model, self.data)
+        self._steps += 1  # the contacts are the new state's
 
     @property
     def t(self) -> float:
@@ -604,11 +635,14 @@ class MujocoPlant(Plant):
 
         Torques beyond the URDF effort limits are clipped by MuJoCo's control range.
         """
-        tau = finite_array("tau", tau, (self.nu,))
+        self._step(finite_array("tau", tau, (self.nu,)))
+
+    def _step(self, tau: NDArray[np.float64]) -> None:
         self._apply_pushes()
         self.data.ctrl[self._act_idx] = tau
         t_next = self.t + self.dt
         self._mj.mj_step(self.model, self.data)
+        self._steps += 1
         self._update_fall(t_next)
 
     def _apply_pushes(self) -> None:
@@ -634,6 +668,90 @@ class MujocoPlant(Plant):
             d.xfrc_applied[target.body_id, 3:6] += np.cross(lever, push.force_in_world)
             total += push.force_in_world
         self._last_push = total
+
+    def _index_truth(self) -> None:
+        """Constant index arrays of the per-tick ground truth (:meth:`truth`)."""
+        mujoco, m, pm = self._mj, self.model, self.pin_model
+        body = m.geom_bodyid
+        feet = [self._foot_bodies[side] for side in ("left", "right")]
+        #: Per geom: 0 on the left foot, 1 on the right foot, -1 elsewhere.
+        self._geom_foot = np.where(body == feet[0], 0, np.where(body == feet[1], 1, -1))
+        allowed = {self._body_name(b) for b in feet} | set(self.options.fall.allowed_bodies)
+        names = [self._body_name(b) for b in range(m.nbody)]
+        self._geom_allowed_on_floor = np.array([names[b] in allowed for b in body], dtype=bool)
+        self._geom_leg = self._leg_of_body[body]
+        self._sole_bodies = np.array(feet)
+        # The sole frames in their MuJoCo bodies (a body's frame is its URDF link's,
+        # Pinocchio's joint frame).
+        self._T_body_sole = np.stack(
+            [pm.frames[pm.getFrameId(FOOT_FRAMES[s])].placement.homogeneous for s in FOOT_FRAMES]
+        )
+        self._pyramidal = int(m.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+        self._contact_cache: tuple[int, _ContactTruth] | None = None
+        self._leg_distance = math.nan
+        self._leg_distance_age = 0
+
+    def _local_contact_forces(self, contact: Any, idx: NDArray[np.int_]) -> NDArray[np.float64]:
+        """Forces of contacts ``idx`` in their contact frames (``mj_contactForce``), (k, 3)."""
+        dim = contact.dim[idx]
+        efc = contact.efc_address[idx]
+        if np.all(efc >= 0) and np.all(dim == 3):
+            f = self.data.efc_force
+            if self._pyramidal:  # mju_decodePyramid: 4 edge forces per condim-3 contact
+                p = f[efc[:, None] + np.arange(4)]
+                mu = contact.friction[idx]
+                return np.column_stack(
+                    (p.sum(axis=1), (p[:, 0] - p[:, 1]) * mu[:, 0], (p[:, 2] - p[:, 3]) * mu[:, 1])
+                )
+            return np.asarray(f[efc[:, None] + np.arange(3)])
+        wrench = np.zeros(6)
+        local = np.empty((idx.size, 3))
+        for row, i in enumerate(idx):
+            self._mj.mj_contactForce(self.model, self.data, int(i), wrench)
+            local[row] = wrench[:3]
+        return local
+
+    def _contact_truth(self) -> _ContactTruth:
+        """What the last step's contacts say (computed once a step, from MuJoCo's arrays)."""
+        cached = self._contact_cache
+        if cached is not None and cached[0] == self._steps:
+            return cached[1]
+        contact, n = self.data.contact, self.data.ncon  # one access: each builds a view
+        geom = contact.geom[:n]
+        floor = self._floor_geom
+        floor_first = geom[:, 0] == floor
+        on_floor = floor_first | (geom[:, 1] == floor)
+        other = np.where(floor_first, geom[:, 1], geom[:, 0])
+        foot = np.where(on_floor, self._geom_foot[other], -1)
+        force = np.zeros((2, 3))
+        cop = np.full((2, 3), np.nan)
+        n_points = np.array([np.count_nonzero(foot == 0), np.count_nonzero(foot == 1)])
+        idx = np.flatnonzero(foot >= 0)
+        if idx.size:
+            local = self._local_contact_forces(contact, idx)
+            # Rows of the contact frame: normal (geom1 -> geom2), tangents. The
+            # force acts on geom2; flip it when the foot is geom1.
+            f_world = np.einsum("kji,kj->ki", contact.frame[idx].reshape(-1, 3, 3), local)
+            f_world[~floor_first[idx]] *= -1.0
+            pos = contact.pos[idx]
+            side = foot[idx]
+            for i in range(2):
+                mine = side == i
+                if n_points[i]:
+                    force[i] = f_world[mine].sum(axis=0)
+                    fz = force[i, 2]
+                    if fz > 1e-9:
+                        cop[i] = (f_world[mine, 2:3] * pos[mine]).sum(axis=0) / fz
+        non_foot = bool(np.any(on_floor & ~self._geom_allowed_on_floor[other]))
+        robot = ~on_floor
+        penetration, leg_contact = 0.0, False
+        if np.any(robot):
+            penetration = max(0.0, -float(np.min(contact.dist[:n][robot])))
+            legs = self._geom_leg[geom[robot]]
+            leg_contact = bool(np.any(legs[:, 0] * legs[:, 1] == 2))  # 1: left, 2: right
+        truth = _ContactTruth(force, cop, n_points, non_foot, penetration, leg_contact)
+        self._contact_cache = (self._steps, truth)
+        return truth
 
     # ------------------------------------------------------------ ground truth
     def _body_name(self, body_id: int) -> str:
@@ -759,43 +877,75 @@ class MujocoPlant(Plant):
             raise InvalidParameterError(
                 "command.tau", None, "the MuJoCo plant needs torques (a dynamics-mode controller)"
             )
-        self.step(command.tau)
+        tau = command.tau
+        # The controller's torques: the full check only when the cheap one fails.
+        if not (
+            isinstance(tau, np.ndarray)
+            and tau.shape == (self.nu,)
+            and tau.dtype == np.float64
+            and math.isfinite(float(tau.sum()))
+        ):
+            tau = finite_array("command.tau", tau, (self.nu,))
+        self._step(tau)
 
     def truth(self) -> PlantTruth:
-        """:meth:`ground_truth` in the form the run loop records (sole frames by Pinocchio)."""
-        gt = self.ground_truth()
-        cache = self.__dict__.get("_truth_cache")
-        if cache is None:  # constant per plant: sole frame ids, bodies allowed on the floor
-            bodies = {self._body_name(b) for b in self._foot_bodies.values()}
-            bodies.update(self.options.fall.allowed_bodies)
-            ids = [self.pin_model.getFrameId(FOOT_FRAMES[s]) for s in ("left", "right")]
-            cache = self._truth_cache = (ids, frozenset(bodies))
-        ids, allowed = cache
-        pin.framesForwardKinematics(self.pin_model, self.pin_data, self.measure().q)
-        soles = np.stack([self.pin_data.oMf[i].homogeneous for i in ids])
-        left, right = gt.feet["left"], gt.feet["right"]
-        force = np.stack([left.force_in_world, right.force_in_world])
-        cop = np.stack([left.cop_in_world, right.cop_in_world])
+        """The ground truth after the last step, in the form the run loop records.
+
+        Computed once a tick from MuJoCo's arrays: the contacts (forces, CoPs,
+        non-foot and self contacts) of the last step, the CoM, base and sole
+        frames of the current state (``mj_kinematics``, ``mj_comPos``,
+        ``mj_comVel``, ``mj_subtreeVel``: ``mj_step`` leaves them at the state
+        before its integration), the legs' distance as
+        :attr:`MujocoPlantOptions.leg_distance_period` says.
+        """
+        mujoco, m, d = self._mj, self.model, self.data
+        contacts = self._contact_truth()
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        bodies = self._sole_bodies
+        R = d.xmat[bodies].reshape(2, 3, 3)
+        soles = R @ self._T_body_sole[:, :3, :]
+        soles[:, :, 3] += d.xpos[bodies]
+        T_world_soles = np.concatenate((soles, self._T_body_sole[:, 3:, :]), axis=1)
+        force, cop = contacts.foot_force_in_world, contacts.cop_in_world
         fz = force[:, 2]
         loaded = np.isfinite(cop[:, 0]) & (fz > 0.0)
         total = float(fz[loaded].sum())
         zmp = fz[loaded] @ cop[loaded, :2] / total if total > 0.0 else np.full(2, np.nan)
-        feet = (left, right)
+        base = self._base_body
         return PlantTruth(
-            t=gt.t,
-            p_world_com=gt.p_world_com,
-            v_world_com=gt.v_world_com,
-            push_force_in_world=gt.push_force_in_world,
-            feet_in_contact=np.array([f.n_points > 0 for f in feet]),
-            T_world_soles=soles,
+            t=self.t,
+            p_world_com=d.subtree_com[0].copy(),
+            v_world_com=d.subtree_linvel[0].copy(),
+            push_force_in_world=self._last_push.copy(),
+            feet_in_contact=contacts.n_points > 0,
+            T_world_soles=T_world_soles,
             foot_force_in_world=force,
             cop_in_world=cop,
             p_world_zmp=np.asarray(zmp, dtype=float),
-            non_foot_contact=any(b not in allowed for b in gt.bodies_touching_floor),
-            base_height=gt.base_height,
-            base_tilt=gt.base_tilt,
-            min_leg_distance=gt.min_leg_distance_m,
+            non_foot_contact=contacts.non_foot_contact,
+            base_height=float(d.xpos[base, 2]),
+            base_tilt=math.acos(min(1.0, max(-1.0, float(d.xmat[base, 8])))),
+            min_leg_distance=self._sampled_leg_distance(contacts.leg_contact),
+            self_penetration=contacts.self_penetration,
+            leg_contact=contacts.leg_contact,
         )
+
+    def _sampled_leg_distance(self, leg_contact: bool) -> float:
+        """:meth:`min_leg_distance`, recomputed as the options' leg-distance sampling says."""
+        options = self.options
+        last = self._leg_distance
+        self._leg_distance_age += 1
+        if (
+            leg_contact
+            or not last >= options.leg_distance_near  # NaN (first tick) included
+            or self._leg_distance_age >= options.leg_distance_period
+        ):
+            self._leg_distance = self.min_leg_distance()
+            self._leg_distance_age = 0
+        return self._leg_distance
 
     @property
     def fall(self) -> FallStatus:
@@ -816,6 +966,8 @@ class MujocoPlant(Plant):
         threshold = criteria.base_height_ratio * self._initial_base_height
         if base_z < threshold:
             self._fall = FallStatus(True, t, f"base at {base_z:.3f} m, below {threshold:.3f} m")
+            return
+        if not self._contact_truth().non_foot_contact:
             return
         allowed = {self._body_name(b) for b in self._foot_bodies.values()}
         allowed.update(criteria.allowed_bodies)

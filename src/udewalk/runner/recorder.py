@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -23,7 +24,10 @@ class Recorder:
     ``com``), what the controller did (``com_ref``, ``d_hat``, ``zmp_cmd``,
     ``tau``, ...), and what the plant did over it (``zmp``, ``d``, contact
     forces, push); the balance signals (``base_height`` ... ``dcm_margin``) are
-    the ground truth after the tick.
+    the ground truth after the tick. With forces (``nu`` > 0: MuJoCo) also
+    the self-collision signals (``self_penetration``, ``leg_contact``) of every
+    tick; ``min_leg_distance`` is the plant's (MuJoCo's is sampled: see
+    :attr:`~udewalk.plants.MujocoPlantOptions.leg_distance_period`).
 
     Args:
         capacity: Most ticks of the run.
@@ -65,6 +69,8 @@ class Recorder:
         self.dcm_margin = np.full(n, np.nan)
         self.non_foot_contact = np.zeros(n, dtype=bool)
         self.min_leg_distance = np.full(n, np.nan)
+        self.self_penetration = np.zeros(n)
+        self.leg_contact = np.zeros(n, dtype=bool)
         self.p_world_com_true = np.zeros((n, 3))
 
     def add(
@@ -92,34 +98,37 @@ class Recorder:
         self.com_wholebody[k] = status.p_world_com
         zmp = after.p_world_zmp
         # A plant that knows its ZMP (kinematic) gives it; else the whole-body layer's.
-        self.zmp[k] = zmp if np.all(np.isfinite(zmp)) and self.nu == 0 else status.zmp_applied
+        self.zmp[k] = zmp if self.nu == 0 and np.isfinite(zmp).all() else status.zmp_applied
         self.zmp_contact[k] = zmp
         self.zmp_cmd[k] = status.zmp_commanded
         self.zmp_ref[k] = sample.p_world_zmp
         self.support[k] = STANCE_CODES[sample.phase.stance]
         self.feet_in_contact[k] = after.feet_in_contact
-        self.d[k] = after.push_force_in_world[:2] / mass
+        push = after.push_force_in_world
+        self.d[k] = push[:2] / mass
         self.d_hat[k] = status.d_hat
         self.a_commanded[k] = status.a_commanded
         self.a_achieved[k] = status.a_achieved
         self.clamped[k] = status.clamped
         self.wholebody_com_error[k] = status.wholebody_com_error
         self.wholebody_solve_time[k] = status.wholebody_solve_time
-        if self.nu and command.tau is not None:
-            self.tau[k] = command.tau
-        self.contact_force[k] = after.foot_force_in_world
-        # CoPs in the sole frames of the tick's start state.
-        for i in range(2):
-            cop = after.cop_in_world[i]
-            if np.all(np.isfinite(cop)):
-                T = before.T_world_soles[i]
-                self.cop_in_sole[k, i] = (T[:3, :3].T @ (cop - T[:3, 3]))[:2]
-        self.push_force[k] = after.push_force_in_world
+        if self.nu:  # a plant with forces (and torques)
+            if command.tau is not None:
+                self.tau[k] = command.tau
+            self.contact_force[k] = after.foot_force_in_world
+            # CoPs in the sole frames of the tick's start state (NaN stays NaN: unloaded).
+            T = before.T_world_soles
+            local = np.einsum("kji,kj->ki", T[:, :3, :3], after.cop_in_world - T[:, :3, 3])
+            self.cop_in_sole[k] = local[:, :2]
+            self.self_penetration[k] = after.self_penetration
+            self.leg_contact[k] = after.leg_contact
+        self.push_force[k] = push
         self.ctrl_time[k] = ctrl_time
         self.plant_time[k] = plant_time
         self.base_height[k] = after.base_height
         self.base_tilt[k] = after.base_tilt
-        self.com_speed[k] = float(np.hypot(after.v_world_com[0], after.v_world_com[1]))
+        v_com = after.v_world_com
+        self.com_speed[k] = math.hypot(v_com[0], v_com[1])
         self.dcm_margin[k] = dcm_margin
         self.non_foot_contact[k] = after.non_foot_contact
         self.min_leg_distance[k] = after.min_leg_distance
@@ -166,4 +175,6 @@ class Recorder:
             out["contact_force"] = self.contact_force[:n]
             out["cop_in_sole"] = self.cop_in_sole[:n]
             out["touching"] = self.feet_in_contact[:n]
+            out["self_penetration"] = self.self_penetration[:n]
+            out["leg_contact"] = self.leg_contact[:n]
         return out

@@ -1,0 +1,368 @@
+"""What a tick of the closed loop costs, against the native calls it cannot avoid.
+
+:func:`run_bench` times, in one process:
+
+- the MuJoCo walk (inverse dynamics, torques): every whole tick of the run
+  loop, the controller's share of it, and the two native calls of a tick, the
+  simulator step (``mujoco.mj_step``, or ``mj_step1`` + ``mj_step2``) and the
+  whole-body QP (``placo.DynamicsSolver.solve``), timed by wrapping them during
+  that same run: their sum per tick is the *native floor*;
+- the kinematic walk (inverse kinematics on the kinematic plant), and PlaCo's
+  own walk loop on the same robot, plan and rate (``WalkTasks`` updated from
+  the trajectory, ``KinematicsSolver.solve``, ``update_kinematics``);
+- the start-up (robot, plan, controller and plant built, up to the first
+  tick), the memory a 60 s walk's recorder takes, and the peak resident size
+  of the process;
+- what MuJoCo's settings cost: ``mj_step`` replayed from states of the walk
+  with the no-slip solver off, an elliptic friction cone, the CG solver.
+
+:func:`bench_ratios` derives the ratios from those figures only; the load of
+the machine is recorded with them (``os.getloadavg``), since a timing without
+it means little on a shared machine.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from udewalk.runner.loop import run
+from udewalk.runner.recorder import Recorder
+from udewalk.runner.scenario import Scenario
+
+#: Seconds of walk whose recorder size :func:`run_bench` reports.
+RECORD_SECONDS = 60.0
+
+
+class CallTimer:
+    """Durations of every call of some functions, wrapped in place while active.
+
+    Args:
+        targets: ``(owner, attribute)`` pairs, e.g. ``(mujoco, "mj_step")``.
+    """
+
+    def __init__(self, *targets: tuple[Any, str]) -> None:
+        self.targets = targets
+        self.durations: dict[str, list[float]] = {name: [] for _, name in targets}
+        self.on_call: Callable[[str, tuple[Any, ...]], None] | None = None
+
+    @contextlib.contextmanager
+    def active(self) -> Iterator[CallTimer]:
+        """Wrap the targets for the duration of the block."""
+        originals = [(owner, name, getattr(owner, name)) for owner, name in self.targets]
+        try:
+            for owner, name, original in originals:
+                setattr(owner, name, self._wrap(name, original))
+            yield self
+        finally:
+            for owner, name, original in originals:
+                setattr(owner, name, original)
+
+    def _wrap(self, name: str, original: Callable[..., Any]) -> Callable[..., Any]:
+        log = self.durations[name]
+        clock = time.perf_counter
+
+        def timed(*args: Any) -> Any:
+            if self.on_call is not None:
+                self.on_call(name, args)
+            start = clock()
+            out = original(*args)
+            log.append(clock() - start)
+            return out
+
+        return timed
+
+    def total(self, *names: str) -> float:
+        """Sum of the durations of ``names`` [s]."""
+        return float(sum(sum(self.durations[n]) for n in names))
+
+
+def _ms(values: NDArray[np.float64] | list[float]) -> dict[str, float]:
+    """Mean, median, 99th percentile and max of durations in seconds, in ms."""
+    a = 1e3 * np.asarray(values, dtype=float)
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return {"mean": math.nan, "median": math.nan, "p99": math.nan, "max": math.nan}
+    return {
+        "mean": float(a.mean()),
+        "median": float(np.median(a)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+    }
+
+
+def bench_ratios(figures: dict[str, Any]) -> dict[str, float]:
+    """The ratios of a bench's figures (see :func:`run_bench` for the keys).
+
+    - ``mujoco_tick_over_floor``: MuJoCo walk mean tick / native floor (goal <= 1.3);
+    - ``kinematic_tick_over_placo_loop``: kinematic walk tick / PlaCo's loop (goal <= 2);
+    - ``mujoco_real_time_factor``: simulated time per wall time (goal >= 2.5 idle).
+    """
+
+    def ratio(a: Any, b: Any) -> float:
+        if a is None or b is None or not (b > 0):
+            return math.nan
+        return float(a) / float(b)
+
+    mj, kin = figures["mujoco_walk"], figures["kinematic_walk"]
+    return {
+        "mujoco_tick_over_floor": ratio(mj["tick_ms_mean"], mj["floor_ms"]),
+        "kinematic_tick_over_placo_loop": ratio(kin["tick_ms_mean"], kin["placo_loop_tick_ms"]),
+        "mujoco_real_time_factor": ratio(mj["dt_ms"], mj["tick_ms_mean"]),
+    }
+
+
+def _tick_clock() -> tuple[list[float], Callable[[float, Any, Any], None]]:
+    """Wall-clock stamps of the end of each tick (the loop's ``on_tick``)."""
+    stamps: list[float] = []
+    clock = time.perf_counter
+
+    def on_tick(t: float, q: Any, truth: Any) -> None:
+        stamps.append(clock())
+
+    return stamps, on_tick
+
+
+def _walk_scenario(reference: Any) -> Scenario:
+    from udewalk.metrics.balance import BalanceCriteria
+
+    return Scenario(
+        duration=reference.t_end - reference.t_start,
+        balance_from=reference.t_end,
+        criteria=BalanceCriteria(),
+        name="walk",
+    )
+
+
+def _tick_figures(
+    result: Any, stamps: list[float], start: float, dt: float
+) -> tuple[dict[str, Any], int]:
+    n = result.recorder.n
+    ticks = np.diff(np.concatenate([[start], np.asarray(stamps)]))
+    ctrl = _ms(result.recorder.ctrl_time[:n])
+    whole = _ms(ticks)
+    return {
+        "ticks": n,
+        "dt_ms": 1e3 * dt,
+        "tick_ms_mean": 1e3 * result.wall / n if n else math.nan,
+        "tick_ms_median": whole["median"],
+        "tick_ms_p99": whole["p99"],
+        "tick_ms_max": whole["max"],
+        "controller_tick_ms_mean": ctrl["mean"],
+        "controller_tick_ms_p99": ctrl["p99"],
+        "controller_tick_ms_max": ctrl["max"],
+        "plant_tick_ms_mean": _ms(result.recorder.plant_time[:n])["mean"],
+    }, n
+
+
+def _timed_walk(
+    robot: str,
+    steps: int,
+    step_length: float | None,
+    plant_kind: str,
+    timer: CallTimer | None = None,
+) -> tuple[dict[str, Any], Any, Any]:
+    """Build (timed: ``startup_s``) and run one walk, timing each tick; the figures,
+    the prepared walk and the plant."""
+    from udewalk.experiments.walk import WalkConfig, prepare_walk
+
+    start = time.perf_counter()
+    config = WalkConfig(robot=robot, steps=steps, step_length=step_length, plant=plant_kind)
+    prepared = prepare_walk(config)
+    plant: Any = prepared.make_plant()
+    startup = time.perf_counter() - start
+    stamps, on_tick = _tick_clock()
+    with contextlib.nullcontext() if timer is None else timer.active():
+        t0 = time.perf_counter()
+        result = run(
+            prepared.controller, plant, _walk_scenario(prepared.reference), on_tick=on_tick
+        )
+    out, _ = _tick_figures(result, stamps, t0, plant.dt)
+    out["outcome"] = result.outcome
+    out["startup_s"] = startup
+    out["real_time_factor"] = plant.dt * result.recorder.n / result.wall
+    return out, prepared, plant
+
+
+def bench_mujoco_walk(robot: str, steps: int, step_length: float | None) -> dict[str, Any]:
+    """The MuJoCo walk: start-up, whole tick, controller tick, native floor, settings."""
+    import mujoco
+    import placo
+
+    step_names = ("mj_step", "mj_step1", "mj_step2")
+    timer = CallTimer(*[(mujoco, n) for n in step_names], (placo.DynamicsSolver, "solve"))
+    snapshots: list[tuple[NDArray[np.float64], ...]] = []
+
+    def snapshot(name: str, args: tuple[Any, ...]) -> None:
+        # Every 20th simulator step: the state it starts from (to replay settings).
+        if name in ("mj_step", "mj_step2") and len(timer.durations[name]) % 20 == 0:
+            d = args[1]
+            snapshots.append(
+                tuple(
+                    getattr(d, f).copy()
+                    for f in ("qpos", "qvel", "ctrl", "xfrc_applied", "qacc_warmstart")
+                )
+            )
+
+    timer.on_call = snapshot
+    out, _, plant = _timed_walk(robot, steps, step_length, "mujoco", timer)
+    n = out["ticks"]
+    timer.on_call = None
+    sim = timer.total(*step_names)
+    qp = timer.total("solve")
+    out.update(
+        {
+            "sim_step_ms_mean": 1e3 * sim / n,
+            "qp_solve_ms_mean": 1e3 * qp / n,
+            "qp_solve_ms_median": _ms(timer.durations["solve"])["median"],
+            "qp_solve_ms_p99": _ms(timer.durations["solve"])["p99"],
+            "floor_ms": 1e3 * (sim + qp) / n,
+        }
+    )
+    out["mujoco_settings"] = _settings_costs(mujoco, plant, snapshots)
+    capacity = int(RECORD_SECONDS / plant.dt) + 1
+    out["recorder_mb_60s"] = _recorder_mb(capacity, plant.pin_model.nq, plant.nu)
+    return out
+
+
+def _settings_costs(mujoco: Any, plant: Any, snapshots: list[Any]) -> dict[str, float]:
+    """Median ``mj_step`` [ms] replayed from the walk's states under other settings.
+
+    Each state is stepped once from its own warm start, with the settings of
+    the run (``as_run``) and with one or two changed; the accuracy of a changed
+    setting is not judged here.
+    """
+    base = plant.model
+    variants: dict[str, Any] = {"as_run": base}
+    m = copy.copy(base)
+    m.opt.noslip_iterations = 0
+    variants["noslip_off"] = m
+    m = copy.copy(base)
+    m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    variants["elliptic_cone"] = m
+    m = copy.copy(base)
+    m.opt.solver = mujoco.mjtSolver.mjSOL_CG
+    variants["cg_solver"] = m
+    m = copy.copy(base)
+    m.opt.noslip_iterations = 0
+    m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    variants["noslip_off_elliptic"] = m
+    out: dict[str, float] = {}
+    for name, model in variants.items():
+        d = mujoco.MjData(model)
+        samples = []
+        for qpos, qvel, ctrl, xfrc, warmstart in snapshots:
+            d.qpos[:], d.qvel[:], d.ctrl[:] = qpos, qvel, ctrl
+            d.xfrc_applied[:], d.qacc_warmstart[:] = xfrc, warmstart  # as in the run
+            start = time.perf_counter()
+            mujoco.mj_step(model, d)
+            samples.append(time.perf_counter() - start)
+        out[f"{name}_mj_step_ms_median"] = _ms(samples)["median"]
+    out["noslip_iterations"] = int(base.opt.noslip_iterations)
+    out["states_replayed"] = len(snapshots)
+    return out
+
+
+def _recorder_mb(capacity: int, nq: int, nu: int) -> float:
+    recorder = Recorder(capacity, nq, nu)
+    return sum(a.nbytes for a in vars(recorder).values() if isinstance(a, np.ndarray)) / 2**20
+
+
+def bench_kinematic_walk(robot: str, steps: int, step_length: float | None) -> dict[str, Any]:
+    """The kinematic walk's ticks, and PlaCo's own walk loop on the same plan and rate."""
+    out, prepared, _ = _timed_walk(robot, steps, step_length, "lipm")
+    out["placo_loop_tick_ms"] = placo_walk_loop_ms(prepared.robot, prepared.controller)
+    return out
+
+
+def placo_walk_loop_ms(robot: Any, controller: Any) -> float:
+    """Mean tick [ms] of PlaCo's own walk loop over the controller's plan.
+
+    A fresh PlaCo robot at the plan's start pose, ``KinematicsSolver`` with
+    ``WalkTasks``, each tick: ``update_tasks_from_trajectory``, ``solve(True)``,
+    ``update_kinematics`` (PlaCo's ``walk.py`` example), at ``controller.dt``.
+    """
+    import placo
+
+    reference = controller.reference
+    trajectory = reference.trajectory
+    placo_robot = robot.make_placo_robot()
+    placo_robot.state.q = controller.configuration_map.q_to_placo(controller.initial_q)
+    placo_robot.update_kinematics()
+    solver = placo.KinematicsSolver(placo_robot)
+    solver.mask_fbase(False)
+    solver.enable_velocity_limits(True)
+    solver.dt = controller.dt
+    tasks = placo.WalkTasks()
+    tasks.initialize_tasks(solver, placo_robot)
+    dt = controller.dt
+    t_start, t_end = float(trajectory.t_start), float(trajectory.t_end)
+    n = int((t_end - t_start) / dt)
+    start = time.perf_counter()
+    for k in range(n):
+        t = t_start + k * dt
+        tasks.update_tasks_from_trajectory(trajectory, t)
+        solver.solve(True)
+        placo_robot.update_kinematics()
+    return 1e3 * (time.perf_counter() - start) / max(n, 1)
+
+
+def import_seconds() -> float:
+    """Wall time of ``import udewalk.experiments.walk`` in a fresh interpreter [s]."""
+    code = (
+        "import time; t = time.perf_counter(); import udewalk.experiments.walk; "
+        "print(time.perf_counter() - t)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def run_bench(
+    robot: str = "talos", *, steps: int = 10, step_length: float | None = 0.15
+) -> dict[str, Any]:
+    """Time the MuJoCo and kinematic walks of ``robot`` (see the module docstring).
+
+    Returns:
+        ``mujoco_walk`` (``tick_ms_mean``, ``tick_ms_p99``, ``floor_ms``,
+        ``real_time_factor``, the controller's ``controller_tick_ms_p99`` and
+        ``_max``, the native calls, ``mujoco_settings``), ``kinematic_walk``
+        (``tick_ms_mean``, ``placo_loop_tick_ms``), ``startup_s`` (the MuJoCo
+        walk's, the first in the process), ``import_s``, ``peak_rss_mb``,
+        ``recorder_mb_60s``, ``ratios`` (:func:`bench_ratios`) and ``machine``
+        (cores, load averages before and after).
+    """
+    load_before = os.getloadavg()
+    imports = import_seconds()
+    mj = bench_mujoco_walk(robot, steps, step_length)
+    kin = bench_kinematic_walk(robot, steps, step_length)
+    figures: dict[str, Any] = {
+        "robot": robot,
+        "steps": steps,
+        "step_length_m": step_length,
+        "mujoco_walk": mj,
+        "kinematic_walk": kin,
+        "startup_s": mj["startup_s"],
+        "import_s": imports,
+        "recorder_mb_60s": mj.pop("recorder_mb_60s"),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+    figures["ratios"] = bench_ratios(figures)
+    figures["machine"] = {
+        "cpus": os.cpu_count(),
+        "load_before": list(load_before),
+        "load_after": list(os.getloadavg()),
+    }
+    return figures
