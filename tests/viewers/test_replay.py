@@ -160,6 +160,12 @@ def test_com_sphere_follows_the_computed_com(replay: dict[str, Any], toy: Any) -
         np.testing.assert_allclose(positions[k], expected, atol=1e-6)
 
 
+def _viewer_js() -> bytes:
+    from importlib import resources
+
+    return resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_bytes()
+
+
 def test_mesh_files_are_written_once_and_gzipped(talos: Any, tmp_path: Path) -> None:
     """Talos' right limbs reuse the left limbs' STL files; the page stores each once."""
     mesh_paths = [
@@ -172,9 +178,10 @@ def test_mesh_files_are_written_once_and_gzipped(talos: Any, tmp_path: Path) -> 
     times = np.arange(6) * 0.04
     qs = np.repeat(talos.q0[:, None], times.size, axis=1)
     result = write_replay_html(tmp_path / "talos.html", talos.model, talos.visual_model, times, qs)
-    viewer_js = 0.9e6  # meshcat's main.min.js [bytes]
+    # meshcat's main.min.js (0.85 MB), gzipped and in base64 [bytes]
+    viewer_js = len(gzip.compress(_viewer_js(), compresslevel=9, mtime=0)) * 4 / 3
     base64 = 4 / 3
-    assert gzipped * base64 < result.size_bytes < gzipped * base64 + viewer_js + 0.3e6
+    assert gzipped * base64 < result.size_bytes < (gzipped * base64 + viewer_js) * 1.05 + 20e3
     # Read back, every node has its own file's bytes.
     commands = commands_from_html(result.path.read_text(encoding="utf-8"))
     meshes = {
@@ -243,3 +250,58 @@ def test_replay_of_a_robot_from_the_loader(tmp_path: Path) -> None:
     np.testing.assert_allclose(
         tip[0], data.oMf[robot.model.getFrameId("trunk")].translation, atol=1e-6
     )
+
+
+def test_overlay_markers_and_phases_follow_the_inputs(toy: Any, tmp_path: Path) -> None:
+    from udewalk.viewers import ReplayPhase
+    from udewalk.viewers._offline import overlay_from_html
+
+    times, qs = _trajectory(toy, duration=1.0)
+    zmp = np.vstack([0.1 * times, -0.05 * times])
+    xi = np.vstack([0.2 * times, 0.0 * times])
+    square = np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]])
+    phases = [
+        ReplayPhase(0.0, 0.4, "double support", square),
+        ReplayPhase(0.4, 1.0, "single support: left", square[:3]),
+    ]
+    feet = [np.eye(4), np.eye(4)]
+    result = write_replay_html(
+        tmp_path / "r.html",
+        toy.model,
+        toy.visual_model,
+        times,
+        qs,
+        footsteps=feet,
+        footstep_sides=["left", "right"],
+        zmp=zmp,
+        capture_point=xi,
+        phases=phases,
+        pushes=[PushMarker(0.2, 0.1, np.array([30.0, 40.0, 0.0]), frame="base")],
+        ground_height=0.01,
+        fps=20.0,
+    )
+    text = result.path.read_text(encoding="utf-8")
+    overlay = overlay_from_html(text)
+    assert overlay["phases"] == [
+        [0.0, 0.4, "double support"],
+        [0.4, 1.0, "single support: left"],
+    ]
+    assert overlay["pushes"] == [[0.2, pytest.approx(0.3), "push 50 N (30, 40, 0) for 0.10 s"]]
+    labels = [label for label, _ in overlay["legend"]]
+    for label in ("ZMP", "capture point", "support polygon", "left footsteps", "push"):
+        assert label in labels, label
+    commands = commands_from_html(text)
+    fps, tracks = _tracks(commands)
+    for node, xy in (("zmp", zmp), ("capture_point", xi)):
+        points = _floats(tracks[f"/meshcat/{node}/current"][".position"]["values"]).reshape(-1, 3)
+        np.testing.assert_allclose(points[:, :2], xy[:, ::50].T, atol=1e-6)
+        np.testing.assert_allclose(points[:, 2], 0.013, atol=1e-6)  # on the ground
+    single = tracks["/meshcat/support/1"][".visible"]
+    np.testing.assert_allclose(_floats(single["times"]) / fps, [0.0, 0.4, 1.0], atol=1e-6)
+    assert single["values"] == [False, True, True]
+    colors = {
+        c["path"]: c["object"]["materials"][0]["color"]
+        for c in commands
+        if c["type"] == "set_object" and c["path"].startswith("/meshcat/footsteps/")
+    }
+    assert colors == {"/meshcat/footsteps/0": 0x1F77B4, "/meshcat/footsteps/1": 0xD62728}

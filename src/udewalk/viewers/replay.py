@@ -303,7 +303,10 @@ def write_replay_html(
             continue
         node = f"support/{k}"
         add_loop(vis, node, phase.polygon, z_ground, SUPPORT_COLOR)
-        keys = visibility_keys(phase.start - t[0], phase.end - phase.start, 0.0, t_last)
+        start, end = phase.start - t[0], phase.end - t[0]
+        if end >= t_last:  # lasts to the run's end: shown on the last frame, which the page holds
+            end = t_last + 1.0
+        keys = visibility_keys(start, end - start, 0.0, t_last)
         animation.add_visibility_track(vis[node].path.lower(), keys)
     if any(p.polygon is not None for p in replay_phases):
         legend.append(("support polygon", SUPPORT_COLOR))
