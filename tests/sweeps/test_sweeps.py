@@ -256,11 +256,20 @@ def test_store_refuses_a_non_plain_column(tmp_path):
         store.rows()
 
 
-def test_grid_refuses_stepping_on_and_lipm_walking():
+def test_grid_refuses_unknown_stepping_and_lipm_walking():
     with pytest.raises(InvalidParameterError, match="stepping"):
-        SweepGrid(robot=(ROBOT,), stepping=("on",))
+        SweepGrid(robot=(ROBOT,), stepping=("maybe",))
+    with pytest.raises(InvalidParameterError, match="does not step"):
+        SweepGrid(robot=(ROBOT,), plant=("lipm",), stepping=("on",))
     with pytest.raises(InvalidParameterError, match="lipm plant"):
         SweepGrid(robot=(ROBOT,), plant=("lipm",), phase=("walking",))
+
+
+def test_stepping_reaches_the_push_trial():
+    from udewalk.sweeps.trial import push_setup
+
+    assert push_setup(TrialSetup(robot=ROBOT, stepping="off")).stepping is False
+    assert push_setup(TrialSetup(robot=ROBOT, stepping="on")).stepping is True
 
 
 def test_grid_from_toml_with_a_force_range(tmp_path):
@@ -332,7 +341,7 @@ def test_cli_sweep_json_and_report(tmp_path):
     assert redrawn["groups"] == summary["groups"]
     assert (out / on_disk["files"][0]).is_file()
     bad = subprocess.run(
-        base + ["--robot", ROBOT, "--stepping", "on", "--out", str(out)],
+        base + ["--robot", ROBOT, "--plant", "lipm", "--stepping", "on", "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -347,10 +356,13 @@ def test_mujoco_sweep_of_the_small_humanoid(cluster, tmp_path):
         robot=(ROBOT,), controller=("sfc", "ude-sfc", "dcm-pi"), direction_deg=(0.0,),
         force=(0.0, 8.0),
     )  # fmt: skip
+    stepping = SweepGrid(robot=(ROBOT,), stepping=("on",), direction_deg=(0.0,), force=(8.0,))
     store = ResultStore(tmp_path)
-    run = run_sweep(grid.setups(), store, scheduler=cluster.scheduler_address)
-    assert (run.trials_run, run.trials_failed) == (6, 0)
+    run = run_sweep(grid.setups() + stepping.setups(), store, scheduler=cluster.scheduler_address)
+    assert (run.trials_run, run.trials_failed) == (7, 0)
     rows = store.rows()
+    # The stepping column says what the trial ran: the push trial's own summary agrees.
+    assert all(r["metric.stepping.enabled"] is (r["stepping"] == "on") for r in rows)
     assert all(r["outcome"] == "recovered" for r in rows if r["force"] == 0.0)
     assert all(r["outcome"] in {"recovered", "fell", "not_settled", "qp_failed"} for r in rows)
     assert all(r["bound_exact"] > 8.0 for r in rows)

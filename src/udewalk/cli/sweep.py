@@ -46,7 +46,9 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--controller", nargs="+", choices=CONTROLLER_KINDS, help="CoM controllers to sweep"
     )
-    p.add_argument("--stepping", nargs="+", choices=("off",), help="(stepping is not built yet)")
+    p.add_argument(
+        "--stepping", nargs="+", choices=("off", "on"), help="reactive stepping (default: off)"
+    )
     p.add_argument(
         "--phase", nargs="+", choices=("standing", "walking"), help="push phases to sweep"
     )

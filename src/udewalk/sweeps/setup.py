@@ -27,8 +27,8 @@ from udewalk.errors import InvalidParameterError
 TRIAL_PLANTS: tuple[str, ...] = ("mujoco", "lipm")
 #: Push phases.
 TRIAL_PHASES: tuple[str, ...] = ("standing", "walking")
-#: Stepping strategies; stepping is not built yet, so only "off" runs.
-STEPPING: tuple[str, ...] = ("off",)
+#: Reactive stepping (:mod:`udewalk.walking.stepping`) off or on.
+STEPPING: tuple[str, ...] = ("off", "on")
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class TrialSetup:
     Attributes:
         robot: Shipped robot name or spec file path.
         controller: CoM controller (``CONTROLLER_KINDS``).
-        stepping: Stepping strategy (``"off"``).
+        stepping: Reactive stepping, ``"off"`` (ankle and upper body only) or ``"on"``.
         phase: ``"standing"`` or ``"walking"``.
         start: Push start [s] (time into the walk walking); None: the push
             trial's default (0.5 s standing, mid second single support walking).
@@ -66,11 +66,13 @@ class TrialSetup:
         if not isinstance(self.robot, str) or not self.robot:
             raise InvalidParameterError("robot", self.robot, "must name a robot or a spec file")
         _choice("controller", self.controller, CONTROLLER_KINDS)
-        _choice("stepping", self.stepping, STEPPING, "(stepping is not built yet)")
+        _choice("stepping", self.stepping, STEPPING)
         _choice("phase", self.phase, TRIAL_PHASES)
         _choice("plant", self.plant, TRIAL_PLANTS)
         if self.plant == "lipm" and self.phase != "standing":
             raise InvalidParameterError("phase", self.phase, "the lipm plant runs standing only")
+        if self.plant == "lipm" and self.stepping != "off":
+            raise InvalidParameterError("stepping", self.stepping, "the lipm plant does not step")
         if self.start is not None:
             object.__setattr__(self, "start", non_negative("start", self.start))
         object.__setattr__(self, "direction_deg", finite("direction_deg", self.direction_deg))

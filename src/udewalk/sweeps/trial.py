@@ -62,6 +62,7 @@ def push_setup(setup: TrialSetup) -> Any:
         body=setup.body,
         phase=setup.phase,
         start=setup.start,
+        stepping=setup.stepping == "on",
         **extra,
     )
 
