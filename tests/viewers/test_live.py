@@ -157,3 +157,10 @@ def test_hold_keeps_the_server_until_it_ends(toy: Any) -> None:
         assert not thread.is_alive()
     finally:
         viewer.close()
+
+
+def test_a_zmq_url_without_a_server_is_refused(toy: Any) -> None:
+    with pytest.raises(InvalidParameterError, match="no meshcat-server answered"):
+        LiveViewer(toy.model, toy.visual_model, zmq_url="tcp://127.0.0.1:1")
+    with pytest.raises(InvalidParameterError, match="not a zmq address"):
+        LiveViewer(toy.model, toy.visual_model, zmq_url="nonsense")

@@ -16,6 +16,32 @@ from udewalk.viewers._transforms import check_times, frame_indices
 from udewalk.viewers.base import Viewer
 
 
+def _check_server(zmq_url: str, timeout: float = 5.0) -> None:
+    """Raise unless a meshcat server answers at ``zmq_url`` within ``timeout`` [s].
+
+    meshcat's own connection waits forever for an answer.
+    """
+    import zmq
+
+    from udewalk.errors import InvalidParameterError
+
+    context: Any = zmq.Context.instance()
+    socket = context.socket(zmq.REQ)
+    socket.setsockopt(zmq.LINGER, 0)
+    try:
+        socket.connect(zmq_url)
+        socket.send(b"url")
+        if not socket.poll(timeout=round(1000 * timeout), flags=zmq.POLLIN):
+            raise InvalidParameterError(
+                "zmq_url", zmq_url, f"no meshcat-server answered in {timeout:g} s (start one)"
+            )
+        socket.recv()
+    except zmq.ZMQError as e:
+        raise InvalidParameterError("zmq_url", zmq_url, f"is not a zmq address ({e})") from None
+    finally:
+        socket.close(linger=0)
+
+
 def _has_client(port: int | None) -> bool:
     """Whether a TCP connection to the local ``port`` is established (a browser tab)."""
     import psutil
@@ -61,6 +87,8 @@ class LiveViewer(Viewer):
         meshcat = import_meshcat()
         self.rate = positive("rate", rate)
         self._last_drawn: float | None = None
+        if zmq_url is not None:
+            _check_server(zmq_url)
         self._vis: Any = meshcat.Visualizer(zmq_url=zmq_url)
         self._server: Any = getattr(self._vis.window, "server_proc", None)
         try:
