@@ -222,6 +222,7 @@ def test_store_schema_plain_columns_and_key(cluster, tmp_path):
         "worker": "string",
         "bound_exact": "double",
         "metric.final_dcm_to_edge_m": "double",
+        "udewalk_source_sha256": "string",
     }.items():
         assert types[name] == kind, name
     assert table.num_rows == 2 and not list(store.parts.glob("*.parquet"))  # compacted

@@ -160,6 +160,12 @@ def _print(args: argparse.Namespace, summary: dict[str, Any], counts: dict[str, 
     from udewalk.sweeps import format_tables
 
     sys.stdout.write(format_tables(summary) + "\n")
+    sources = summary.get("udewalk_source_sha256", [])
+    if len(sources) > 1:
+        sys.stdout.write(
+            f"note: the rows were computed by {len(sources)} versions of the udewalk sources "
+            "(udewalk_source_sha256); rerun with a fresh --out to compare like with like\n"
+        )
     sys.stdout.write(
         f"trials: {counts['trials_total']} total, {counts['trials_run']} run, "
         f"{counts['trials_reused']} reused, {counts['trials_failed']} failed (error); "

@@ -217,6 +217,8 @@ def sweep_summary(
         "trials_stored": len(rows),
         "outcomes": dict(sorted(outcomes.items())),
         "udewalk_versions": sorted({str(r.get("udewalk_version")) for r in rows}),
+        # More than one: the rows were computed by different code (see setup.source_digest).
+        "udewalk_source_sha256": sorted({str(r.get("udewalk_source_sha256")) for r in rows}),
         "trial_wall_s": sum(float(r.get("wall_s") or 0.0) for r in rows),
         **report,
         "files": files,

@@ -150,6 +150,23 @@ def package_version() -> str:
     return str(__version__)
 
 
+@cache
+def source_digest() -> str:
+    """SHA-256 of the udewalk package's Python sources, as this process sees them.
+
+    Stored beside every row (not in the key: an unrelated edit must not discard a
+    store), so a report can tell rows computed by different code apart.
+    """
+    import udewalk
+
+    root = Path(udewalk.__file__).parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def identity(setup: TrialSetup) -> dict[str, Any]:
     """The setup's fields with the robot digest and the package version (what the key hashes)."""
     return {

@@ -23,7 +23,7 @@ from functools import lru_cache
 from typing import Any
 
 from udewalk.metrics.push_search import SINGLE_THREAD_ENV
-from udewalk.sweeps.setup import TrialSetup
+from udewalk.sweeps.setup import TrialSetup, source_digest
 
 #: Prefix of the metric columns (the rest of a row is setup, bounds and bookkeeping).
 METRIC_PREFIX = "metric."
@@ -114,6 +114,7 @@ def execute_trial(trial: Trial, setup: Mapping[str, Any]) -> dict[str, Any]:
     row.update(flatten(result, METRIC_PREFIX))
     row["wall_s"] = time.perf_counter() - started
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    row["udewalk_source_sha256"] = source_digest()
     return {k: plain(v) for k, v in row.items()}
 
 
