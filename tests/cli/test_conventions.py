@@ -6,6 +6,7 @@ import io
 import subprocess
 import sys
 from dataclasses import dataclass
+from typing import Any
 
 import udewalk
 from udewalk.cli._progress import ProgressBar
@@ -79,3 +80,41 @@ def test_every_option_of_every_command_says_what_it_is_and_its_default() -> None
             if has_default and "default" not in text:
                 missing.append(f"{name} {action.option_strings[0]}: default not shown")
     assert not missing, missing
+
+
+def test_a_walk_draws_its_progress_bar_on_a_terminal_only(tmp_path: Any) -> None:
+    import fcntl
+    import os
+    import pty
+    import struct
+    import termios
+
+    args = ["walk", "--robot", "small_humanoid", "--steps", "1", "--no-plots", "--no-replay"]
+    piped = _run(*args, "--out", str(tmp_path / "piped"))
+    assert piped.returncode == 0, piped.stderr
+    assert "t=" not in piped.stderr and "\r" not in piped.stderr
+
+    master, slave = pty.openpty()
+    # A terminal of 24 x 100 characters (a fresh pty has 0 columns: tqdm draws nothing).
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "udewalk", *args, "--out", str(tmp_path / "tty")],
+            stdout=subprocess.DEVNULL,
+            stderr=slave,
+        )
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+        assert proc.wait(timeout=120) == 0
+    finally:
+        os.close(master)
+    drawn = b"".join(chunks).decode("utf-8", errors="replace")
+    assert "walk small_humanoid ude-sfc:" in drawn and "t=" in drawn
