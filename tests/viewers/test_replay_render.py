@@ -249,6 +249,11 @@ def test_replay_waits_for_its_meshes_then_plays_and_loops(
     for t_seek in (0.5, 1.0, 1.5):
         y = page.evaluate(_BASE_Y_AT, t_seek)
         assert y == pytest.approx(0.04 * np.sin(np.pi * t_seek), abs=1e-4), t_seek
+    # The camera follows the CoM: the sway's 0.04 m in y moves its target by as much.
+    target_y = """(t) => (udewalk_player.seek(t), -viewer.controls.target.z)"""
+    assert page.evaluate(target_y, 0.5) - page.evaluate(target_y, 1.0) == pytest.approx(
+        0.04, abs=2e-3
+    )
     page.evaluate("() => udewalk_player.play()")
     # Played from near the end, it holds the last frame, then starts again at 0.
     page.evaluate("() => udewalk_player.seek(2.9)")

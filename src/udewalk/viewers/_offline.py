@@ -138,7 +138,8 @@ def static_html(
     ``time``, ``playing``, ``started``, ``loops``, ``duration``, ``meshes_at_start``).
     The player starts only once the scene's mesh count has been stable for a few
     frames, then loops with a short hold on the last frame; the page has its own
-    play/pause button, time slider and speed menu, and the ``overlay`` text.
+    play/pause button, time slider, speed menu and a "follow" box (on: the camera
+    moves with the CoM marker ``/meshcat/com/current``), and the ``overlay`` text.
 
     Args:
         commands: Lowered meshcat commands, applied in order.
@@ -258,6 +259,8 @@ body {{ margin: 0; font: 13px/1.35 sans-serif; }}
 <div id="udewalk-controls">
 <button id="udewalk-play" type="button" disabled>Pause</button>
 <input id="udewalk-slider" type="range" min="0" max="1" step="0.01" value="0" disabled>
+<label title="the camera moves with the CoM"><input id="udewalk-follow" type="checkbox" checked>
+follow</label>
 <label>speed <select id="udewalk-speed">
 <option value="0.25">0.25x</option><option value="0.5">0.5x</option>
 <option value="1" selected>1x</option><option value="2">2x</option></select></label>
@@ -320,7 +323,22 @@ var udewalk_player = (function () {{
     duration: overlay.duration || 0 }};
   var clock = 0, last = null, mesh_count = -1, same = 0;
   var el = function (id) {{ return document.getElementById(id); }};
-  var button = el("udewalk-play"), slider = el("udewalk-slider");
+  var button = el("udewalk-play"), slider = el("udewalk-slider"), follow = el("udewalk-follow");
+  var followed = null;  // [x, y, z] of the CoM marker (world, z up) the camera last moved with
+  function follow_com() {{
+    var node = viewer.scene_tree.find(["meshcat", "com", "current"]).object;
+    var p = [node.position.x, node.position.y, node.position.z];
+    if (follow.checked && followed !== null) {{
+      // three.js' y-up world holds the world's (x, y, z) as (x, z, -y)
+      var d = [p[0] - followed[0], p[2] - followed[2], -(p[1] - followed[1])];
+      viewer.camera.position.x += d[0]; viewer.camera.position.y += d[1];
+      viewer.camera.position.z += d[2];
+      viewer.controls.target.x += d[0]; viewer.controls.target.y += d[1];
+      viewer.controls.target.z += d[2];
+      viewer.controls.update();
+    }}
+    followed = p;
+  }}
   function fmt(t) {{ return t.toFixed(2); }}
   function label_at(list, t) {{
     for (var i = 0; list && i < list.length; i++)
@@ -338,6 +356,7 @@ var udewalk_player = (function () {{
     clock = t;
     P.time = t;
     viewer.animator.seek(t);
+    follow_com();
     show(t);
   }};
   P.play = function () {{ P.playing = true; button.textContent = "Pause"; }};
@@ -374,6 +393,7 @@ var udewalk_player = (function () {{
       var t = Math.min(clock, P.duration);
       P.time = t;
       viewer.animator.seek(t);
+      follow_com();
       show(t);
     }}
     last = now;

@@ -402,8 +402,11 @@ def _push_points(
 def _camera(
     p_world_track: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Camera ``(target, position)`` [m]: the middle of the run, seen from front left."""
-    target = p_world_track.mean(axis=1)
+    """Camera ``(target, position)`` [m]: the start of the run, seen from front left.
+
+    The page's camera then follows the CoM (its "follow" box).
+    """
+    target = p_world_track[:, 0].copy()
     return target, target + np.array([2.2, 1.0, 0.3])
 
 
