@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Any
 
+from udewalk.cli import _strict
+from udewalk.cli._strict import add_strict_argument
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.io import dumps_strict
 
@@ -90,6 +92,7 @@ def register(subparsers: Any) -> None:
         "--jobs", type=int, default=None, help="parallel trials of --find-max (default: cores)"
     )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_strict_argument(p)
     p.set_defaults(func=run)
 
 
@@ -137,8 +140,10 @@ def run(args: argparse.Namespace) -> int:
     if args.find_max:
         return _find_max(setup, args)
     result = run_push(setup)
+    summary = result.to_dict()
+    strict_failed = _strict.apply(summary, args.strict)
     if args.json:
-        print(dumps_strict(result.to_dict()))
+        print(dumps_strict(summary))
     else:
         t = result.timing
         fall = f" at t={result.fall.t:.3f} s ({result.fall.reason})" if result.fall.fallen else ""
@@ -164,8 +169,10 @@ def run(args: argparse.Namespace) -> int:
         )
         if result.stepping.get("enabled"):
             print(_stepping_line(result.stepping))
+        if summary["violations"]:
+            print(_strict.note(summary["violations"], args.strict))
     sys.stdout.flush()
-    return 0 if result.recovered else 1
+    return 0 if result.recovered and not strict_failed else 1
 
 
 def _stepping_line(stepping: dict[str, Any]) -> str:

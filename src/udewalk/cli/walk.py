@@ -10,9 +10,11 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
 
+from udewalk.cli import _strict
 from udewalk.cli._progress import ProgressBar
+from udewalk.cli._strict import add_strict_argument
 from udewalk.control import CONTROLLER_KINDS
-from udewalk.io import dumps_strict
+from udewalk.io import dumps_strict, write_json_atomic
 from udewalk.viewers.base import Viewer
 
 if TYPE_CHECKING:
@@ -126,6 +128,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_strict_argument(p)
     p.set_defaults(func=run)
 
 
@@ -255,6 +258,9 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGTERM, previous)
         progress.close()
     summary = result.summary
+    strict_failed = _strict.apply(summary, args.strict)
+    if (out / "summary.json").is_file():  # the run's own, written before the verdict
+        write_json_atomic(out / "summary.json", summary)
     if args.json:
         print(dumps_strict(summary))
     else:
@@ -265,6 +271,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {key:28s} {'-' if value is None else fmt.format(value)}")
         if summary.get("failure"):
             print(f"  failure: {summary['failure']['message']}")
+        if summary["violations"]:
+            print(f"  {_strict.note(summary['violations'], args.strict)}")
         print(f"  written to {out}")
     if viewer is not None:
         if viewer.viewer.server_process is not None:
@@ -274,4 +282,4 @@ def run(args: argparse.Namespace) -> int:
             )
             viewer.viewer.hold()
         viewer.close()
-    return 0 if result.outcome == "completed" else 1
+    return 0 if result.outcome == "completed" and not strict_failed else 1

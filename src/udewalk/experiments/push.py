@@ -516,7 +516,40 @@ def run_push(
     result = run(controller, plant, scenario)
     data = result.recorder.arrays()
     pushed = _push_result(setup, robot, result.outcome, result, data, bound, plant.dt, record)
-    return replace(pushed, stepping=stepping_summary(controller.stepping, data))
+    limits = _limit_figures(robot, data, plant)  # what `push --strict` fails on
+    return replace(
+        pushed,
+        stepping=stepping_summary(controller.stepping, data),
+        balance_figures={**pushed.balance_figures, **limits},
+    )
+
+
+def _limit_figures(robot: Any, data: dict[str, Any], plant: MujocoPlant) -> dict[str, Any]:
+    """Joint position, velocity and torque limit and friction-cone violation counts."""
+    from udewalk.metrics.walk_metrics import (
+        friction_cone_check,
+        joint_feasibility,
+        torque_limit_check,
+    )
+
+    if len(data["t"]) == 0:
+        return {}
+    joints = joint_feasibility(
+        np.asarray(data["q"]),
+        plant.dt,
+        tuple(robot.joint_names),
+        robot.position_lower,
+        robot.position_upper,
+        robot.velocity_limit,
+    )
+    torque = torque_limit_check(data["tau"], plant.tau_limit, robot.joint_names)
+    cone = friction_cone_check(data["contact_force"], data["touching"], plant.options.friction)
+    return {
+        "joint_position_violations": joints.position_violations,
+        "joint_velocity_violations": joints.velocity_violations,
+        "torque_limit_violations": torque.violations,
+        "friction_cone_violations": cone.violations,
+    }
 
 
 def _step_adjuster(robot: Any, setup: PushSetup) -> Any:
@@ -645,7 +678,21 @@ def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> 
         initial_base_height=math.nan,
     )
     result = _push_result(setup, robot, outcome, run_result, walk.data, bound, 1e-3, record)
-    return replace(result, balance=balance, stepping=walk.summary.get("stepping", {}))
+    limits = {  # what `push --strict` fails on, as the walk counted them
+        key: walk.summary.get(key)
+        for key in (
+            "joint_position_violations",
+            "joint_velocity_violations",
+            "torque_limit_violations",
+            "friction_cone_violations",
+        )
+    }
+    return replace(
+        result,
+        balance=balance,
+        stepping=walk.summary.get("stepping", {}),
+        balance_figures={**result.balance_figures, **limits},
+    )
 
 
 @dataclass(frozen=True)
