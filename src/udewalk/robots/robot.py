@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -204,7 +205,11 @@ class Robot:
 
         try:
             with dropped_stderr_lines(PLACO_OPTIONAL_FRAME_WARNINGS):
-                robot = placo.HumanoidRobot(str(self.urdf_path), placo.Flags.ignore_collisions)
+                # From the URDF's text without its geometry: PlaCo's kinematics and
+                # dynamics never use it, and loading Talos' meshes takes 0.6 s a robot.
+                robot = placo.HumanoidRobot(
+                    str(self.urdf_path.parent), placo.Flags.ignore_collisions, self._placo_urdf
+                )
             for name, angle in zip(self.joint_names, self.q0[7:], strict=True):
                 robot.set_joint(name, float(angle))
             robot.set_T_world_fbase(self.T_world_base.homogeneous)
@@ -212,6 +217,12 @@ class Robot:
         except RuntimeError as exc:
             raise RobotSpecError(f"PlaCo cannot load {self.urdf_path}: {exc}") from None
         return robot
+
+    @cached_property
+    def _placo_urdf(self) -> str:
+        """:attr:`urdf_path`'s text without ``<visual>`` and ``<collision>`` elements."""
+        text = self.urdf_path.read_text()
+        return _GEOMETRY_ELEMENT.sub("", text)
 
     # --- initial posture ----------------------------------------------------------
 
@@ -280,6 +291,10 @@ class Robot:
             f"Robot({self.name!r}, mass={self.mass:.3f} kg, nq={self.nq}, nv={self.nv}, "
             f"com_height={self.com_height:.3f} m)"
         )
+
+
+#: A URDF ``<visual>`` or ``<collision>`` element (empty or with content).
+_GEOMETRY_ELEMENT = re.compile(r"<(visual|collision)\b[^>]*?(/>|>.*?</\1\s*>)", re.S)
 
 
 def _frozen(a: Any) -> NDArray[np.float64]:

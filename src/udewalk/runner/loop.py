@@ -18,8 +18,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-import numpy as np
-
 from udewalk.metrics.balance import BalanceOutcome, BalanceWatch, dcm_margin
 from udewalk.plants.base import PlantTruth
 from udewalk.plants.mujoco_plant import JointState
@@ -137,14 +135,17 @@ def run(
     progress_every = max(1, int(round(0.1 / dt)))
     n_duration = int(math.floor(scenario.duration / dt + 1e-9)) + 1
     fall = getattr(plant, "fall", None)
-    wall_start = time.perf_counter()
+    clock = time.perf_counter
+    measure, step, apply, truth = plant.measure, controller.step, plant.apply, plant.truth
+    add = recorder.add
+    wall_start = clock()
     try:
         for k in range(capacity):
-            tick_start = time.perf_counter()
-            state = plant.measure()
-            measured = time.perf_counter()
-            command = controller.step(state.t, state.q, state.v)
-            commanded = time.perf_counter()
+            tick_start = clock()
+            state = measure()
+            measured = clock()
+            command = step(state.t, state.q, state.v)
+            commanded = clock()
             status = controller.status
             if not command.ok or status is None:
                 outcome = command.failure or "qp_failed"
@@ -154,9 +155,9 @@ def run(
                     "constraint_group": command.constraint_group,
                 }
                 break
-            plant.apply(command)
-            plant_time = (measured - tick_start) + (time.perf_counter() - commanded)
-            after = plant.truth()
+            apply(command)
+            plant_time = (measured - tick_start) + (clock() - commanded)
+            after = truth()
             margin = math.nan
             if watch is not None and after.t >= balance_from - 1e-9:
                 in_contact = [
@@ -170,7 +171,7 @@ def run(
                     foot.width,
                     offset=foot.offset,
                 )
-            recorder.add(
+            add(
                 t=state.t,
                 q=state.q,
                 com=before.p_world_com,
@@ -187,7 +188,7 @@ def run(
             if on_tick is not None:
                 on_tick(state.t, state.q, after)
             if progress is not None and k % progress_every == 0:
-                progress(Progress(state.t, scenario.duration, time.perf_counter() - wall_start))
+                progress(Progress(state.t, scenario.duration, clock() - wall_start))
             if fall is not None and fall.fallen:
                 outcome, failure = "fell", {"t": fall.t, "message": fall.reason}
                 break
@@ -196,7 +197,7 @@ def run(
                     after.t,
                     after.base_height,
                     after.base_tilt,
-                    float(np.hypot(after.v_world_com[0], after.v_world_com[1])),
+                    math.hypot(after.v_world_com[0], after.v_world_com[1]),
                     margin,
                     after.non_foot_contact,
                 )

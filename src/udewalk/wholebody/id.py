@@ -665,7 +665,8 @@ class InverseDynamicsController:
 
     def lipm_omega2(self, p_world_com: ArrayLike) -> float:
         """``omega^2 = g / h`` [1/s^2], ``h`` the CoM height above the held stance soles."""
-        ground_z = float(np.mean([T[2, 3] for T in self._stance_targets.values()]))
+        heights = [float(T[2, 3]) for T in self._stance_targets.values()]
+        ground_z = heights[0] if len(heights) == 1 else sum(heights) / len(heights)  # np.mean's
         height = float(np.asarray(p_world_com, dtype=float)[2]) - ground_z
         return GRAVITY / max(height, 1e-3)
 
@@ -933,7 +934,7 @@ class InverseDynamicsController:
         self._set_support(ref.support)
         a_raw = np.asarray(com.acceleration, dtype=float)
         a_xy = self._clip_to_support(p_com, a_raw, ref) if self.gains.clip_to_support else a_raw
-        clipped = bool(np.any(a_xy != a_raw))
+        clipped = a_xy is not a_raw and bool((a_xy != a_raw).any())
         self.com_xy_task.target_world = p_com
         self.com_xy_task.dtarget_world = v_com
         self.com_xy_task.ddtarget_world = np.array([a_xy[0], a_xy[1], 0.0])
