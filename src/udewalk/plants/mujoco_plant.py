@@ -680,6 +680,9 @@ class MujocoPlant(Plant):
         names = [self._body_name(b) for b in range(m.nbody)]
         self._geom_allowed_on_floor = np.array([names[b] in allowed for b in body], dtype=bool)
         self._geom_leg = self._leg_of_body[body]
+        self._geom_foot_list: list[int] = self._geom_foot.tolist()
+        self._geom_allowed_list: list[bool] = self._geom_allowed_on_floor.tolist()
+        self._geom_leg_list: list[int] = self._geom_leg.tolist()
         self._sole_bodies = np.array(feet)
         # The sole frames in their MuJoCo bodies (a body's frame is its URDF link's,
         # Pinocchio's joint frame).
@@ -717,38 +720,54 @@ class MujocoPlant(Plant):
         if cached is not None and cached[0] == self._steps:
             return cached[1]
         contact, n = self.data.contact, self.data.ncon  # one access: each builds a view
-        geom = contact.geom[:n]
-        floor = self._floor_geom
-        floor_first = geom[:, 0] == floor
-        on_floor = floor_first | (geom[:, 1] == floor)
-        other = np.where(floor_first, geom[:, 1], geom[:, 0])
-        foot = np.where(on_floor, self._geom_foot[other], -1)
+        # A few to a few tens of contacts: classified in Python (numpy's per-call
+        # overhead exceeds the work), forces decoded in one numpy pass.
+        floor, foot_of, allowed, leg_of = (
+            self._floor_geom,
+            self._geom_foot_list,
+            self._geom_allowed_list,
+            self._geom_leg_list,
+        )
+        rows: tuple[list[int], list[int]] = ([], [])
+        signs: tuple[list[float], list[float]] = ([], [])
+        robot_rows: list[int] = []
+        non_foot = leg_contact = False
+        for i, (g1, g2) in enumerate(contact.geom[:n].tolist()):
+            if g1 == floor:  # the force acts on geom2, the foot: as is
+                other, sign = g2, 1.0
+            elif g2 == floor:  # the foot is geom1: flipped
+                other, sign = g1, -1.0
+            else:
+                robot_rows.append(i)
+                leg_contact = leg_contact or leg_of[g1] * leg_of[g2] == 2  # 1: left, 2: right
+                continue
+            side = foot_of[other]
+            if side >= 0:
+                rows[side].append(i)
+                signs[side].append(sign)
+            elif not allowed[other]:
+                non_foot = True
         force = np.zeros((2, 3))
         cop = np.full((2, 3), np.nan)
-        n_points = np.array([np.count_nonzero(foot == 0), np.count_nonzero(foot == 1)])
-        idx = np.flatnonzero(foot >= 0)
+        n_points = np.array([len(rows[0]), len(rows[1])])
+        idx = np.array(rows[0] + rows[1], dtype=int)
         if idx.size:
             local = self._local_contact_forces(contact, idx)
-            # Rows of the contact frame: normal (geom1 -> geom2), tangents. The
-            # force acts on geom2; flip it when the foot is geom1.
+            # Rows of the contact frame: normal (geom1 -> geom2), tangents.
             f_world = np.einsum("kji,kj->ki", contact.frame[idx].reshape(-1, 3, 3), local)
-            f_world[~floor_first[idx]] *= -1.0
+            f_world *= np.array(signs[0] + signs[1])[:, None]
             pos = contact.pos[idx]
-            side = foot[idx]
-            for i in range(2):
-                mine = side == i
+            split = len(rows[0])
+            for i, part in enumerate((slice(0, split), slice(split, None))):
                 if n_points[i]:
-                    force[i] = f_world[mine].sum(axis=0)
+                    f = f_world[part]
+                    force[i] = f.sum(axis=0)
                     fz = force[i, 2]
                     if fz > 1e-9:
-                        cop[i] = (f_world[mine, 2:3] * pos[mine]).sum(axis=0) / fz
-        non_foot = bool(np.any(on_floor & ~self._geom_allowed_on_floor[other]))
-        robot = ~on_floor
-        penetration, leg_contact = 0.0, False
-        if np.any(robot):
-            penetration = max(0.0, -float(np.min(contact.dist[:n][robot])))
-            legs = self._geom_leg[geom[robot]]
-            leg_contact = bool(np.any(legs[:, 0] * legs[:, 1] == 2))  # 1: left, 2: right
+                        cop[i] = (f[:, 2:3] * pos[part]).sum(axis=0) / fz
+        penetration = 0.0
+        if robot_rows:
+            penetration = max(0.0, -float(np.min(contact.dist[:n][robot_rows])))
         truth = _ContactTruth(force, cop, n_points, non_foot, penetration, leg_contact)
         self._contact_cache = (self._steps, truth)
         return truth
