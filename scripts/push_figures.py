@@ -33,7 +33,7 @@ def run_grid(robot: str, controller: str, direction: float, jobs: int, stepping:
     from udewalk.experiments.push_search import find_max_push_grid
 
     fields = {f.name for f in dataclasses.fields(PushSetup)}
-    extra = {"stepping": stepping} if stepping is not None and "stepping" in fields else {}
+    extra = {"stepping": stepping == "on"} if stepping is not None and "stepping" in fields else {}
     setup = PushSetup(
         robot=robot, controller=controller, direction_deg=direction, duration=0.1, **extra
     )
