@@ -108,8 +108,9 @@ def _stepping_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--step-d-hat",
         choices=("on", "off"),
-        default="on",
-        help="the step adjuster predicts with the UDE estimate as a sustained force (default on)",
+        default="off",
+        help="the step adjuster predicts with the UDE estimate as a sustained force "
+        "(default off: it over-predicts short pushes)",
     )
 
 

@@ -141,7 +141,7 @@ class PushSetup:
     anti_windup: bool = True
     gains: InverseDynamicsGains = field(default_factory=InverseDynamicsGains)
     stepping: bool = True
-    use_d_hat: bool = True
+    use_d_hat: bool = False
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_KINDS:
@@ -553,10 +553,8 @@ def _limit_figures(robot: Any, data: dict[str, Any], plant: MujocoPlant) -> dict
 
 
 def _step_adjuster(robot: Any, setup: PushSetup) -> Any:
-    """The robot's step-adjuster settings with the setup's ``use_d_hat`` (None: defaults)."""
-    if setup.use_d_hat:
-        return None
-    return default_adjuster_config(robot, use_d_hat=False)
+    """The robot's step-adjuster settings with the setup's ``use_d_hat``."""
+    return default_adjuster_config(robot, use_d_hat=setup.use_d_hat)
 
 
 def _push_result(

@@ -128,7 +128,7 @@ class WalkConfig:
     write_plots: bool = True
     write_replay: bool = True
     stepping: bool = True
-    use_d_hat: bool = True
+    use_d_hat: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.robot, os.PathLike):
@@ -302,9 +302,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             filter_time_constant=tuning.filter_time_constant,
             dt=config.dt,
             stepping=config.stepping,
-            step_adjuster=None
-            if config.use_d_hat
-            else default_adjuster_config(robot, use_d_hat=False),
+            step_adjuster=default_adjuster_config(robot, use_d_hat=config.use_d_hat),
         ),
     )
     return PreparedWalk(

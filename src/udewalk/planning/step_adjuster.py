@@ -75,7 +75,9 @@ class StepAdjusterConfig:
     """Reach, timing and weights of the step adjustment.
 
     Attributes:
-        use_d_hat: Include the disturbance estimate in the prediction.
+        use_d_hat: Include the disturbance estimate in the prediction (off by
+            default: held as a sustained force it over-predicts a 0.1 s push,
+            measured on Talos in the stepping issue's report).
         check_period: How often the controller asks :meth:`StepAdjuster.needs_step` [s].
         max_step_length: Largest forward or backward offset of the new sole from
             the stance sole [m] (the spec's ``walking.max_step_length``).
@@ -109,7 +111,7 @@ class StepAdjusterConfig:
             far ahead with ``d_hat`` held and the ZMP on the capture point [s].
     """
 
-    use_d_hat: bool = True
+    use_d_hat: bool = False
     check_period: float = 0.01
     max_step_length: float = 0.3
     min_width: float = 0.15

@@ -435,7 +435,8 @@ def recovery_tick_times(
     ``after`` [s] past its touchdown.
 
     Returns:
-        ``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms`` (None without recoveries).
+        ``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms`` (None without
+        recoveries) and ``over_1ms`` (ticks above 1 ms).
     """
     t = np.asarray(t, dtype=float)
     ctrl = np.asarray(ctrl_time, dtype=float)
@@ -444,7 +445,14 @@ def recovery_tick_times(
         mask |= (t >= entry["t"]) & (t <= entry["t_touchdown"] + after)
     chosen = ctrl[mask & np.isfinite(ctrl)]
     if chosen.size == 0:
-        return {"ticks": 0, "p50_ms": None, "p99_ms": None, "p999_ms": None, "max_ms": None}
+        return {
+            "ticks": 0,
+            "p50_ms": None,
+            "p99_ms": None,
+            "p999_ms": None,
+            "max_ms": None,
+            "over_1ms": 0,
+        }
     q = np.percentile(chosen, [50, 99, 99.9]) * 1e3
     return {
         "ticks": int(chosen.size),
