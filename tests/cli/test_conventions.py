@@ -118,3 +118,25 @@ def test_a_walk_draws_its_progress_bar_on_a_terminal_only(tmp_path: Any) -> None
         os.close(master)
     drawn = b"".join(chunks).decode("utf-8", errors="replace")
     assert "walk small_humanoid ude-sfc:" in drawn and "t=" in drawn
+
+
+def test_trials_bar_counts_finished_trials_on_a_terminal_only() -> None:
+    from udewalk.cli._progress import TrialsBar
+
+    @dataclass
+    class _Trial:
+        force: float
+        outcome: str
+
+    piped = io.StringIO()
+    bar = TrialsBar("push --find-max", piped)
+    bar(_Trial(10.0, "recovered"))
+    bar.close()
+    assert piped.getvalue() == ""
+
+    tty = _Tty()
+    bar = TrialsBar("push --find-max", tty, period=0.0)
+    bar(_Trial(10.0, "recovered"))
+    bar(_Trial(20.0, "fell"))
+    assert "2 trials" in tty.getvalue() and "last 20 N: fell" in tty.getvalue()
+    bar.close()

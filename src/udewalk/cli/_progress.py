@@ -53,3 +53,45 @@ class ProgressBar:
         if self._bar is not None:
             self._bar.close()
             self._bar = None
+
+
+class TrialsBar:
+    """A count of finished trials (a search's), with the last one's result; silent when
+    stderr is not a terminal.
+
+    Args:
+        label: Text before the count.
+        stream: Where to draw; nothing is drawn unless it is a terminal.
+        period: Least wall time between two redraws [s].
+    """
+
+    def __init__(self, label: str, stream: TextIO | None = None, period: float = 0.25) -> None:
+        self.label = label
+        self.period = period
+        self.stream = sys.stderr if stream is None else stream
+        isatty = getattr(self.stream, "isatty", None)
+        self.enabled = bool(isatty is not None and isatty())
+        self._bar: Any = None
+
+    def __call__(self, trial: Any) -> None:
+        """Count one finished trial (anything with ``force`` [N] and ``outcome``)."""
+        if not self.enabled:
+            return
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                desc=self.label,
+                unit=" trials",
+                file=self.stream,
+                leave=False,
+                mininterval=self.period,
+            )
+        self._bar.set_postfix_str(f"last {trial.force:g} N: {trial.outcome}", refresh=False)
+        self._bar.update(1)
+
+    def close(self) -> None:
+        """Remove the bar."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None

@@ -206,7 +206,15 @@ def _find_max(setup: Any, args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             "resolution", args.resolution, f"must be >= {MIN_FORCE_RESOLUTION:g} N"
         )
-    found = find_max_push_grid(setup, step=args.resolution, upper=args.max_force, jobs=args.jobs)
+    from udewalk.cli._progress import TrialsBar
+
+    bar = TrialsBar(f"push --find-max {setup.robot} {setup.controller}")
+    try:
+        found = find_max_push_grid(
+            setup, step=args.resolution, upper=args.max_force, jobs=args.jobs, on_trial=bar
+        )
+    finally:
+        bar.close()
     if args.json:
         print(dumps_strict(found.as_dict()))
         return 0
