@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: demo test lint install system-deps bench clean
+.PHONY: demo test lint install system-deps bench figures push-figures clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -25,8 +25,8 @@ demo: install
 		--push "t=4.6,fx=0,fy=35,duration=0.2" --out $(OUT)/demo
 
 lint: install
-	$(VENV)/bin/ruff check src tests scripts
-	$(VENV)/bin/ruff format --check src tests scripts
+	$(VENV)/bin/ruff check src tests scripts examples
+	$(VENV)/bin/ruff format --check src tests scripts examples
 	$(VENV)/bin/mypy
 
 test: install system-deps lint
@@ -35,6 +35,14 @@ test: install system-deps lint
 bench: install
 	$(VENV)/bin/udewalk bench
 	$(PY) scripts/bench.py
+
+# The README's pictures (a replay frame and a plot) into docs/img; needs chromium.
+figures: install system-deps
+	$(PY) scripts/readme_figures.py --out docs/img
+
+# The README's standing-push table (force grids, resumable; ~1 h on 2 cores).
+push-figures: install
+	$(PY) scripts/push_figures.py --stepping off --jobs 2 --out $(OUT)/push_figures
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache
