@@ -23,8 +23,11 @@ from udewalk.experiments.push_search import _robot, push_trial
 
 ROBOT = "small_humanoid"
 #: A lateral standing push; 300 N makes the small humanoid step and fall, 20 N
-#: makes it step (its recovery-step path runs in both).
-SETUP = PushSetup(robot=ROBOT, controller="ude-sfc", direction_deg=90.0, duration=0.1)
+#: makes it step (its recovery-step path runs in both) with d_hat in the step
+#: prediction (without it, the default, 20 N is held by the ankles).
+SETUP = PushSetup(
+    robot=ROBOT, controller="ude-sfc", direction_deg=90.0, duration=0.1, use_d_hat=True
+)
 FIRST_FORCE = 300.0
 LATER_FORCE = 20.0
 
