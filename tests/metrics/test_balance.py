@@ -17,6 +17,7 @@ from udewalk.metrics import (
     check_static_contact,
     classify_balance,
     dcm_margin,
+    foot_tracks,
 )
 
 DT = 0.01
@@ -223,3 +224,19 @@ def test_balance_summary_on_constructed_arrays() -> None:
     assert out["min_leg_distance_m"] == pytest.approx(0.04)
     assert out["rest_contact_ok"] is True
     assert out["rest_force_error_ratio"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_foot_tracks_split_recorded_soles_by_side() -> None:
+    n = 5
+    T = np.stack([np.stack([sole(0.0, 0.1), sole(0.0, -0.1)])] * n)  # (n, 2, 4, 4)
+    T[1:, 1, 0, 3] = [0.005, 0.012, 0.3, 0.31]  # right: slides 12 mm, lifts, lands
+    contact = np.ones((n, 2), dtype=bool)
+    contact[3, 1] = False
+    tracks = foot_tracks(T, contact)
+    assert list(tracks) == ["left", "right"]
+    assert tracks["left"].max_slip() == pytest.approx(0.0, abs=1e-15)
+    assert tracks["right"].max_slip() == pytest.approx(0.012, abs=1e-12)
+    summary = balance_summary(base_tilt=np.zeros(n), p_world_com=np.zeros((n, 3)), feet=tracks)
+    assert summary["max_foot_slip_m"] == pytest.approx(0.012, abs=1e-12)
+    with pytest.raises(InvalidParameterError, match="feet_in_contact"):
+        foot_tracks(T, contact[:, :1])

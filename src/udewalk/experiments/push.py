@@ -45,7 +45,7 @@ from udewalk._validation import (
 )
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
-from udewalk.metrics.balance import BalanceCriteria, balance_summary
+from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
 from udewalk.model import LipmParameters
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
@@ -455,6 +455,7 @@ def _balance_figures(data: dict[str, Any]) -> dict[str, Any]:
     return balance_summary(
         base_tilt=data["base_tilt"],
         p_world_com=data["com"],
+        feet=foot_tracks(data["T_world_soles"], data["feet_in_contact"]),
         min_leg_distance=leg if np.any(np.isfinite(leg)) else None,
     )
 

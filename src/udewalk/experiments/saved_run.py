@@ -30,6 +30,7 @@ key                      shape        meaning
 ``zmp_contact``          (n, 2)       ZMP of the measured contact forces [m] (NaN: none)
 ``support``              (n,)         planned support, int8 (``support_codes``)
 ``feet_in_contact``      (n, 2)       bool, left and right foot touching the ground
+``T_world_soles``        (n, 2, 4, 4) left and right sole frames, plant ground truth [m]
 ``d``                    (n, 2)       true disturbance, push force / mass [m/s^2]
 ``d_hat``                (n, 2)       UDE estimate of ``d`` [m/s^2] (0 for SFC)
 ``a_commanded``          (n, 2)       commanded horizontal CoM acceleration [m/s^2]

@@ -46,7 +46,7 @@ from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
-from udewalk.metrics.balance import BalanceCriteria, balance_summary
+from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
 from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
 from udewalk.metrics.walk_metrics import RigidBodyLimits, SoleGeometry, walk_summary
 from udewalk.planning.base import STANCE_CODES, WalkReference
@@ -476,6 +476,7 @@ def _finish(
             balance_summary(
                 base_tilt=data["base_tilt"],
                 p_world_com=data["com"],
+                feet=foot_tracks(data["T_world_soles"], data["feet_in_contact"]),
                 min_leg_distance=data["min_leg_distance"]
                 if np.any(np.isfinite(data["min_leg_distance"]))
                 else None,

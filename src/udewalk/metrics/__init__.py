@@ -12,6 +12,7 @@ from udewalk.metrics.balance import (
     check_static_contact,
     classify_balance,
     dcm_margin,
+    foot_tracks,
 )
 from udewalk.metrics.capture_bounds import (
     PushBounds,
@@ -57,6 +58,7 @@ __all__ = [
     "BalanceSignals",
     "BalanceWatch",
     "FootTrack",
+    "foot_tracks",
     "MultibodyMotion",
     "LimitCheck",
     "PushBounds",

@@ -391,6 +391,22 @@ class FootTrack:
         return slip
 
 
+def foot_tracks(T_world_soles: ArrayLike, feet_in_contact: ArrayLike) -> dict[str, FootTrack]:
+    """Left and right :class:`FootTrack` from recorded sole frames and contact flags.
+
+    Args:
+        T_world_soles: Left and right sole frames per tick [m], shape (n, 2, 4, 4).
+        feet_in_contact: Whether each foot touches the floor, shape (n, 2).
+    """
+    T = np.asarray(T_world_soles, dtype=float)
+    contact = np.asarray(feet_in_contact, dtype=bool)
+    if T.ndim != 4 or T.shape[1:] != (2, 4, 4):
+        raise ShapeError("T_world_soles", (len(T), 2, 4, 4), T.shape)
+    if contact.shape != (len(T), 2):
+        raise ShapeError("feet_in_contact", (len(T), 2), contact.shape)
+    return {side: FootTrack(T[:, i], contact[:, i]) for i, side in enumerate(("left", "right"))}
+
+
 @dataclass(frozen=True)
 class StaticContactCheck:
     """The contact forces of a robot at rest against its weight (:func:`check_static_contact`).

@@ -49,6 +49,7 @@ class Recorder:
         self.zmp_contact = np.full((n, 2), np.nan)
         self.support = np.zeros(n, dtype=np.int8)
         self.feet_in_contact = np.zeros((n, 2), dtype=bool)
+        self.T_world_soles = np.zeros((n, 2, 4, 4))  # true sole frames, for slip and tilt
         self.d = np.zeros((n, 2))
         self.d_hat = np.zeros((n, 2))
         self.a_commanded = np.zeros((n, 2))
@@ -104,6 +105,7 @@ class Recorder:
         self.zmp_ref[k] = sample.p_world_zmp
         self.support[k] = STANCE_CODES[sample.phase.stance]
         self.feet_in_contact[k] = after.feet_in_contact
+        self.T_world_soles[k] = after.T_world_soles
         push = after.push_force_in_world
         self.d[k] = push[:2] / mass
         self.d_hat[k] = status.d_hat
@@ -152,6 +154,7 @@ class Recorder:
                 "zmp_contact",
                 "support",
                 "feet_in_contact",
+                "T_world_soles",
                 "d",
                 "d_hat",
                 "a_commanded",
