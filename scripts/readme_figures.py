@@ -16,18 +16,9 @@ import tempfile
 from pathlib import Path
 
 from udewalk.cli import main as udewalk
+from udewalk.viewers import HEADLESS_CHROMIUM_FLAGS
 
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+CHROMIUM_FLAGS = list(HEADLESS_CHROMIUM_FLAGS)
 PUSH = "t=3.6,fx=0,fy=40,duration=0.2"  # in the second single support
 T_FRAME = 3.7  # [s] the replay frame shown: the push acts
 TIMEOUT_MS = 120_000

@@ -23,20 +23,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from udewalk.viewers import PushMarker, ReplayPhase, write_replay_html
+from udewalk.viewers import HEADLESS_CHROMIUM_FLAGS, PushMarker, ReplayPhase, write_replay_html
 
 CHROMIUM = shutil.which("chromium")
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+FLAGS = list(HEADLESS_CHROMIUM_FLAGS)
 TIMEOUT_MS = 60_000  # every browser wait is bounded by this
 VIEWPORT = {"width": 600, "height": 800}
 T_PUSH = 1.25  # [s] the push acts on [1.0, 1.5)

@@ -5,6 +5,7 @@ this package costs nothing for runs without ``--meshcat``.
 """
 
 from udewalk.viewers.base import Viewer
+from udewalk.viewers.headless import HEADLESS_CHROMIUM_FLAGS
 from udewalk.viewers.live import LiveViewer
 from udewalk.viewers.replay import (
     DEFAULT_FPS,
@@ -17,6 +18,7 @@ from udewalk.viewers.replay import (
 
 __all__ = [
     "DEFAULT_FPS",
+    "HEADLESS_CHROMIUM_FLAGS",
     "LiveViewer",
     "PushMarker",
     "ReplayFile",
