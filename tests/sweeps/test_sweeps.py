@@ -367,3 +367,33 @@ def test_mujoco_sweep_of_the_small_humanoid(cluster, tmp_path):
     assert all(r["outcome"] == "recovered" for r in rows if r["force"] == 0.0)
     assert all(r["outcome"] in {"recovered", "fell", "not_settled", "qp_failed"} for r in rows)
     assert all(r["bound_exact"] > 8.0 for r in rows)
+
+
+def test_client_retried_when_its_io_loop_starts_late(monkeypatch):
+    """distributed's 10-s IO-loop start wait failing once does not fail the sweep's client."""
+    from udewalk.sweeps import runner
+
+    calls = []
+
+    class FlakyClient:
+        def __init__(self, address, **kwargs):
+            calls.append(address)
+            if len(calls) == 1:
+                raise AssertionError
+
+    class FakeDistributed:
+        Client = FlakyClient
+
+    client = runner._new_client(FakeDistributed, "tcp://127.0.0.1:1")
+    assert isinstance(client, FlakyClient)
+    assert calls == ["tcp://127.0.0.1:1"] * 2
+
+    class DeadClient:
+        def __init__(self, address, **kwargs):
+            raise AssertionError
+
+    class DeadDistributed:
+        Client = DeadClient
+
+    with pytest.raises(AssertionError):
+        runner._new_client(DeadDistributed, "tcp://127.0.0.1:1")

@@ -155,7 +155,9 @@ def open_client(
     distributed = _distributed()
     if scheduler is not None:
         try:
-            client = distributed.Client(scheduler, security=security, timeout=f"{connect_timeout}s")
+            client = _new_client(
+                distributed, scheduler, security=security, timeout=f"{connect_timeout}s"
+            )
         except TypeError as exc:  # distributed's word for a tls:// address without a context
             raise InvalidParameterError(
                 "scheduler",
@@ -172,11 +174,35 @@ def open_client(
             client.close()
         return
     with local_cluster(workers) as cluster:
-        client = distributed.Client(cluster)
+        client = _new_client(distributed, cluster)
         try:
             yield client
         finally:
             client.close()
+
+
+_CLIENT_ATTEMPTS = 3
+
+
+def _new_client(distributed: Any, address: Any, **kwargs: Any) -> Any:
+    """``distributed.Client(address, **kwargs)``, retried when its IO-loop thread starts late.
+
+    distributed 2026.11.0 (``utils.LoopRunner._start_unlocked``) waits a fixed 10 s
+    for the client's new IO-loop thread to run and then fails with a bare
+    ``AssertionError``; on a loaded 2-core machine that thread can start later
+    (seen once in CI). Nothing has been connected at that point, so a new
+    attempt is safe.
+    """
+    for attempt in range(1, _CLIENT_ATTEMPTS + 1):
+        try:
+            return distributed.Client(address, **kwargs)
+        except AssertionError:
+            if attempt == _CLIENT_ATTEMPTS:
+                raise
+            logging.getLogger(__name__).warning(
+                "Dask client IO loop did not start within 10 s (attempt %d); retrying", attempt
+            )
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 @contextlib.contextmanager
