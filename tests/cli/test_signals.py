@@ -75,8 +75,12 @@ def test_a_signal_leaves_a_final_summary(
     assert stderr.rstrip().endswith("udewalk walk: interrupted")
     at_once = signals[0][0] == 0.0
     summary = _check_folder_after_interrupt(out, before_the_loop=at_once)
+    first = signal.Signals(signals[0][1]).name
+    assert summary["failure"]["signal"] == first  # the summary names what stopped the run
+    assert summary["failure"]["message"] == f"interrupted by {first}"
     if not at_once:
         assert 0 < summary["ticks"] < 15_000  # stopped during the walk
+        assert 0.0 < summary["failure"]["t"] == pytest.approx(summary["t_end_s"])
 
 
 def test_bad_push_body_found_late_ends_the_summary_with_error(tmp_path: Path) -> None:

@@ -108,7 +108,7 @@ def test_a_signal_ends_the_summary_with_interrupted(tmp_path: Path) -> None:
         os.kill(os.getpid(), signal.SIGTERM)
     summary = _summary(tmp_path)
     assert summary["outcome"] == "interrupted"
-    assert summary["failure"] == {"signal": "SIGTERM", "message": "interrupted"}
+    assert summary["failure"] == {"signal": "SIGTERM", "message": "interrupted by SIGTERM"}
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 

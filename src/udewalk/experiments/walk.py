@@ -441,6 +441,9 @@ def _finish(
     reference = prepared.reference
     data: dict[str, Any] = result.recorder.arrays()
     failure = result.failure
+    if outcome == "interrupted" and failure is None and folder is not None:
+        # the signal that stopped the loop, and when ("SIGINT" / "SIGTERM")
+        failure = folder.interruption(float(data["t"][-1]) if len(data["t"]) else None)
     foot = robot.spec.foot
     rigid = None
     if isinstance(plant, MujocoPlant):

@@ -94,6 +94,7 @@ class RunFolder:
         self._header: dict[str, Any] = {}
         self._final = False
         self._guard: _SignalGuard | None = None
+        self._interrupted_by: str | None = None
 
     @property
     def summary_path(self) -> Path:
@@ -197,9 +198,10 @@ class RunFolder:
         except BaseException as exc:
             guard.deferring = True  # first: a second signal now must not cut the write
             if not self._final:
-                self._write_final(self._ended_by(exc, guard))
+                self._write_final(self._ended_by(exc))
             raise
         finally:
+            self._interrupted_by = guard.received
             self._guard = None
             guard.restore()
         guard.raise_pending()
@@ -255,16 +257,34 @@ class RunFolder:
         with atomic_path(self.path / name) as tmp:
             yield tmp
 
+    def interruption(self, t: float | None = None) -> dict[str, Any]:
+        """The ``failure`` of a summary whose run a signal stopped.
+
+        ``{"signal": "SIGINT" | "SIGTERM", "message": "interrupted by SIGINT"}``,
+        plus ``"t"`` (the run's last recorded time [s]) when given. The signal is
+        the first SIGINT/SIGTERM this folder's run received (``SIGINT`` when it
+        saw none: a ``KeyboardInterrupt`` raised otherwise).
+        """
+        guard = self._guard
+        name = guard.received if guard is not None and guard.received else None
+        if name is None and guard is not None and guard.pending:
+            name = guard.pending[0]
+        name = name or self._interrupted_by or "SIGINT"
+        failure: dict[str, Any] = {"signal": name, "message": f"interrupted by {name}"}
+        if t is not None:
+            failure["t"] = float(t)
+        return failure
+
     def _write_final(self, summary: Mapping[str, Any]) -> None:
         with self.finalizing():
             write_json_atomic(self.summary_path, summary)
             self._final = True
 
-    def _ended_by(self, exc: BaseException, guard: _SignalGuard) -> dict[str, Any]:
+    def _ended_by(self, exc: BaseException) -> dict[str, Any]:
         summary = dict(self._header)
         if isinstance(exc, KeyboardInterrupt):
             summary["outcome"] = "interrupted"
-            summary["failure"] = {"signal": guard.received or "SIGINT", "message": "interrupted"}
+            summary["failure"] = self.interruption()
         else:
             summary["outcome"] = "error"
             summary["failure"] = {"type": type(exc).__name__, "message": str(exc)}
