@@ -164,3 +164,43 @@ def test_a_zmq_url_without_a_server_is_refused(toy: Any) -> None:
         LiveViewer(toy.model, toy.visual_model, zmq_url="tcp://127.0.0.1:1")
     with pytest.raises(InvalidParameterError, match="not a zmq address"):
         LiveViewer(toy.model, toy.visual_model, zmq_url="nonsense")
+
+
+def test_the_server_ends_when_its_parent_is_killed() -> None:
+    """A process that started a server and dies by SIGKILL (no atexit) leaves no server."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import time; from udewalk.viewers._meshcat_server import start_server; "
+            "s = start_server(); print(s.process.pid, s.web_url, flush=True); time.sleep(600)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert parent.stdout is not None
+        pid_text, web_url = parent.stdout.readline().split()
+        server = psutil.Process(int(pid_text))
+        assert server.ppid() == parent.pid and re.fullmatch(r"http://.+/static/", web_url)
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            if not server.is_running() or server.status() == psutil.STATUS_ZOMBIE:
+                break
+            time.sleep(0.05)
+        else:
+            server.kill()
+            raise AssertionError("the meshcat server outlived its parent")
+    finally:
+        parent.kill()
+        parent.wait()

@@ -57,8 +57,10 @@ class LiveViewer(Viewer):
 
     Constructing it starts meshcat's server as a subprocess (meshcat prints the URL,
     ``http://127.0.0.1:7000/static/`` unless that port is taken, then the next free
-    one), or connects to a running server when ``zmq_url`` is given (``meshcat-server``
-    prints its ``zmq_url``; that server, and the scene, outlive this process).
+    one; the server ends with this process, even one killed by SIGKILL:
+    :mod:`udewalk.viewers._meshcat_server`), or connects to a running server when
+    ``zmq_url`` is given (``meshcat-server`` prints its ``zmq_url``; that server,
+    and the scene, outlive this process).
     meshcat 0.3.2's ``Visualizer.close()`` raises, so :meth:`close` ends the server
     process itself; use the viewer as a context manager. A run shown live is over
     before a browser opens the page unless the caller first waits with
@@ -87,10 +89,19 @@ class LiveViewer(Viewer):
         meshcat = import_meshcat()
         self.rate = positive("rate", rate)
         self._last_drawn: float | None = None
+        self._server: Any = None
         if zmq_url is not None:
             _check_server(zmq_url)
-        self._vis: Any = meshcat.Visualizer(zmq_url=zmq_url)
-        self._server: Any = getattr(self._vis.window, "server_proc", None)
+        else:  # our own server, which ends with this process even when it is killed
+            from udewalk.viewers._meshcat_server import start_server
+
+            started = start_server()
+            self._server, zmq_url = started.process, started.zmq_url
+        try:
+            self._vis: Any = meshcat.Visualizer(zmq_url=zmq_url)
+        except BaseException:
+            self._end_server()
+            raise
         try:
             self._robot = RobotVisuals(self._vis, model, visual_model)
         except BaseException:
@@ -216,6 +227,9 @@ class LiveViewer(Viewer):
         socket = getattr(self._vis.window, "zmq_socket", None)
         if socket is not None:
             socket.close(linger=0)
+        self._end_server()
+
+    def _end_server(self) -> None:
         if self._server is not None and self._server.poll() is None:
             self._server.kill()
             self._server.wait(timeout=10.0)
