@@ -86,3 +86,33 @@ def test_standing_start_lifts_the_foot() -> None:
     heights = [ref.swing_pose(t)[0][2, 3] for t in np.linspace(1.05, 1.45, 41)]
     assert max(heights) == pytest.approx(0.05, abs=1e-3)
     assert min(heights) >= -1e-9
+
+
+def test_the_zmp_before_touchdown_is_the_one_given() -> None:
+    """With ``p_world_zmp`` (the ankle's point) the reference ZMP is held there until
+    touchdown and its capture point runs as ``p + (xi0 - p) e^{omega t}``."""
+    p = np.array([0.08, -0.06])
+    ref = RecoveryStepReference(
+        t0=1.0,
+        omega=OMEGA,
+        p_world_com=[0.02, -0.01, 0.9],
+        v_world_com=[0.4, 0.1, 0.0],
+        com_height=0.88,
+        stance=Footstep("right", _sole(0.0, -0.1)),
+        T_world_swing=_sole(0.0, 0.1),
+        v_world_swing=(0.0, 0.0, 0.0),
+        p_world_landing=[0.25, 0.12],
+        t_lift=1.0,
+        t_touchdown=1.3,
+        R_world_trunk=np.eye(3),
+        foot_length=0.2,
+        foot_width=0.12,
+        foot_height=0.05,
+        p_world_zmp=p,
+    )
+    xi0 = np.array([0.02, -0.01]) + np.array([0.4, 0.1]) / OMEGA
+    for t in (1.0, 1.1, 1.29):
+        np.testing.assert_allclose(ref.zmp(t), p, atol=1e-9)
+        np.testing.assert_allclose(
+            ref.dcm(t), p + (xi0 - p) * math.exp(OMEGA * (t - 1.0)), atol=1e-9
+        )

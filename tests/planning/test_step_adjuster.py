@@ -149,3 +149,53 @@ def test_config_rejects_inconsistent_limits() -> None:
         StepAdjusterConfig(min_width=0.3, max_width=0.2)
     with pytest.raises(InvalidParameterError):
         StepAdjusterConfig(step_duration=0.9, max_step_duration=0.7)
+
+
+def test_ankle_zmp_is_the_nearest_point_of_the_sole_less_the_margin() -> None:
+    adjuster = _adjuster(zmp_margin=0.03)
+    T = np.eye(4)
+    T[:2, 3] = (0.1, -0.1)
+    c, s = math.cos(0.3), math.sin(0.3)
+    T[:2, :2] = [[c, -s], [s, c]]
+    half = np.array([FOOT_LENGTH / 2 - 0.03, FOOT_WIDTH / 2 - 0.03])
+    # Far ahead and to the left in the sole's axes: the front-left corner of the room.
+    xi = T[:2, 3] + T[:2, :2] @ np.array([0.5, 0.2])
+    np.testing.assert_allclose(adjuster.ankle_zmp(xi, T), T[:2, 3] + T[:2, :2] @ half, atol=1e-12)
+    # Inside the room: the capture point itself (the ankle holds it still).
+    inside = T[:2, 3] + T[:2, :2] @ np.array([0.02, -0.01])
+    np.testing.assert_allclose(adjuster.ankle_zmp(inside, T), inside, atol=1e-12)
+
+
+def test_the_ankle_zmp_shortens_the_step_by_the_analytic_amount() -> None:
+    """With the ZMP held at ``z`` on the stance sole the capture point at touchdown
+    is ``z + (xi0 - z) e^{omega T}`` (checked by integrating the LIPM with the ZMP
+    held at ``z``): the step is shorter than with the ZMP at the sole centre by
+    ``(z - p)(sigma - 1)``."""
+    adjuster = _adjuster(use_d_hat=False)
+    stance = _stance(-0.1)
+    c0, v0 = np.array([0.02, 0.0]), np.array([0.3, 0.1])
+    xi0 = adjuster.effective_dcm(c0, v0, np.zeros(2))
+    T = 0.3
+    z = adjuster.ankle_zmp(xi0, stance)
+    assert z[0] == pytest.approx(FOOT_LENGTH / 2 - adjuster.config.zmp_margin)
+    centre = adjuster.adjust(0.0, xi0, stance, "left", [0.0, 0.1], T, (T, T))
+    ankle = adjuster.adjust(0.0, xi0, stance, "left", [0.0, 0.1], T, (T, T), p_world_zmp=z)
+    assert ankle.status == centre.status == "optimal"
+    assert ankle.captured and not ankle.clamped and not centre.clamped
+    sigma = math.exp(OMEGA * T)
+    np.testing.assert_allclose(ankle.p_world_landing, z + (xi0 - z) * sigma, atol=TOLERANCE)
+    shortening = centre.p_world_landing - ankle.p_world_landing
+    np.testing.assert_allclose(shortening, (z - stance[:2, 3]) * (sigma - 1.0), atol=TOLERANCE)
+    c, v = _lipm(c0, v0, lambda t: z, np.zeros(2), T)
+    np.testing.assert_allclose(c + v / OMEGA, ankle.p_world_landing, atol=TOLERANCE)
+
+
+def test_standing_trigger_fires_within_the_margin_of_the_edge() -> None:
+    from udewalk.planning.support_polygon import SupportPolygon
+
+    adjuster = _adjuster(standing_trigger_margin=0.02)
+    polygon = SupportPolygon.of_feet([_stance(0.1), _stance(-0.1)], FOOT_LENGTH, FOOT_WIDTH)
+    front = FOOT_LENGTH / 2
+    assert not adjuster.standing_needs_step([front - 0.03, 0.0], polygon)
+    assert adjuster.standing_needs_step([front - 0.01, 0.0], polygon)
+    assert adjuster.standing_needs_step([front + 0.05, 0.0], polygon)

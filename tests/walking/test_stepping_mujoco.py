@@ -13,14 +13,15 @@ from udewalk.walking import WalkingConfig, WalkingController
 
 @pytest.mark.slow
 def test_talos_forward_push_falls_without_stepping_and_recovers_with_it() -> None:
-    """340 N x 0.1 s forward on a standing Talos (exact double-support bound ~350 N
-    at the pelvis; the ankle strategy alone falls): one recovery step, then both feet
-    down and balance held for 1 s (ground truth)."""
+    """450 N x 0.1 s forward on a standing Talos (exact double-support bound 301 N at
+    the trunk; the ankle strategy alone falls from 320 N): a recovery step forward,
+    then a closing step of the other foot beside it (the split stance left by the
+    first step is not held), both feet down and balance held for 1 s (ground truth)."""
     from udewalk.plants.mujoco_plant import MujocoPlant
     from udewalk.robots import load_robot
 
     robot = load_robot("talos")
-    setup = PushSetup(robot="talos", force=340.0, direction_deg=0.0, duration=0.1)
+    setup = PushSetup(robot="talos", force=450.0, direction_deg=0.0, duration=0.1)
     end = setup.push_start + setup.duration
     outcomes = {}
     for stepping in (False, True):
@@ -47,10 +48,15 @@ def test_talos_forward_push_falls_without_stepping_and_recovers_with_it() -> Non
             assert first["swing"] in ("left", "right")
             assert first["landed"] is not None
             # Landed forward, where the plan put it (within 3 cm).
-            assert first["landed"][0] > 0.15
+            assert first["kind"] == "standing"
+            assert first["landed"][0] > 0.1
             assert first["landing_error_m"] < 0.03
-            # Both feet on the floor at the end.
+            # The other foot closed beside it: both feet down, side by side.
+            assert [s["kind"] for s in steps[1:]] == ["closing"]
             truth = plant.truth()
             assert all(truth.feet_in_contact)
+            left, right = (T[:2, 3] for T in truth.T_world_soles)
+            assert abs(left[0] - right[0]) < 0.06
+            assert 0.12 < left[1] - right[1] < 0.25
             assert np.isfinite(result.recorder.arrays()["ctrl_time"]).all()
     assert outcomes == {False: "fell", True: "recovered"}

@@ -3,8 +3,9 @@
 After a step adjustment (:mod:`udewalk.planning.step_adjuster`) the CoM/ZMP
 reference is replanned from the measured CoM state ``(c0, v0)`` at ``t0``:
 
-- until touchdown the ZMP is held at the stance sole centre ``p`` (shifted by
-  ``zmp_shift``, ``-d_hat / omega^2`` when the estimate is in the prediction), so
+- until touchdown the ZMP is held at ``p`` on the stance sole (its centre, or
+  ``p_world_zmp``: the ankle's point nearest the capture point), shifted by
+  ``zmp_shift`` (``-d_hat / omega^2`` when the estimate is in the prediction), so
   the capture point runs ``xi(t) = p + (xi0 - p) e^{omega (t - t0)}`` and the CoM
   ``c = p + A e^{omega tau} + B e^{-omega tau}`` with ``A = (xi0 - p) / 2``,
   ``B = c0 - p - A``;
@@ -75,6 +76,8 @@ class RecoveryStepReference(WalkReference):
         zmp_shift: Added to the stance sole centre for the ZMP until touchdown [m], (2,).
         convergence_ratio: ``k / omega`` after touchdown, in (0, 1).
         foot_offset: Centre of the sole rectangle in the sole frame [m], (2,).
+        p_world_zmp: ZMP until touchdown before ``zmp_shift`` [m], (2,); None:
+            the stance sole centre.
     """
 
     def __init__(
@@ -97,6 +100,7 @@ class RecoveryStepReference(WalkReference):
         zmp_shift: ArrayLike = (0.0, 0.0),
         convergence_ratio: float = 0.3,
         foot_offset: ArrayLike = (0.0, 0.0),
+        p_world_zmp: ArrayLike | None = None,
     ) -> None:
         if not t0 <= t_lift < t_touchdown:
             raise InvalidParameterError(
@@ -125,7 +129,12 @@ class RecoveryStepReference(WalkReference):
         self.swing_side = swing_side
         # CoM before touchdown: ZMP held at p.
         self.zmp_shift = finite_array("zmp_shift", zmp_shift, (2,)).copy()
-        p = stance.T_world_sole[:2, 3] + self.zmp_shift
+        base = (
+            stance.T_world_sole[:2, 3]
+            if p_world_zmp is None
+            else finite_array("p_world_zmp", p_world_zmp, (2,))
+        )
+        p = base + self.zmp_shift
         xi0 = c0 + v0 / w
         self._p = p
         self._A = (xi0 - p) / 2.0

@@ -16,14 +16,18 @@ undisturbed law, and with the ZMP held at the stance sole ``p`` it reaches
 
     \\xi_e(T) = p + (\\xi_e(0) - p)\\, \\sigma, \\qquad \\sigma = e^{\\omega T}
 
-at the touchdown after ``T``. The robot comes to rest over a new foot at ``u``
-(ZMP there, CoM leaning ``d_hat / omega^2`` into the force) when ``xi_e(T) = u``.
-With the DCM offset ``b = xi_e(T) - u`` (Khadiv et al., 2016) this is linear in
-``(u, sigma, b)``:
+at the touchdown after ``T``. The ankle keeps working in the swing: the ZMP
+``p`` is the point of the stance sole nearest the capture point, ``zmp_margin``
+inside its edges (:meth:`StepAdjuster.ankle_zmp`), which slows the divergence
+(``p`` at the sole centre gives the plain capture step). The robot comes to
+rest over a new foot at ``u`` (ZMP there, CoM leaning ``d_hat / omega^2`` into
+the force) when ``xi_e(T) = u``. With the DCM offset ``b = xi_e(T) - u``
+(Khadiv et al., 2016) this is linear in ``(u, sigma, b)`` (stance sole frame,
+``p`` the ZMP in it):
 
 .. math::
 
-    u + b - r \\sigma = 0, \\qquad r = \\xi_e(0) - p,
+    u + b - r \\sigma = p, \\qquad r = \\xi_e(0) - p,
 
 and :meth:`StepAdjuster.adjust` solves the QP (``qpsolvers``, solver
 ``"proxqp"``) in the stance sole's frame:
@@ -46,8 +50,9 @@ plan's capture point than a sole can hold (its half length / width less
 ``sigma``; with the stance ZMP up to that room ``r`` off the plan's it is
 ``|delta| sigma - r (sigma - 1)`` at touchdown, which the next sole holds while
 it is below ``r``, i.e. while ``|delta| <= r``, whatever the time left.
-Standing, ``xi_e`` has left the double-support polygon by more than
-``standing_trigger_margin``.
+Standing, ``xi_e`` is closer than ``standing_trigger_margin`` to the edge of
+the double-support polygon (or out of it): the CoP cannot sit on the very edge,
+and a foot that starts to roll over it unloads the other one.
 
 Without ``use_d_hat`` the prediction takes ``d_hat = 0``.
 """
@@ -94,8 +99,17 @@ class StepAdjusterConfig:
             before another recovery step may start [s].
         capture_margin: Margin [m] inside the sole half-size of the trigger and of
             ``captured``.
-        standing_trigger_margin: Standing: distance [m] the effective capture
-            point may leave the double-support polygon before a step.
+        standing_trigger_margin: Standing: a step starts once the effective
+            capture point is closer than this [m] to the double-support polygon's
+            edge (or outside it).
+        zmp_margin: The ZMP of the swing (:meth:`StepAdjuster.ankle_zmp`) stays
+            this far [m] inside the stance sole's edges.
+        retarget_tolerance: A recovery swing is retargeted once the capture
+            point, as it runs now, would land farther than this [m] from the
+            planned one (per axis of the sole).
+        closing_tolerance: After a recovery step, standing, the other foot steps
+            beside the landed one when the feet are farther than this [m] from
+            their nominal placement (a split stance the legs cannot hold).
         max_recovery_steps: Most recovery steps in a row.
         position_weight: ``w_u`` [1/m^2].
         timing_weight: ``w_sigma``.
@@ -123,7 +137,10 @@ class StepAdjusterConfig:
     lift_off_delay: float = 0.0
     double_support_duration: float = 0.15
     capture_margin: float = 0.01
-    standing_trigger_margin: float = 0.0
+    standing_trigger_margin: float = 0.02
+    zmp_margin: float = 0.03
+    closing_tolerance: float = 0.06
+    retarget_tolerance: float = 0.02
     max_recovery_steps: int = 4
     position_weight: float = 1.0
     timing_weight: float = 0.05
@@ -156,6 +173,9 @@ class StepAdjusterConfig:
             "double_support_duration",
             "capture_margin",
             "standing_trigger_margin",
+            "zmp_margin",
+            "closing_tolerance",
+            "retarget_tolerance",
             "max_timing_advance",
             "standing_horizon",
         ):
@@ -322,8 +342,31 @@ class StepAdjuster:
         return bool(np.any(np.abs(delta) > self.capture_region()))
 
     def standing_needs_step(self, xi_e: ArrayLike, polygon: SupportPolygon) -> bool:
-        """Standing: whether ``xi_e`` left the double-support polygon by more than the margin."""
-        return polygon.margin(np.asarray(xi_e)[:2]) < -self.config.standing_trigger_margin
+        """Standing: whether ``xi_e`` is closer than ``standing_trigger_margin`` to the
+        double-support polygon's edge, or outside it."""
+        return polygon.margin(np.asarray(xi_e)[:2]) < self.config.standing_trigger_margin
+
+    def ankle_zmp(
+        self, xi_e: ArrayLike, T_world_stance: ArrayLike, room: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The ZMP of a swing on ``T_world_stance`` [m], shape (2,): the point of the
+        sole nearest ``xi_e``, ``zmp_margin`` inside its edges (the ankle holds it
+        there while the capture point runs away from it).
+
+        Args:
+            xi_e: Effective capture point [m], shape (2,).
+            T_world_stance: Stance sole, (4, 4).
+            room: Half-sizes [m] of the rectangle around the sole centre the ZMP
+                may use instead (e.g. the room left to a walk's own ZMP), (2,).
+        """
+        T = np.asarray(T_world_stance, dtype=float)
+        R, p = T[:2, :2], T[:2, 3]
+        if room is None:
+            m = self.config.zmp_margin
+            room = np.maximum([self.foot_length / 2 - m, self.foot_width / 2 - m], 0.0)
+        half = np.asarray(room, dtype=float)
+        local = np.clip(R.T @ (np.asarray(xi_e, dtype=float)[:2] - p), -half, half)
+        return np.asarray(p + R @ local)
 
     # ------------------------------------------------------------ the QP
     def adjust(
@@ -336,6 +379,7 @@ class StepAdjuster:
         remaining_nominal: float,
         remaining_bounds: tuple[float, float],
         dcm_offset_nominal: ArrayLike = (0.0, 0.0),
+        p_world_zmp: ArrayLike | None = None,
     ) -> StepAdjustment:
         """Solve for the landing point and the time to touchdown.
 
@@ -348,6 +392,8 @@ class StepAdjuster:
             remaining_nominal: Nominal time to touchdown [s].
             remaining_bounds: Shortest and longest time to touchdown [s].
             dcm_offset_nominal: Nominal ``xi_e(T) - u`` [m] in world axes, shape (2,).
+            p_world_zmp: ZMP held until touchdown [m], shape (2,); None: the
+                stance sole centre (e.g. :meth:`ankle_zmp` for the ankle's help).
         """
         import qpsolvers
 
@@ -358,7 +404,10 @@ class StepAdjuster:
         xi = finite_array("xi_e", xi_e, (2,))
         u_nom = R.T @ (finite_array("p_world_nominal", p_world_nominal, (2,)) - p)
         b_nom = R.T @ finite_array("dcm_offset_nominal", dcm_offset_nominal, (2,))
-        r = R.T @ (xi - p)
+        z = np.zeros(2)
+        if p_world_zmp is not None:
+            z = R.T @ (finite_array("p_world_zmp", p_world_zmp, (2,)) - p)
+        r = R.T @ (xi - p) - z
         t_lo, t_hi = (positive("remaining_bounds", x) for x in remaining_bounds)
         if t_hi < t_lo:
             t_hi = t_lo
@@ -378,23 +427,25 @@ class StepAdjuster:
         P = np.diag(2.0 * weights * scale**2)
         q = -2.0 * weights * scale**2 * z_nom
         A = np.array([[1.0, 0.0, -r[0], 1.0, 0.0], [0.0, 1.0, -r[1], 0.0, 1.0]])
-        b = np.zeros(2)
+        b = z.copy()
         start = time.perf_counter()
         try:
-            z = qpsolvers.solve_qp(P, q, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
+            z_sol = qpsolvers.solve_qp(P, q, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
         except Exception:  # noqa: BLE001 - any solver failure is recorded, not raised
-            z = None
+            z_sol = None
         solve_time = time.perf_counter() - start
         status = "optimal"
-        if z is None or not np.all(np.isfinite(z)):
+        if z_sol is None or not np.all(np.isfinite(z_sol)):
             status = "failed"
             u = np.clip(u_nom, lb[:2], ub[:2])
             sigma = s_nom
-            z = np.array([u[0], u[1], sigma, *(r * sigma - u)])
-        u, sigma, offset = z[:2], float(z[2]), z[3:]
+            x = np.array([u[0], u[1], sigma, *(z + r * sigma - u)])
+        else:
+            x = np.asarray(z_sol)
+        u, sigma, offset = x[:2], float(x[2]), x[3:]
         tol = 1e-5  # proxqp meets bounds to ~2e-6
-        at_limit = (z[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
-            z[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
+        at_limit = (x[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
+            x[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
         )
         clamped = bool(np.any(at_limit[:2]))
         timing_clamped = bool(at_limit[2]) and s_hi > s_lo

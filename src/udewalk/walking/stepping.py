@@ -12,9 +12,17 @@ loop's own estimate ``d_hat`` (never the plant's ground truth):
   :class:`~udewalk.planning.recovery_reference.RecoveryStepReference` from the
   measured state, the swing foot retargeted from where it is (no jump);
 - standing (the last, endless double support of a plan), when the capture
-  point leaves the double-support polygon, it lifts the foot on the side the
-  capture point runs to and steps; after a touchdown the same check may start
-  a second step (up to ``max_recovery_steps``).
+  point comes within ``standing_trigger_margin`` of the double-support
+  polygon's edge, it lifts the foot that captures it (the side it runs to on
+  a tie) and steps; after a touchdown the same check may start a second step
+  (up to ``max_recovery_steps``), and a recovery step that left the feet
+  spread (a split stance the legs cannot hold: the unloaded foot slides off)
+  is followed by a closing step of the other foot beside it.
+
+In every recovery swing the ankle keeps working: the ZMP is held at the point
+of the stance sole nearest the capture point
+(:meth:`~udewalk.planning.step_adjuster.StepAdjuster.ankle_zmp`), in the
+prediction and in the reference alike.
 
 A recovery ends standing, both feet down: a walk's remaining nominal steps are
 dropped.
@@ -90,6 +98,7 @@ class Stepping:
         self._d_filtered = np.zeros(2)
         self._alpha = 1.0
         self._armed = 0
+        self._spacing = 0.0
 
     @property
     def steps_taken(self) -> int:
@@ -125,6 +134,7 @@ class Stepping:
         left = data.oMf[self._sole_ids["left"]].translation
         right = data.oMf[self._sole_ids["right"]].translation
         spacing = float(np.linalg.norm((left - right)[:2]))
+        self._spacing = spacing
         config = self._given or StepAdjusterConfig.for_robot(
             self.robot.spec.max_step_length, self.robot.foot_width, spacing
         )
@@ -225,9 +235,14 @@ class Stepping:
             xi_h = xi_e
             if cfg.use_d_hat:
                 xi_h = xi_e - d / (w * w) * (2.0 - math.exp(w * cfg.standing_horizon))
-            if not self._persists(adjuster.standing_needs_step(xi_h, phase.polygon)):
+            if adjuster.standing_needs_step(xi_h, phase.polygon):
+                if self._persists(True):
+                    return self._standing_step(t, c, cd, d, xi_e, sample)
                 return None
-            return self._standing_step(t, c, cd, d, xi_e, sample)
+            self._armed = 0
+            if isinstance(reference, RecoveryStepReference):
+                return self._closing_step(t, c, cd, d, xi_e, sample)
+            return None
         remaining = phase.t_end - t
         if remaining < cfg.min_remaining:
             return None
@@ -250,8 +265,27 @@ class Stepping:
             xi_ref = sample.p_world_com[:2] + sample.v_world_com[:2] / reference.omega
         p_stance = stance.p_world_sole[:2]
         nominal_xi = adjuster.predict(xi_ref, p_stance, remaining)
-        if not self._persists(adjuster.needs_step(xi_e, xi_ref, landing.T_world_sole)):
+        if isinstance(reference, RecoveryStepReference):
+            # The recovery's ZMP is already at the ankle's limit: a deviation now is
+            # the touchdown's, grown by e^{omega T}; retarget once it would miss the
+            # planned landing by more than ``retarget_tolerance``.
+            R = landing.T_world_sole[:2, :2]
+            miss = R.T @ (xi_e - xi_ref) * math.exp(adjuster.omega * remaining)
+            needed = bool(np.any(np.abs(miss) > cfg.retarget_tolerance))
+        else:
+            needed = adjuster.needs_step(xi_e, xi_ref, landing.T_world_sole)
+        if not self._persists(needed):
             return None
+        if isinstance(reference, RecoveryStepReference):
+            p_zmp = adjuster.ankle_zmp(xi_e, stance.T_world_sole)
+        else:
+            # A walk's ZMP sits near the stance centre: the ankle moves it toward the
+            # deviation, within the sole less the margin.
+            R = stance.T_world_sole[:2, :2]
+            room = np.maximum(
+                np.array([adjuster.foot_length, adjuster.foot_width]) / 2 - cfg.zmp_margin, 0.0
+            )
+            p_zmp = p_stance + R @ np.clip(R.T @ (xi_e - xi_ref), -room, room)
         elapsed = t - phase.t_start
         lo = max(cfg.min_remaining, cfg.min_step_duration - elapsed)
         if not isinstance(reference, RecoveryStepReference):
@@ -263,7 +297,7 @@ class Stepping:
         # the capture point at the sole.
         offset = np.zeros(2) if isinstance(reference, RecoveryStepReference) else nominal_xi - u_nom
         adjustment = adjuster.adjust(
-            t, xi_e, stance.T_world_sole, swing, u_nom, remaining, (lo, hi), offset
+            t, xi_e, stance.T_world_sole, swing, u_nom, remaining, (lo, hi), offset, p_zmp
         )
         T_swing = sample.T_world_foot(swing)
         later = reference.sample(t + self.dt)
@@ -281,6 +315,7 @@ class Stepping:
             t,
             sample,
             reference,
+            p_zmp,
         )
 
     def _persists(self, triggered: bool) -> bool:
@@ -301,51 +336,111 @@ class Stepping:
         xi_e: NDArray[np.float64],
         sample: ReferenceSample,
     ) -> WalkReference:
-        adjuster = self.adjuster
-        assert adjuster is not None
-        cfg = adjuster.config
         feet = {f.side: f for f in sample.phase.footsteps}
         mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
         R = feet["left"].T_world_sole[:2, :2]
         lateral = float((R.T @ (xi_e - mid))[1])
-        delay = cfg.lift_off_delay
         # Both feet are tried; the step that captures (else the smaller offset left)
         # wins, the side the capture point runs to on a tie.
-        best: tuple[tuple[bool, float, bool], StepAdjustment, Footstep] | None = None
+        best: (
+            tuple[tuple[bool, float, bool], StepAdjustment, Footstep, NDArray[np.float64]] | None
+        ) = None
         for swing in ("left", "right"):
             stance = feet["right" if swing == "left" else "left"]
-            trial = adjuster.adjust(
-                t,
-                xi_e,
-                stance.T_world_sole,
-                swing,
-                feet[swing].p_world_sole[:2],
-                delay + cfg.step_duration,
-                (delay + cfg.min_step_duration, delay + cfg.max_step_duration),
-            )
+            trial, p_zmp = self._from_ground(t, xi_e, stance, swing, feet[swing].p_world_sole[:2])
             key = (
                 not trial.captured,
                 round(float(np.linalg.norm(trial.dcm_offset)), 3),
                 (swing == "left") != (lateral >= 0.0),
             )
             if best is None or key < best[0]:
-                best = (key, trial, stance)
+                best = (key, trial, stance, p_zmp)
         assert best is not None
-        _, adjustment, stance = best
-        swing = adjustment.swing
-        return self._recovery(
-            "standing",
-            adjustment,
+        _, adjustment, stance, p_zmp = best
+        T_swing = feet[adjustment.swing].T_world_sole
+        return self._lift("standing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+
+    def _closing_step(
+        self,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        xi_e: NDArray[np.float64],
+        sample: ReferenceSample,
+    ) -> WalkReference | None:
+        """After a recovery step, both feet down: when they are spread beyond
+        ``closing_tolerance`` of their nominal placement, the foot farther from the
+        capture point steps beside the other (the nominal spacing), the adjuster
+        moving it if the capture point asks."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        feet = {f.side: f for f in sample.phase.footsteps}
+        far = max(feet, key=lambda side: float(np.linalg.norm(feet[side].p_world_sole[:2] - xi_e)))
+        swing: Side = "left" if far == "left" else "right"
+        stance = feet["right" if swing == "left" else "left"]
+        R, p = stance.T_world_sole[:2, :2], stance.p_world_sole[:2]
+        sign = 1.0 if swing == "left" else -1.0
+        u_nom = p + R @ np.array([0.0, sign * self._spacing])
+        if (
+            np.linalg.norm(feet[swing].p_world_sole[:2] - u_nom)
+            <= adjuster.config.closing_tolerance
+        ):
+            return None
+        adjustment, p_zmp = self._from_ground(t, xi_e, stance, swing, u_nom, closing=True)
+        T_swing = feet[swing].T_world_sole
+        return self._lift("closing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+
+    def _from_ground(
+        self,
+        t: float,
+        xi_e: NDArray[np.float64],
+        stance: Footstep,
+        swing: Side,
+        u_nom: NDArray[np.float64],
+        closing: bool = False,
+    ) -> tuple[StepAdjustment, NDArray[np.float64]]:
+        """The adjusted step of ``swing`` lifted from the ground now, the ZMP at the
+        ankle's point of ``stance``. A closing step keeps the offset of the capture
+        point (held by the stance sole) from its nominal landing."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        delay = cfg.lift_off_delay
+        p_zmp = adjuster.ankle_zmp(xi_e, stance.T_world_sole)
+        duration = delay + cfg.step_duration
+        offset = adjuster.predict(xi_e, p_zmp, duration) - u_nom if closing else np.zeros(2)
+        adjustment = adjuster.adjust(
             t,
-            c,
-            cd,
-            d,
-            stance,
-            feet[swing].T_world_sole,
-            np.zeros(3),
-            t + delay,
-            sample,
-            None,
+            xi_e,
+            stance.T_world_sole,
+            swing,
+            u_nom,
+            duration,
+            (delay + cfg.min_step_duration, delay + cfg.max_step_duration),
+            offset,
+            p_zmp,
+        )
+        return adjustment, p_zmp
+
+    def _lift(
+        self,
+        kind: str,
+        adjustment: StepAdjustment,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        stance: Footstep,
+        T_swing: NDArray[np.float64],
+        sample: ReferenceSample,
+        p_zmp: NDArray[np.float64],
+    ) -> WalkReference:
+        """A recovery step whose swing foot starts at rest on the ground."""
+        assert self.adjuster is not None
+        t_lift = t + self.adjuster.config.lift_off_delay
+        return self._recovery(
+            kind, adjustment, t, c, cd, d, stance, T_swing, np.zeros(3), t_lift, sample, None, p_zmp
         )
 
     def _recovery(
@@ -362,6 +457,7 @@ class Stepping:
         t_lift: float,
         sample: ReferenceSample,
         previous: WalkReference | None,
+        p_zmp: NDArray[np.float64] | None = None,
     ) -> WalkReference:
         adjuster = self.adjuster
         assert adjuster is not None
@@ -387,8 +483,11 @@ class Stepping:
             foot_height=self.foot_height,
             zmp_shift=shift,
             convergence_ratio=cfg.dcm_convergence_ratio,
+            p_world_zmp=p_zmp,
         )
         entry: dict[str, Any] = {"kind": kind, **adjustment.as_dict(), "landed": None}
+        if p_zmp is not None:
+            entry["zmp"] = [float(p_zmp[0]), float(p_zmp[1])]
         # A retarget moves the step under way (its entry is kept, its landing is the
         # step's); the others start a step.
         self.log.append(entry)
