@@ -6,6 +6,7 @@ import json
 import math
 import types
 
+import numpy as np
 import pytest
 
 from udewalk.cli.bench import format_bench
@@ -79,3 +80,46 @@ def test_bench_schema_and_self_consistency():
         "noslip_off_mj_step_ms_median",
     }
     assert "tick / floor" in format_bench(back)
+
+
+def _short_walk(variants: bool) -> tuple[object, dict]:
+    """The first 0.3 s of a small-humanoid MuJoCo walk, with or without QP variants."""
+    import placo
+
+    from udewalk.experiments.walk import WalkConfig, prepare_walk
+    from udewalk.metrics.balance import BalanceCriteria
+    from udewalk.runner.benchmark import QpVariants
+    from udewalk.runner.loop import run
+    from udewalk.runner.scenario import Scenario
+
+    prepared = prepare_walk(
+        WalkConfig(robot="small_humanoid", steps=1, step_length=0.05, plant="mujoco")
+    )
+    plant = prepared.make_plant()
+    sampler = QpVariants(prepared.controller.inverse_dynamics, placo.DynamicsSolver.solve, every=7)
+    scenario = Scenario(duration=0.3, balance_from=None, criteria=BalanceCriteria(), name="walk")
+    if variants:
+        with sampler.active():
+            result = run(prepared.controller, plant, scenario)
+        # The controller's own methods are back.
+        assert "_try_solve" not in vars(prepared.controller.inverse_dynamics)
+    else:
+        result = run(prepared.controller, plant, scenario)
+    return result, sampler.figures()
+
+
+@pytest.mark.slow
+def test_qp_variants_leave_the_walk_unchanged():
+    plain, _ = _short_walk(variants=False)
+    sampled, figures = _short_walk(variants=True)
+    a, b = plain.recorder.arrays(), sampled.recorder.arrays()
+    assert plain.recorder.n == sampled.recorder.n > 250
+    for key in ("q", "com", "tau", "d_hat", "contact_force"):
+        assert np.array_equal(a[key], b[key]), key  # bit for bit
+    assert figures["samples"] == plain.recorder.n // 7
+    run_as = figures["as_run"]
+    assert run_as["qdd_max_abs_diff"] == 0.0 and run_as["solve_ms_median"] > 0.0
+    # Torque limits off drop two rows per actuated joint (nu = nv - 6).
+    nu = plain.recorder.nu
+    assert run_as["inequalities"] - figures["no_torque_limits"]["inequalities"] == 2 * nu
+    assert figures["no_limits"]["inequalities"] < figures["no_torque_limits"]["inequalities"]

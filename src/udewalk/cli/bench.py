@@ -71,6 +71,7 @@ def format_bench(f: dict[str, Any]) -> str:
             for k, v in settings.items()
             if k.endswith("_mj_step_ms_median")
         ),
+        *_qp_lines(mj.get("qp_variants")),
         f"kinematic walk ({kin['ticks']} ticks, {kin['outcome']}): tick mean "
         f"{kin['tick_ms_mean']:.3f} ms, p99 {kin['tick_ms_p99']:.3f}; PlaCo's walk loop "
         f"{kin['placo_loop_tick_ms']:.3f} ms; ratio {r['kinematic_tick_over_placo_loop']:.2f}",
@@ -78,3 +79,21 @@ def format_bench(f: dict[str, Any]) -> str:
         f"60 s recorder {f['recorder_mb_60s']:.1f} MB; peak RSS {f['peak_rss_mb']:.0f} MB",
     ]
     return "\n".join(lines)
+
+
+def _qp_lines(variants: dict[str, Any] | None) -> list[str]:
+    """The QP replayed under other settings: median solve, size, largest qdd change."""
+    if not variants:
+        return []
+    lines = [
+        f"  QP solve median [ms] replayed ({variants['samples']} ticks): "
+        "variables/equalities/inequalities, max |qdd - as run|"
+    ]
+    for name, v in variants.items():
+        if name == "samples":
+            continue
+        lines.append(
+            f"    {name} {v['solve_ms_median']:.3f} ({v['variables']}/{v['equalities']}/"
+            f"{v['inequalities']}, {v['qdd_max_abs_diff']:.1e})"
+        )
+    return lines

@@ -58,7 +58,6 @@ class AxisController(ABC):
         ff = a_ref if self.feedforward == "acceleration" else v_ref
         return ff + self.gains.k1 * (x_ref - x) + self.gains.k2 * (v_ref - v)
 
-    @abstractmethod
     def step(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
         """Compute the command from the measured and the reference state.
 
@@ -68,6 +67,19 @@ class AxisController(ABC):
             x_ref: Reference position [m].
             v_ref: Reference velocity [m/s].
             a_ref: Reference acceleration [m/s^2].
+
+        Raises:
+            InvalidParameterError: naming the first non-finite input.
+        """
+        check_finite_state(x=x, v=v, x_ref=x_ref, v_ref=v_ref, a_ref=a_ref)
+        return self._advance(x, v, x_ref, v_ref, a_ref)
+
+    @abstractmethod
+    def _advance(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
+        """The control law of :meth:`step` on inputs already checked finite.
+
+        :class:`~udewalk.control.ComController` checks both axes' inputs in one
+        pass and calls this directly.
         """
 
     def report_applied(self, acceleration: float) -> None:  # noqa: B027 (optional hook)

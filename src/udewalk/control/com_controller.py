@@ -15,7 +15,7 @@ from udewalk.control.gains import FeedbackGains
 from udewalk.control.sfc import SfcAxis
 from udewalk.control.ude_sfc import UdeSfcAxis
 from udewalk.errors import InvalidParameterError
-from udewalk.model.lipm import Lipm
+from udewalk.model.lipm import _TORQUE_SIGN, Lipm
 from udewalk.model.lipm_parameters import LipmParameters
 
 ControllerKind = Literal["sfc", "ude-sfc", "dcm-pi"]
@@ -133,30 +133,40 @@ class ComController:
             a_ref: Reference CoM acceleration [m/s^2], shape (2,).
             pivot: Ankle (pivot) position the torque output refers to [m], shape (2,).
         """
-        c = finite_array("p_com", p_com, (2,))
-        v = finite_array("v_com", v_com, (2,))
-        c_ref = finite_array("p_ref", p_ref, (2,))
-        cv_ref = finite_array("v_ref", v_ref, (2,))
-        ca_ref = finite_array("a_ref", a_ref, (2,))
-        o = finite_array("pivot", pivot, (2,))
-        out = [
-            axis.step(c[i], v[i], c_ref[i], cv_ref[i], ca_ref[i])
-            for i, axis in enumerate(self.axes)
-        ]
-        acceleration = np.array([o_.acceleration for o_ in out])
+        # One pass checks all twelve inputs (a tick's whole check); only an input it
+        # rejects goes through the per-argument checks, which name it.
+        try:
+            inputs = np.array((p_com, v_com, p_ref, v_ref, a_ref, pivot), dtype=float)
+        except (TypeError, ValueError):
+            inputs = None
+        if inputs is None or inputs.shape != (6, 2) or not np.isfinite(inputs).all():
+            for name, value in zip(
+                ("p_com", "v_com", "p_ref", "v_ref", "a_ref", "pivot"),
+                (p_com, v_com, p_ref, v_ref, a_ref, pivot),
+                strict=True,
+            ):
+                finite_array(name, value, (2,))
+            raise AssertionError("unreachable: the per-argument checks raise")  # pragma: no cover
+        c, o = inputs[0], inputs[5]
+        (x, y), (vx, vy), (x_ref, y_ref), (vx_ref, vy_ref), (ax_ref, ay_ref), _ = inputs.tolist()
+        out_x = self.axes[0]._advance(x, vx, x_ref, vx_ref, ax_ref)
+        out_y = self.axes[1]._advance(y, vy, y_ref, vy_ref, ay_ref)
+        acceleration = np.array([out_x.acceleration, out_y.acceleration])
+        params = self.params
         return ComCommand(
-            nu=np.array([o_.nu for o_ in out]),
+            nu=np.array([out_x.nu, out_y.nu]),
             acceleration=acceleration,
-            zmp=c - acceleration / self.params.a,
-            ankle_torque=self.lipm.torque_from_acceleration(c - o, acceleration),
-            d_hat=np.array([o_.d_hat for o_ in out]),
+            zmp=c - acceleration / params.a,
+            # Lipm.torque_from_acceleration, eqs. (2)-(3), on the inputs checked above.
+            ankle_torque=_TORQUE_SIGN * (acceleration - params.a * (c - o)) / params.b,
+            d_hat=np.array([out_x.d_hat, out_y.d_hat]),
         )
 
     def report_applied(self, acceleration: ArrayLike) -> None:
         """Report the CoM model acceleration [m/s^2] actually applied this tick, shape (2,)."""
         acc = finite_array("acceleration", acceleration, (2,))
-        for axis, a in zip(self.axes, acc, strict=True):
-            axis.report_applied(float(a))
+        for axis, a in zip(self.axes, acc.tolist(), strict=True):
+            axis.report_applied(a)
 
     def reset(self) -> None:
         """Reset both axes."""

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 from udewalk._validation import finite, non_negative, positive
-from udewalk.control.axis_controller import AxisCommand, AxisController, check_finite_state
+from udewalk.control.axis_controller import AxisCommand, AxisController
 from udewalk.control.gains import FeedbackGains
 from udewalk.errors import InvalidParameterError
 
@@ -106,9 +106,8 @@ class DcmPiAxis(AxisController):
         self._x = 0.0
         self._zmp: float | None = None
 
-    def step(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
+    def _advance(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
         """ZMP of the DCM-PI law as a CoM acceleration; see :meth:`AxisController.step`."""
-        check_finite_state(x=x, v=v, x_ref=x_ref, v_ref=v_ref, a_ref=a_ref)
         w = self.omega
         xi = x + v / w
         xi_ref = x_ref + v_ref / w

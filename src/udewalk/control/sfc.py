@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-from udewalk.control.axis_controller import (
-    AxisCommand,
-    AxisController,
-    Feedforward,
-    check_finite_state,
-)
+from udewalk.control.axis_controller import AxisCommand, AxisController, Feedforward
 from udewalk.control.gains import FeedbackGains
 
 
@@ -35,9 +30,8 @@ class SfcAxis(AxisController):
     ) -> None:
         super().__init__(gains, dt, feedforward)
 
-    def step(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
+    def _advance(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
         """Command of eq. (8); see :meth:`AxisController.step`."""
-        check_finite_state(x=x, v=v, x_ref=x_ref, v_ref=v_ref, a_ref=a_ref)
         nu = self.outer_loop(x, v, x_ref, v_ref, a_ref)
         return AxisCommand(nu=nu, acceleration=nu, d_hat=0.0)
 

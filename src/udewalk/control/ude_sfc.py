@@ -5,12 +5,7 @@ from __future__ import annotations
 import math
 
 from udewalk._validation import finite, positive
-from udewalk.control.axis_controller import (
-    AxisCommand,
-    AxisController,
-    Feedforward,
-    check_finite_state,
-)
+from udewalk.control.axis_controller import AxisCommand, AxisController, Feedforward
 from udewalk.control.gains import FeedbackGains
 
 
@@ -65,9 +60,8 @@ class UdeSfcAxis(AxisController):
         self._v_prev: float | None = None
         self._a_applied_prev = 0.0
 
-    def step(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
+    def _advance(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
         """Update the estimate and compute ``nu - d_hat``; see :meth:`AxisController.step`."""
-        check_finite_state(x=x, v=v, x_ref=x_ref, v_ref=v_ref, a_ref=a_ref)
         if self._v_prev is not None:
             d_measured = (v - self._v_prev) / self.dt - self._a_applied_prev
             self.d_hat = self._alpha * self.d_hat + (1.0 - self._alpha) * d_measured

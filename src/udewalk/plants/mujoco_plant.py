@@ -327,6 +327,8 @@ class MujocoPlant(Plant):
         self.options = options if options is not None else MujocoPlantOptions()
         self.pin_model: pin.Model = robot.model
         self.pin_data = self.pin_model.createData()
+        self._nq, self._nv = int(self.pin_model.nq), int(self.pin_model.nv)
+        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         self.model, self.spec = self._build(Path(robot.mujoco_urdf_path))
         self.data = mujoco.MjData(self.model)
         self._steps = 0  # steps and state changes so far (keys the per-step contact cache)
@@ -611,17 +613,18 @@ class MujocoPlant(Plant):
     def measure(self) -> JointState:
         """``(q, v)`` in Pinocchio's convention."""
         d, qa, va = self.data, self._free_qadr, self._free_vadr
-        q = np.empty(self.pin_model.nq)
-        v = np.empty(self.pin_model.nv)
-        w, x, y, z = d.qpos[qa + 3 : qa + 7]
-        q[0:3] = d.qpos[qa : qa + 3]
-        q[3:7] = [x, y, z, w]
-        R_world_base = pin.Quaternion(np.array([x, y, z, w])).toRotationMatrix()
-        v[0:3] = R_world_base.T @ d.qvel[va : va + 3]
-        v[3:6] = d.qvel[va + 3 : va + 6]
-        q[self._pin_q_idx] = d.qpos[self._mj_q_idx]
-        v[self._pin_v_idx] = d.qvel[self._mj_v_idx]
-        return JointState(self.t, q, v)
+        qpos, qvel = d.qpos, d.qvel  # one access each: each builds a view
+        q = np.empty(self._nq)
+        v = np.empty(self._nv)
+        w, x, y, z = qpos[qa + 3 : qa + 7].tolist()
+        q[0:3] = qpos[qa : qa + 3]
+        q[3:7] = (x, y, z, w)
+        R_world_base = pin.Quaternion(w, x, y, z).toRotationMatrix()
+        v[0:3] = R_world_base.T @ qvel[va : va + 3]
+        v[3:6] = qvel[va + 3 : va + 6]
+        q[self._pin_q_idx] = qpos[self._mj_q_idx]
+        v[self._pin_v_idx] = qvel[self._mj_v_idx]
+        return JointState(float(d.time), q, v)
 
     def measure_com(self) -> ComMeasurement:
         """CoM position and velocity computed by Pinocchio from the measured ``(q, v)``."""
@@ -640,7 +643,7 @@ class MujocoPlant(Plant):
     def _step(self, tau: NDArray[np.float64]) -> None:
         self._apply_pushes()
         self.data.ctrl[self._act_idx] = tau
-        t_next = self.t + self.dt
+        t_next = float(self.data.time) + float(self.model.opt.timestep)
         self._mj.mj_step(self.model, self.data)
         self._steps += 1
         self._update_fall(t_next)
@@ -671,7 +674,7 @@ class MujocoPlant(Plant):
 
     def _index_truth(self) -> None:
         """Constant index arrays of the per-tick ground truth (:meth:`truth`)."""
-        mujoco, m, pm = self._mj, self.model, self.pin_model
+        m, pm = self.model, self.pin_model
         body = m.geom_bodyid
         feet = [self._foot_bodies[side] for side in ("left", "right")]
         #: Per geom: 0 on the left foot, 1 on the right foot, -1 elsewhere.
@@ -689,30 +692,21 @@ class MujocoPlant(Plant):
         self._T_body_sole = np.stack(
             [pm.frames[pm.getFrameId(FOOT_FRAMES[s])].placement.homogeneous for s in FOOT_FRAMES]
         )
-        self._pyramidal = int(m.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
         self._contact_cache: tuple[int, _ContactTruth] | None = None
         self._leg_distance = math.nan
         self._leg_distance_age = 0
 
-    def _local_contact_forces(self, contact: Any, idx: NDArray[np.int_]) -> NDArray[np.float64]:
-        """Forces of contacts ``idx`` in their contact frames (``mj_contactForce``), (k, 3)."""
-        dim = contact.dim[idx]
-        efc = contact.efc_address[idx]
-        if np.all(efc >= 0) and np.all(dim == 3):
-            f = self.data.efc_force
-            if self._pyramidal:  # mju_decodePyramid: 4 edge forces per condim-3 contact
-                p = f[efc[:, None] + np.arange(4)]
-                mu = contact.friction[idx]
-                return np.column_stack(
-                    (p.sum(axis=1), (p[:, 0] - p[:, 1]) * mu[:, 0], (p[:, 2] - p[:, 3]) * mu[:, 1])
-                )
-            return np.asarray(f[efc[:, None] + np.arange(3)])
-        wrench = np.zeros(6)
-        local = np.empty((idx.size, 3))
+    def _local_contact_forces(self, idx: list[int]) -> NDArray[np.float64]:
+        """Forces of contacts ``idx`` in their contact frames (``mj_contactForce``), (k, 3).
+
+        One C call a contact (a handful a tick) costs less than decoding
+        ``efc_force`` with numpy.
+        """
+        wrench = np.empty((len(idx), 6))
+        contact_force, m, d = self._mj.mj_contactForce, self.model, self.data
         for row, i in enumerate(idx):
-            self._mj.mj_contactForce(self.model, self.data, int(i), wrench)
-            local[row] = wrench[:3]
-        return local
+            contact_force(m, d, i, wrench[row])
+        return wrench[:, :3]
 
     def _contact_truth(self) -> _ContactTruth:
         """What the last step's contacts say (computed once a step, from MuJoCo's arrays)."""
@@ -747,28 +741,33 @@ class MujocoPlant(Plant):
                 signs[side].append(sign)
             elif not allowed[other]:
                 non_foot = True
+        n_left, n_right = len(rows[0]), len(rows[1])
         force = np.zeros((2, 3))
         cop = np.full((2, 3), np.nan)
-        n_points = np.array([len(rows[0]), len(rows[1])])
-        idx = np.array(rows[0] + rows[1], dtype=int)
-        if idx.size:
-            local = self._local_contact_forces(contact, idx)
-            # Rows of the contact frame: normal (geom1 -> geom2), tangents.
-            f_world = np.einsum("kji,kj->ki", contact.frame[idx].reshape(-1, 3, 3), local)
-            f_world *= np.array(signs[0] + signs[1])[:, None]
-            pos = contact.pos[idx]
-            split = len(rows[0])
-            for i, part in enumerate((slice(0, split), slice(split, None))):
-                if n_points[i]:
-                    f = f_world[part]
-                    force[i] = f.sum(axis=0)
-                    fz = force[i, 2]
-                    if fz > 1e-9:
-                        cop[i] = (f[:, 2:3] * pos[part]).sum(axis=0) / fz
+        if n_left or n_right:
+            rows_feet = rows[0] + rows[1]
+            idx = np.array(rows_feet)
+            local = self._local_contact_forces(rows_feet) * np.array(signs[0] + signs[1])[:, None]
+            # Rows of the contact frame: normal (geom1 -> geom2), tangents; the world
+            # force is frame^T local, and each foot's force and fz-weighted points
+            # are the sums over its rows (``foot`` selects them).
+            frames = contact.frame[idx].reshape(-1, 3, 3)
+            f_world = np.matmul(local[:, None, :], frames)[:, 0, :]
+            foot = np.zeros((2, n_left + n_right))
+            foot[0, :n_left] = 1.0
+            foot[1, n_left:] = 1.0
+            force = foot @ f_world
+            moment = foot @ (f_world[:, 2:3] * contact.pos[idx])
+            fz = force[:, 2]
+            for i in (0, 1):
+                if fz[i] > 1e-9:
+                    cop[i] = moment[i] / fz[i]
         penetration = 0.0
         if robot_rows:
             penetration = max(0.0, -float(np.min(contact.dist[:n][robot_rows])))
-        truth = _ContactTruth(force, cop, n_points, non_foot, penetration, leg_contact)
+        truth = _ContactTruth(
+            force, cop, np.array([n_left, n_right]), non_foot, penetration, leg_contact
+        )
         self._contact_cache = (self._steps, truth)
         return truth
 
@@ -929,10 +928,20 @@ class MujocoPlant(Plant):
         soles[:, :, 3] += d.xpos[bodies]
         T_world_soles = np.concatenate((soles, self._T_body_sole[:, 3:, :]), axis=1)
         force, cop = contacts.foot_force_in_world, contacts.cop_in_world
-        fz = force[:, 2]
-        loaded = np.isfinite(cop[:, 0]) & (fz > 0.0)
-        total = float(fz[loaded].sum())
-        zmp = fz[loaded] @ cop[loaded, :2] / total if total > 0.0 else np.full(2, np.nan)
+        # The ZMP of the loaded feet (finite CoP, fz > 0), in floats: two feet.
+        (fz_l, fz_r), ((x_l, y_l), (x_r, y_r)) = force[:, 2].tolist(), cop[:, :2].tolist()
+        w_l = fz_l if fz_l > 0.0 and math.isfinite(x_l) else 0.0
+        w_r = fz_r if fz_r > 0.0 and math.isfinite(x_r) else 0.0
+        total = w_l + w_r
+        if total > 0.0:
+            zmp = np.array(
+                [
+                    ((w_l * x_l if w_l else 0.0) + (w_r * x_r if w_r else 0.0)) / total,
+                    ((w_l * y_l if w_l else 0.0) + (w_r * y_r if w_r else 0.0)) / total,
+                ]
+            )
+        else:
+            zmp = np.full(2, np.nan)
         base = self._base_body
         return PlantTruth(
             t=self.t,
@@ -943,7 +952,7 @@ class MujocoPlant(Plant):
             T_world_soles=T_world_soles,
             foot_force_in_world=force,
             cop_in_world=cop,
-            p_world_zmp=np.asarray(zmp, dtype=float),
+            p_world_zmp=zmp,
             non_foot_contact=contacts.non_foot_contact,
             base_height=float(d.xpos[base, 2]),
             base_tilt=math.acos(min(1.0, max(-1.0, float(d.xmat[base, 8])))),
@@ -974,9 +983,9 @@ class MujocoPlant(Plant):
     def _update_fall(self, t: float) -> None:
         if self._fall.fallen:
             return
-        mujoco, d = self._mj, self.data
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-        if bad or not np.all(np.isfinite(d.qvel)):
+        d = self.data
+        bad = d.warning.number[self._badqacc] > 0
+        if bad or not np.isfinite(d.qvel).all():
             # MuJoCo resets the state (and its clock) when the accelerations blow up.
             self._fall = FallStatus(True, t, "simulation diverged (MuJoCo reset the state)")
             return

@@ -88,6 +88,135 @@ class CallTimer:
         return float(sum(sum(self.durations[n]) for n in names))
 
 
+class QpVariants:
+    """The walk's own whole-body QP, solved again under other settings, timed.
+
+    Every ``every``-th tick, once the inverse-dynamics controller has set its
+    tasks and before its own solve, :data:`QP_VARIANTS` are solved (PlaCo's
+    ``DynamicsSolver.solve``, the unwrapped ``solve``) and timed, each from the
+    same tasks and state, after one untimed solve; the settings are restored
+    before the tick's own solve, which PlaCo rebuilds from the tasks (the walk
+    is unchanged: the bench's test checks it). ``qdd`` of each variant is
+    compared with the one of the settings as run. PlaCo's position and
+    velocity limits share one pair of rows per joint: turning one off leaves
+    the problem's size.
+
+    Args:
+        controller: The walk's ``InverseDynamicsController``.
+        solve: PlaCo's ``DynamicsSolver.solve`` (unwrapped).
+        every: Ticks between samples.
+    """
+
+    def __init__(self, controller: Any, solve: Callable[..., Any], every: int = 20) -> None:
+        self.controller = controller
+        self.solve = solve
+        self.every = every
+        self.durations: dict[str, list[float]] = {name: [] for name in QP_VARIANTS}
+        self.qdd_diff: dict[str, float] = dict.fromkeys(QP_VARIANTS, 0.0)
+        self.size: dict[str, tuple[int, int, int]] = {}
+        #: Wall time [s] the samples took, by tick (0-based): excluded from the tick figures.
+        self.excluded: dict[int, float] = {}
+        self._ticks = 0
+        self._first_solve = False
+
+    @contextlib.contextmanager
+    def active(self) -> Iterator[QpVariants]:
+        """Sample the variants during the block (wraps two of the controller's methods)."""
+        c = self.controller
+        solve_loaded, try_solve = c._solve_loaded, c._try_solve
+
+        def solve_loaded_(*args: Any) -> Any:
+            self._first_solve = True
+            return solve_loaded(*args)
+
+        def try_solve_() -> Any:
+            if self._first_solve:  # the tick's nominal solve (not a relaxed one)
+                self._first_solve = False
+                self._ticks += 1
+                if self._ticks % self.every == 0:
+                    start = time.perf_counter()
+                    self._sample()
+                    self.excluded[self._ticks - 1] = time.perf_counter() - start
+            return try_solve()
+
+        c._solve_loaded, c._try_solve = solve_loaded_, try_solve_
+        try:
+            yield self
+        finally:
+            del c._solve_loaded, c._try_solve
+
+    def _configure(self, settings: dict[str, bool]) -> None:
+        c = self.controller
+        g, solver, problem = c.gains, c.solver, c.solver.problem
+        solver.enable_velocity_limits(g.velocity_limits and settings.get("velocity_limits", True))
+        solver.enable_joint_limits(g.joint_limits and settings.get("joint_limits", True))
+        solver.enable_torque_limits(settings.get("torque_limits", True))
+        problem.rewrite_equalities = settings.get("rewrite_equalities", self._rewrite)
+        problem.use_sparsity = settings.get("use_sparsity", self._sparsity)
+        problem.sparse_elimination = settings.get("sparse_elimination", self._elimination)
+
+    def _sample(self) -> None:
+        c = self.controller
+        problem = c.solver.problem
+        self._rewrite, self._sparsity = bool(problem.rewrite_equalities), bool(problem.use_sparsity)
+        self._elimination = bool(problem.sparse_elimination)
+        clock = time.perf_counter
+        reference = None
+        try:
+            self.solve(c.solver, False)  # untimed: the first solve after Python work runs cold
+            for name, settings in QP_VARIANTS.items():
+                self._configure(settings)
+                start = clock()
+                try:
+                    result = self.solve(c.solver, False)
+                except RuntimeError:
+                    result = None
+                self.durations[name].append(clock() - start)
+                if result is None or not result.success:
+                    self.qdd_diff[name] = math.inf
+                    continue
+                qdd = np.array(result.qdd, dtype=float)
+                if reference is None:
+                    reference = qdd
+                diff = float(np.max(np.abs(qdd - reference)))
+                self.qdd_diff[name] = max(self.qdd_diff[name], diff)
+                self.size[name] = (
+                    int(problem.n_variables),
+                    int(problem.n_equalities),
+                    int(problem.n_inequalities),
+                )
+        finally:
+            self._configure({})
+
+    def figures(self) -> dict[str, Any]:
+        """Per variant: median solve [ms], QP size, largest ``qdd`` difference to ``as_run``."""
+        out: dict[str, Any] = {}
+        for name in QP_VARIANTS:
+            n_var, n_eq, n_ineq = self.size.get(name, (0, 0, 0))
+            out[name] = {
+                "solve_ms_median": _ms(self.durations[name])["median"],
+                "variables": n_var,
+                "equalities": n_eq,
+                "inequalities": n_ineq,
+                "qdd_max_abs_diff": self.qdd_diff[name],
+            }
+        out["samples"] = len(self.durations["as_run"])
+        return out
+
+
+#: QP settings :class:`QpVariants` times: constraint groups off, PlaCo's problem options.
+QP_VARIANTS: dict[str, dict[str, bool]] = {
+    "as_run": {},
+    "no_velocity_limits": {"velocity_limits": False},
+    "no_joint_limits": {"joint_limits": False},
+    "no_torque_limits": {"torque_limits": False},
+    "no_limits": {"velocity_limits": False, "joint_limits": False, "torque_limits": False},
+    "no_rewrite_equalities": {"rewrite_equalities": False},
+    "no_sparsity": {"use_sparsity": False},
+    "sparse_elimination": {"sparse_elimination": True},
+}
+
+
 def _ms(values: NDArray[np.float64] | list[float]) -> dict[str, float]:
     """Mean, median, 99th percentile and max of durations in seconds, in ms."""
     a = 1e3 * np.asarray(values, dtype=float)
@@ -146,16 +275,23 @@ def _walk_scenario(reference: Any) -> Scenario:
 
 
 def _tick_figures(
-    result: Any, stamps: list[float], start: float, dt: float
+    result: Any, stamps: list[float], start: float, dt: float, excluded: dict[int, float]
 ) -> tuple[dict[str, Any], int]:
+    """Tick figures; ``excluded``: seconds by tick that the bench itself spent in the
+    controller's share (:class:`QpVariants`), taken out of the tick and the controller."""
     n = result.recorder.n
-    ticks = np.diff(np.concatenate([[start], np.asarray(stamps)]))
-    ctrl = _ms(result.recorder.ctrl_time[:n])
+    extra = np.zeros(n)
+    for k, seconds in excluded.items():
+        if k < n:
+            extra[k] += seconds
+    ticks = np.diff(np.concatenate([[start], np.asarray(stamps)]))[:n] - extra
+    ctrl = _ms(result.recorder.ctrl_time[:n] - extra)
     whole = _ms(ticks)
+    wall = result.wall - float(extra.sum())
     return {
         "ticks": n,
         "dt_ms": 1e3 * dt,
-        "tick_ms_mean": 1e3 * result.wall / n if n else math.nan,
+        "tick_ms_mean": 1e3 * wall / n if n else math.nan,
         "tick_ms_median": whole["median"],
         "tick_ms_p99": whole["p99"],
         "tick_ms_max": whole["max"],
@@ -172,9 +308,11 @@ def _timed_walk(
     step_length: float | None,
     plant_kind: str,
     timer: CallTimer | None = None,
+    qp_variants: Callable[[Any], QpVariants] | None = None,
 ) -> tuple[dict[str, Any], Any, Any]:
     """Build (timed: ``startup_s``) and run one walk, timing each tick; the figures,
-    the prepared walk and the plant."""
+    the prepared walk and the plant (``qp_variants``: made from the controller, sampled
+    during the run, its figures in ``qp_variants``)."""
     from udewalk.experiments.walk import WalkConfig, prepare_walk
 
     start = time.perf_counter()
@@ -183,15 +321,23 @@ def _timed_walk(
     plant: Any = prepared.make_plant()
     startup = time.perf_counter() - start
     stamps, on_tick = _tick_clock()
-    with contextlib.nullcontext() if timer is None else timer.active():
+    variants = None if qp_variants is None else qp_variants(prepared.controller)
+    with contextlib.ExitStack() as active:
+        if timer is not None:
+            active.enter_context(timer.active())
+        if variants is not None:
+            active.enter_context(variants.active())
         t0 = time.perf_counter()
         result = run(
             prepared.controller, plant, _walk_scenario(prepared.reference), on_tick=on_tick
         )
-    out, _ = _tick_figures(result, stamps, t0, plant.dt)
+    excluded = {} if variants is None else variants.excluded
+    out, _ = _tick_figures(result, stamps, t0, plant.dt, excluded)
+    if variants is not None:
+        out["qp_variants"] = variants.figures()
     out["outcome"] = result.outcome
     out["startup_s"] = startup
-    out["real_time_factor"] = plant.dt * result.recorder.n / result.wall
+    out["real_time_factor"] = out["dt_ms"] / out["tick_ms_mean"]
     return out, prepared, plant
 
 
@@ -216,7 +362,12 @@ def bench_mujoco_walk(robot: str, steps: int, step_length: float | None) -> dict
             )
 
     timer.on_call = snapshot
-    out, _, plant = _timed_walk(robot, steps, step_length, "mujoco", timer)
+    solve = placo.DynamicsSolver.solve  # unwrapped: the variants are not the walk's floor
+
+    def variants(controller: Any) -> QpVariants:
+        return QpVariants(controller.inverse_dynamics, solve)
+
+    out, _, plant = _timed_walk(robot, steps, step_length, "mujoco", timer, variants)
     n = out["ticks"]
     timer.on_call = None
     sim = timer.total(*step_names)

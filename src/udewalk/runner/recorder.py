@@ -60,7 +60,8 @@ class Recorder:
         self.nu = nu
         self.tau = np.zeros((n, nu))
         self.contact_force = np.full((n, 2, 3), np.nan)
-        self.cop_in_sole = np.full((n, 2, 2), np.nan)
+        self.cop_in_world = np.full((n, 2, 3), np.nan)  # cop_in_sole is derived in arrays()
+        self._T_world_soles_start = np.full((2, 4, 4), np.nan)  # before the first tick
         self.push_force = np.zeros((n, 3))
         self.ctrl_time = np.full(n, np.nan)
         self.plant_time = np.full(n, np.nan)
@@ -89,7 +90,11 @@ class Recorder:
         ctrl_time: float,
         plant_time: float,
     ) -> None:
-        """Record one tick (``before``/``after``: the plant's truth at the tick's start/end)."""
+        """Record one tick (``before``/``after``: the plant's truth at the tick's start/end).
+
+        ``before`` is the previous tick's ``after`` (the run loop's order); only the
+        first tick's is kept.
+        """
         k = self.n
         self.t[k] = t
         self.q[k] = q
@@ -118,10 +123,9 @@ class Recorder:
             if command.tau is not None:
                 self.tau[k] = command.tau
             self.contact_force[k] = after.foot_force_in_world
-            # CoPs in the sole frames of the tick's start state (NaN stays NaN: unloaded).
-            T = before.T_world_soles
-            local = np.einsum("kji,kj->ki", T[:, :3, :3], after.cop_in_world - T[:, :3, 3])
-            self.cop_in_sole[k] = local[:, :2]
+            self.cop_in_world[k] = after.cop_in_world
+            if k == 0:
+                self._T_world_soles_start[:] = before.T_world_soles
             self.self_penetration[k] = after.self_penetration
             self.leg_contact[k] = after.leg_contact
         self.push_force[k] = push
@@ -136,6 +140,20 @@ class Recorder:
         self.min_leg_distance[k] = after.min_leg_distance
         self.p_world_com_true[k] = after.p_world_com
         self.n = k + 1
+
+    def cop_in_sole(self) -> NDArray[np.float64]:
+        """Each foot's CoP in its sole frame at the tick's start [m], shape (n, 2, 2).
+
+        NaN where the foot is unloaded (no CoP). Computed from the recorded
+        world CoPs and sole frames, for all ticks at once.
+        """
+        n = self.n
+        if n == 0:
+            return np.zeros((0, 2, 2))
+        T = np.concatenate((self._T_world_soles_start[None], self.T_world_soles[: n - 1]))
+        offset = self.cop_in_world[:n] - T[:, :, :3, 3]
+        local = np.einsum("nkji,nkj->nki", T[:, :, :3, :3], offset)
+        return np.asarray(local[:, :, :2])
 
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The recorded ticks (views of the first ``n`` rows)."""
@@ -176,7 +194,7 @@ class Recorder:
         if self.nu:
             out["tau"] = self.tau[:n]
             out["contact_force"] = self.contact_force[:n]
-            out["cop_in_sole"] = self.cop_in_sole[:n]
+            out["cop_in_sole"] = self.cop_in_sole()
             out["touching"] = self.feet_in_contact[:n]
             out["self_penetration"] = self.self_penetration[:n]
             out["leg_contact"] = self.leg_contact[:n]

@@ -67,6 +67,8 @@ from udewalk.planning.support_polygon import SupportPolygon
 Support = Literal["double", "left", "right"]
 SUPPORTS: tuple[str, ...] = ("double", "left", "right")
 _SIDES = ("left", "right")
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
 #: Gravity acceleration [m/s^2] of the ZMP saturation (PlaCo's and MuJoCo's default).
 GRAVITY = 9.81
 #: Constraint groups of the QP, in the order a failure diagnosis relaxes them.
@@ -498,6 +500,7 @@ class InverseDynamicsController:
         self.raise_on_failure = bool(raise_on_failure)
         posture = finite_array("posture", posture, (model.nq,))
         self._map_joints()
+        self._placo_nq, self._placo_nv = int(placo_robot.model.nq), int(placo_robot.model.nv)
         g = self.gains
 
         solver = placo.DynamicsSolver(placo_robot)
@@ -687,8 +690,8 @@ class InverseDynamicsController:
         """Set PlaCo's state from ``(q, v)``; return the CoM and its velocity."""
         q = finite_array("q", q_in, (self.model.nq,))
         v = finite_array("v", v_in, (self.model.nv,))
-        rq = np.empty(self.robot.model.nq)
-        rv = np.empty(self.robot.model.nv)
+        rq = np.empty(self._placo_nq)
+        rv = np.empty(self._placo_nv)
         rq[:7] = q[:7]
         rv[:6] = v[:6]
         rq[self._placo_q_idx] = q[self._model_q_idx]
@@ -768,7 +771,7 @@ class InverseDynamicsController:
         if self.gains.joint_limits:
             q = rq[self._placo_q_idx]
             past = (q > self._placo_upper) | (q < self._placo_lower)
-            if np.any(past):
+            if past.any():
                 bound = np.where(past, np.maximum(bound, v + step), bound)
         self._placo_velocity_limit[self._placo_v_idx] = bound
 
@@ -952,7 +955,7 @@ class InverseDynamicsController:
             task = self.foot_tasks[side]
             if side in self._stance_targets:
                 task.T_world_frame = self._stance_targets[side]
-                task.position().dtarget_world = np.zeros(3)
+                task.position().dtarget_world = _ZERO3  # PlaCo copies it
             else:
                 task.T_world_frame = ref.T_world_foot(side)
                 task.position().dtarget_world = ref.v_world_foot(side)
