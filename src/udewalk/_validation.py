@@ -55,13 +55,13 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> NDArray[np.fl
 
 # --- bounds on sizes, checked before anything is allocated ----------------------
 
-#: Most steps of one walk. PlaCo's walk pattern generator solves one jerk QP over
-#: the whole walk (no moving horizon), whose memory grows about with the square of
-#: its length and its time faster still: measured on the small humanoid, 25 steps
-#: plan in 1.2 s using 0.29 GB, 50 steps in 6.3 s using 0.75 GB; on Talos 100 steps
-#: took 47 s and 2.6 GB and 400 failed. 100 steps keep a plan within a minute and
-#: 3 GB on the 2-core machines this runs on.
-MAX_STEPS = 100
+#: Most steps of one walk. The plan is made window by window (PlaCo's generator
+#: over 12 steps, keeping 8: ``udewalk.planning.placo_planner.WindowedTrajectory``),
+#: so its time and memory grow linearly: a 200-step Talos walk plans in 16 s and
+#: 0.23 GB (before windows, one QP: 100 steps took 112 s and 2.5 GB, 400 failed).
+#: The run's duration bound (:data:`MAX_RUN_DURATION`) usually binds first: 1000
+#: steps take 470 s (small humanoid) to 1130 s (Talos).
+MAX_STEPS = 1000
 #: Longest simulated run [s] (walk, push start, recovery): the logs are
 #: preallocated per tick (at 1 kHz, 600 s are 6e5 ticks, ~200 MB for Talos' q).
 MAX_RUN_DURATION = 600.0

@@ -73,6 +73,23 @@ def register(subparsers: Any) -> None:
         default=None,
         help="forward offset between footsteps [m] (default: 2/3 of the robot's limit)",
     )
+    steer = p.add_argument_group(
+        "velocity command (instead of --step-length: footsteps follow it within the "
+        "robot's step limits; a clamped command is reported in the summary's warnings)"
+    )
+    steer.add_argument("--vx", type=float, default=None, metavar="M/S", help="forward [m/s]")
+    steer.add_argument("--vy", type=float, default=None, metavar="M/S", help="left [m/s]")
+    steer.add_argument(
+        "--yaw-rate", type=float, default=None, metavar="RAD/S", help="turn, ccw [rad/s]"
+    )
+    steer.add_argument(
+        "--command",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="a schedule of commands, each held until the next: [[command]] tables of "
+        "t [s], vx, vy [m/s], yaw_rate [rad/s] (read at each step's lift-off)",
+    )
     p.add_argument(
         "--push",
         action="append",
@@ -206,6 +223,24 @@ def _interrupt_on_sigterm(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt  # so the run writes what it recorded, as on Ctrl-C
 
 
+def _command(args: argparse.Namespace) -> Any:
+    """The velocity command of ``--vx/--vy/--yaw-rate`` or ``--command`` (None: neither)."""
+    from udewalk.errors import InvalidParameterError
+    from udewalk.planning.steering import CommandSchedule, VelocityCommand
+
+    constant = (args.vx, args.vy, args.yaw_rate)
+    if args.command is not None:
+        if any(v is not None for v in constant):
+            raise InvalidParameterError(
+                "command", str(args.command), "give --command or --vx/--vy/--yaw-rate, not both"
+            )
+        return CommandSchedule.from_toml(args.command)
+    if all(v is None for v in constant):
+        return None
+    vx, vy, yaw_rate = (0.0 if v is None else v for v in constant)
+    return VelocityCommand(vx=vx, vy=vy, yaw_rate=yaw_rate)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the walk; exit 0 when it completes, 1 when the robot fails."""
     from udewalk.experiments.walk import load_walk_robot, run_walk
@@ -215,6 +250,7 @@ def run(args: argparse.Namespace) -> int:
 
     config = walk_config(
         args.config,
+        command=_command(args),
         robot=args.robot,
         controller=args.controller,
         steps=args.steps,

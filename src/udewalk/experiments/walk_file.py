@@ -18,6 +18,13 @@ key is optional, and unknown keys are errors:
     footstep_planner = "repetitive"  # or "naive"
     pushes = ["t=2.0,fy=5,duration=0.2"]  # as `--push`
 
+    [[command]]                    # velocity commands instead of step_length (as
+    t = 0.0                        # `--command`): each held from t [s] on
+    vx = 0.2                       # [m/s] forward
+    [[command]]
+    t = 5.0
+    yaw_rate = 0.2                 # [rad/s]; vy [m/s] to the left
+
     [gait]                         # any of these; the robot's spec and its defaults otherwise
     single_support_duration = 0.5  # [s]
     double_support_duration = 0.25 # [s] between two steps
@@ -42,6 +49,7 @@ from typing import Any
 
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.walk import WalkConfig, is_spec_path
+from udewalk.planning.steering import CommandSchedule
 from udewalk.plants.push import Push
 from udewalk.robots.spec import GaitOverrides
 
@@ -74,7 +82,7 @@ def read_walk_file(path: str | Path) -> dict[str, Any]:
         raise InvalidParameterError("config", str(path), f"cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InvalidParameterError("config", str(path), f"not valid TOML: {exc}") from None
-    known = (*WALK_FILE_SETTINGS, "pushes", "gait")
+    known = (*WALK_FILE_SETTINGS, "pushes", "gait", "command")
     for key in data:
         if key not in known:
             raise InvalidParameterError(
@@ -91,6 +99,8 @@ def read_walk_file(path: str | Path) -> dict[str, Any]:
                 "pushes", pushes, 'must be a list of push strings like "t=2.0,fy=30"'
             )
         kwargs["pushes"] = tuple(Push.parse(text) for text in pushes)
+    if "command" in data:
+        kwargs["command"] = CommandSchedule.from_mapping({"command": data["command"]})
     if "gait" in data:
         gait = data["gait"]
         if not isinstance(gait, dict):

@@ -51,7 +51,11 @@ import numpy as np
 
 from udewalk._validation import positive
 from udewalk.errors import InvalidParameterError
-from udewalk.planning.gait import FOOTSTEP_OVERLAP_MARGIN, GaitParameters
+from udewalk.planning.gait import (
+    DEFAULT_MAX_STEP_TURN,
+    FOOTSTEP_OVERLAP_MARGIN,
+    GaitParameters,
+)
 from udewalk.robots import Robot
 from udewalk.robots.spec import GaitSpec
 
@@ -100,19 +104,39 @@ def feet_spacing(robot: Robot) -> float:
     return float(np.linalg.norm((p_left - p_right)[:2]))
 
 
-def default_tuning(robot: Robot, overrides: GaitSpec | None = None) -> WalkTuning:
+def default_tuning(
+    robot: Robot, overrides: GaitSpec | None = None, *, speed: float | None = None
+) -> WalkTuning:
     """The module's scaling rules applied to ``robot``'s spec.
 
     The spec's ``[walking]`` gait fields (:class:`~udewalk.robots.spec.GaitSpec`),
-    then ``overrides`` (e.g. a :class:`~udewalk.robots.spec.GaitOverrides` from an
-    experiment file or the command line), replace the rules' values; the rules
-    then scale from the resulting CoM height.
+    then, for a walk at ``speed``, the timing of the spec's
+    ``[[walking.gait_by_speed]]`` row for it, then ``overrides`` (e.g. a
+    :class:`~udewalk.robots.spec.GaitOverrides` from an experiment file or the
+    command line), replace the rules' values; the rules then scale from the
+    resulting CoM height.
+
+    Args:
+        robot: The robot.
+        overrides: Gait fields the experiment sets.
+        speed: Fastest commanded planar speed of a velocity-command walk [m/s];
+            None (a walk of given steps) ignores the speed table.
 
     Raises:
         InvalidParameterError: A gait parameter out of its range, named with its value.
     """
     spec = robot.spec
-    gait_spec = spec.gait.merged(overrides if overrides is not None else GaitSpec())
+    given = overrides if overrides is not None else GaitSpec()
+    row = spec.gait.gait_for_speed(speed) if speed is not None else None
+    if row is not None:
+        timing = GaitSpec(
+            single_support_duration=row.single_support_duration,
+            double_support_duration=row.double_support_duration,
+            swing_height=row.swing_height,
+        )
+        gait_spec = spec.gait.merged(timing).merged(given)
+    else:
+        gait_spec = spec.gait.merged(given)
     com_height = _given(gait_spec.com_height, spec.com_height)
     max_step_length = _given(gait_spec.max_step_length, spec.max_step_length)
     omega = math.sqrt(GRAVITY / com_height)
@@ -151,6 +175,7 @@ def default_tuning(robot: Robot, overrides: GaitSpec | None = None) -> WalkTunin
         foot_height=swing_height,
         trunk_pitch=_given(gait_spec.trunk_pitch, 0.0),
         max_lateral_step=_given(gait_spec.max_lateral_step, DEFAULT_MAX_LATERAL_STEP),
+        max_step_turn=_given(gait_spec.max_step_turn, DEFAULT_MAX_STEP_TURN),
         zmp_margin=margin,
     )
     return WalkTuning(gait=gait, settling_time=round(4.0 / (KAPPA * omega), 3))

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from udewalk.planning.base import WalkReference
+from udewalk.planning.steering import CommandSchedule
 from udewalk.plants.push import Push
 
 #: Feet, in the order of the per-foot arrays.
@@ -434,3 +435,119 @@ def walk_summary(
             )
         )
     return summary
+
+
+#: Keys of :func:`walk_velocity`.
+WALK_VELOCITY_KEYS = (
+    "steady_steps",
+    "mean_velocity_m_s",
+    "mean_yaw_rate_rad_s",
+    "planned_velocity_m_s",
+    "planned_yaw_rate_rad_s",
+    "commanded_velocity_m_s",
+    "commanded_yaw_rate_rad_s",
+)
+
+
+def _yaw(T: NDArray[np.float64]) -> float:
+    return math.atan2(float(T[1, 0]), float(T[0, 0]))
+
+
+def _heading(T_stance: NDArray[np.float64], side: int, spacing: float) -> NDArray[np.float64]:
+    """``(x, y, yaw)`` of the heading frame of a stance sole (half the spacing inward)."""
+    inward = -0.5 * spacing if side == 0 else 0.5 * spacing
+    p = T_stance[:2, 3] + T_stance[:2, 1] * inward
+    return np.array([p[0], p[1], _yaw(T_stance)])
+
+
+def _step_velocities(
+    times: NDArray[np.float64], headings: NDArray[np.float64]
+) -> tuple[list[float], float]:
+    """Mean of ``R(yaw_k)^T (h_{k+1} - h_k) / T_k`` [m/s] and of the yaw rate [rad/s]
+    over the intervals between successive headings ``(x, y, yaw)``."""
+    com, yaws = headings[:, :2], headings[:, 2]
+    v, w = [], []
+    for k in range(len(times) - 1):
+        h = times[k + 1] - times[k]
+        c, s = math.cos(yaws[k]), math.sin(yaws[k])
+        d = com[k + 1] - com[k]
+        v.append([(c * d[0] + s * d[1]) / h, (-s * d[0] + c * d[1]) / h])
+        w.append(math.remainder(float(yaws[k + 1] - yaws[k]), 2.0 * math.pi) / h)
+    mean = np.mean(np.asarray(v), axis=0)
+    return [float(mean[0]), float(mean[1])], float(np.mean(w))
+
+
+def walk_velocity(
+    t: NDArray[np.float64],
+    T_world_soles: NDArray[np.float64],
+    reference: WalkReference,
+    schedule: CommandSchedule | None = None,
+) -> dict[str, Any]:
+    """Mean velocity and yaw rate over the steady steps, measured, planned and commanded.
+
+    The steps are the single supports of ``reference``; the steady ones exclude the
+    first and the last. Each step runs from its lift-off to the next one's. The
+    heading frame at a lift-off is the stance sole (the footstep that landed
+    last) moved half the initial feet spacing inward: the frame a velocity
+    command moves by ``(vx, vy, yaw_rate) x period`` per step
+    (:mod:`udewalk.planning.steering`). A step's velocity is the heading's
+    displacement in the heading frame at its lift-off over its duration, its yaw
+    rate the heading's turn over its duration. A side step opens the feet on
+    every other step, so an even number of steps is averaged (one dropped from
+    an odd count). Measured: the true soles; planned: the reference's soles;
+    commanded: the ``schedule``'s command at each step's lift-off. (The CoM
+    travels the same path on average; on a turn its point is off the heading
+    origin, so its displacement turns with it.)
+
+    Args:
+        t: Tick times [s], shape (n,).
+        T_world_soles: True sole frames (left, right), shape (n, 2, 4, 4).
+        reference: The plan.
+        schedule: The commands the plan follows (None: no commanded keys).
+
+    Returns:
+        :data:`WALK_VELOCITY_KEYS`: ``steady_steps``; ``mean_velocity_m_s``,
+        ``planned_velocity_m_s``, ``commanded_velocity_m_s`` as ``[vx, vy]`` in the
+        heading frame; the ``..._yaw_rate_rad_s`` ones. None where fewer than three
+        steps (or the run ended before the second one's end).
+    """
+    out: dict[str, Any] = dict.fromkeys(WALK_VELOCITY_KEYS)
+    t = np.asarray(t, dtype=float)
+    lift_offs = [p for p in reference.phases if not p.is_double]
+    steady = lift_offs[1:-1]  # the second step's lift-off ... the last one's
+    steady = [p for p in steady if len(t) and p.t_start <= t[-1] + 1e-9]
+    if len(steady) < 2:
+        return out
+    if (len(steady) - 1) % 2 == 1 and len(steady) > 2:
+        steady = steady[:-1]
+    times = np.array([p.t_start for p in steady])
+    stance = [0 if p.stance == "left" else 1 for p in steady]
+    index = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
+    first = reference.footstep_plan.footsteps
+    spacing = float(np.linalg.norm(first[0].p_world_sole[:2] - first[1].p_world_sole[:2]))
+    measured = np.array(
+        [
+            _heading(np.asarray(T_world_soles[i, j]), j, spacing)
+            for i, j in zip(index, stance, strict=True)
+        ]
+    )
+    out["steady_steps"] = len(times) - 1
+    velocity, yaw_rate = _step_velocities(t[index], measured)
+    out["mean_velocity_m_s"], out["mean_yaw_rate_rad_s"] = velocity, yaw_rate
+    samples = [reference.sample(float(b)) for b in times]
+    planned = np.array(
+        [
+            _heading(s.T_world_left if j == 0 else s.T_world_right, j, spacing)
+            for s, j in zip(samples, stance, strict=True)
+        ]
+    )
+    velocity, yaw_rate = _step_velocities(times, planned)
+    out["planned_velocity_m_s"], out["planned_yaw_rate_rad_s"] = velocity, yaw_rate
+    if schedule is not None:
+        commands = [schedule.at(float(b)) for b in times[:-1]]
+        out["commanded_velocity_m_s"] = [
+            float(np.mean([c.vx for c in commands])),
+            float(np.mean([c.vy for c in commands])),
+        ]
+        out["commanded_yaw_rate_rad_s"] = float(np.mean([c.yaw_rate for c in commands]))
+    return out

@@ -30,7 +30,18 @@ from udewalk.planning.gait import (
     FOOTSTEP_OVERLAP_MARGIN,
     GaitParameters,
 )
-from udewalk.planning.placo_planner import PlacoWalkPlanner, PlacoWalkReference
+from udewalk.planning.placo_planner import (
+    PlacoWalkPlanner,
+    PlacoWalkReference,
+    WindowedTrajectory,
+)
+from udewalk.planning.steering import (
+    CommandFootsteps,
+    CommandSchedule,
+    StepLimits,
+    VelocityCommand,
+    footsteps_from_command,
+)
 from udewalk.planning.support_polygon import SupportPolygon, convex_hull, foot_rectangle
 from udewalk.planning.zmp_check import (
     DEFAULT_CHECK_DT,
@@ -40,6 +51,12 @@ from udewalk.planning.zmp_check import (
 )
 
 __all__ = [
+    "CommandFootsteps",
+    "CommandSchedule",
+    "StepLimits",
+    "VelocityCommand",
+    "WindowedTrajectory",
+    "footsteps_from_command",
     "ComCorrection",
     "CorrectedWalkReference",
     "DynamicsFilterResult",

@@ -144,6 +144,20 @@ class ComCorrection:
             raise InvalidParameterError("other", "ComCorrection", "needs the same samples")
         return ComCorrection(self.t0, self.dt, self.p + other.p, self.v + other.v, self.a + other.a)
 
+    def faded(self, t_from: float, duration: float) -> ComCorrection:
+        """This correction times a weight going smoothly from 1 at ``t_from`` to 0
+        ``duration`` later (a quintic: position, velocity and acceleration stay
+        continuous), for a plan replaced from ``t_from`` on."""
+        h = positive("duration", duration)
+        t = self.t0 + self.dt * np.arange(len(self.p))
+        s = np.clip((t - t_from) / h, 0.0, 1.0)[:, None]
+        w = 1.0 - (10 * s**3 - 15 * s**4 + 6 * s**5)
+        inside = (s > 0.0) & (s < 1.0)
+        w1 = np.where(inside, -(30 * s**2 - 60 * s**3 + 30 * s**4) / h, 0.0)
+        w2 = np.where(inside, -(60 * s - 180 * s**2 + 120 * s**3) / h**2, 0.0)
+        p, v, a = self.p, self.v, self.a
+        return ComCorrection(self.t0, self.dt, w * p, w * v + w1 * p, w * a + 2.0 * w1 * v + w2 * p)
+
     def at(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Linearly interpolated ``(dp, dv, da)`` at ``t`` [s] (held at the ends)."""
         x = (t - self.t0) / self.dt

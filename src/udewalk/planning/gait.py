@@ -16,6 +16,10 @@ if TYPE_CHECKING:
 #: lets the planned ZMP leave the stance foot after every lift-off
 #: (PLATFORM.md); a tiny weight leaves the support constraints in charge.
 DEFAULT_ZMP_REFERENCE_WEIGHT = 1e-5
+#: Largest yaw change between successive footsteps [rad] unless the spec says
+#: otherwise (PlaCo's repetitive planner allows pi/4; about 17 degrees keeps a
+#: 22 cm Talos sole's toe 3 cm from the other sole's when turning).
+DEFAULT_MAX_STEP_TURN = 0.3
 #: PlaCo's footstep planners grow both soles by this much [m] and shrink a step
 #: while they overlap (``clipped_opposite_footstep``).
 FOOTSTEP_OVERLAP_MARGIN = 0.01
@@ -44,6 +48,8 @@ class GaitParameters:
             generator's samples [m].
         zmp_reference_weight: Weight of PlaCo's ZMP-to-foot-centre term.
         max_lateral_step: Largest lateral step offset [m].
+        max_step_turn: Largest yaw change between successive footsteps [rad]
+            (a velocity command's turn per step, :mod:`udewalk.planning.steering`).
     """
 
     com_height: float
@@ -61,6 +67,7 @@ class GaitParameters:
     zmp_margin: float = 0.02
     zmp_reference_weight: float = DEFAULT_ZMP_REFERENCE_WEIGHT
     max_lateral_step: float = 0.05
+    max_step_turn: float = DEFAULT_MAX_STEP_TURN
 
     def __post_init__(self) -> None:
         for name in (
@@ -75,7 +82,13 @@ class GaitParameters:
             "zmp_reference_weight",
         ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
-        for name in ("foot_height", "foot_rise_ratio", "zmp_margin", "max_lateral_step"):
+        for name in (
+            "foot_height",
+            "foot_rise_ratio",
+            "zmp_margin",
+            "max_lateral_step",
+            "max_step_turn",
+        ):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
         object.__setattr__(self, "trunk_pitch", finite("trunk_pitch", self.trunk_pitch))
         n = self.single_support_timesteps
@@ -135,8 +148,8 @@ class GaitParameters:
         """PlaCo's ``HumanoidParameters`` for this gait.
 
         Args:
-            planned_timesteps: Horizon of the generator in samples; it must cover
-                the whole walk because the generator does not recede.
+            planned_timesteps: Horizon of the generator in samples (one window of
+                the walk: :class:`~udewalk.planning.placo_planner.WindowedTrajectory`).
         """
         import placo
 

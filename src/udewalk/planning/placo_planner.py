@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import TYPE_CHECKING
 
@@ -30,13 +31,66 @@ if TYPE_CHECKING:
 GRAVITY = 9.81
 #: The dynamics filter a planner runs unless told otherwise.
 DEFAULT_DYNAMICS_FILTER = DynamicsFilterSettings()
+#: Time over which a replanned walk fades out the old plan's dynamics-filter
+#: correction [s] (a few pendulum time constants: its ZMP change stays small).
+CORRECTION_FADE = 1.0
+#: Steps each window of a long walk keeps from its generator's plan.
+WINDOW_STEPS = 8
+#: Steps each window plans beyond the ones it keeps (the ZMP preview; it ends in a
+#: double support without a terminal condition, replanned by the next window).
+PREVIEW_STEPS = 4
+
+
+class WindowedTrajectory:
+    """PlaCo trajectories stitched at the starts of double supports.
+
+    PlaCo's generator solves one jerk QP over the supports it is given, whose
+    cost grows faster than their number (Talos: 20 steps in 1.0 s, 40 in 3.6-6.4 s,
+    100 in 47 s and 2.6 GB). A long walk is planned in windows instead: each plans
+    :data:`WINDOW_STEPS` + :data:`PREVIEW_STEPS` steps and keeps the first
+    :data:`WINDOW_STEPS`; the next one is replanned (``WalkPatternGenerator.replan``)
+    from the CoM position, velocity and acceleration of the previous one at the
+    start of a double support, where no foot swings. The cost is linear in the
+    number of steps; on a 20-step Talos walk the CoM differs from the single QP's
+    by less than 1 um (small humanoid, 30 steps: 5 um).
+
+    Args:
+        starts: Start time of each segment [s], increasing (the first is the walk's).
+        trajectories: PlaCo's trajectory of each segment.
+    """
+
+    def __init__(self, starts: list[float], trajectories: list[placo.WPGTrajectory]) -> None:
+        if not starts or len(starts) != len(trajectories):
+            raise InvalidParameterError("starts", len(starts), "needs one start per trajectory")
+        self.starts = list(starts)
+        self.trajectories = list(trajectories)
+        self.t_start = float(starts[0])
+        self.t_end = float(trajectories[-1].t_end)
+
+    def at(self, t: float) -> placo.WPGTrajectory:
+        """The PlaCo trajectory that holds ``t`` [s]."""
+        i = bisect.bisect_right(self.starts, t) - 1
+        return self.trajectories[min(max(i, 0), len(self.trajectories) - 1)]
+
+    def get_part_t_start(self, t: float) -> float:
+        """Start of the support phase holding ``t`` [s]."""
+        return float(self.at(t).get_part_t_start(t))
+
+    def get_part_t_end(self, t: float) -> float:
+        """End of the support phase holding ``t`` [s]."""
+        return float(self.at(t).get_part_t_end(t))
+
+    def get_support(self, t: float) -> placo.Support:
+        """PlaCo's support holding ``t``."""
+        return self.at(t).get_support(t)
 
 
 class PlacoWalkReference(WalkReference):
     """A :class:`WalkReference` read from PlaCo's ``WPGTrajectory``.
 
     Args:
-        trajectory: The generator's trajectory.
+        trajectory: The generator's trajectory (a :class:`WindowedTrajectory` for a
+            long walk; PlaCo's own for a walk planned in one window).
         gait: The gait it was planned with (foot size of the polygons).
         footstep_plan: Its footsteps.
         keep_alive: PlaCo objects the trajectory refers to (parameters, generator).
@@ -44,7 +98,7 @@ class PlacoWalkReference(WalkReference):
 
     def __init__(
         self,
-        trajectory: placo.WPGTrajectory,
+        trajectory: placo.WPGTrajectory | WindowedTrajectory,
         gait: GaitParameters,
         footstep_plan: FootstepPlan,
         keep_alive: tuple[object, ...] = (),
@@ -66,18 +120,24 @@ class PlacoWalkReference(WalkReference):
     def _clamp(self, t: float) -> float:
         return min(max(t, self.t_start), self.t_end - 1e-9)
 
+    def _at(self, t: float) -> placo.WPGTrajectory:
+        trajectory = self.trajectory
+        return trajectory.at(t) if isinstance(trajectory, WindowedTrajectory) else trajectory
+
     def com(self, t: float) -> NDArray[np.float64]:
         """CoM position [m], shape (3,)."""
-        return np.asarray(self.trajectory.get_p_world_CoM(self._clamp(t)))
+        tc = self._clamp(t)
+        return np.asarray(self._at(tc).get_p_world_CoM(tc))
 
     def zmp(self, t: float) -> NDArray[np.float64]:
         """ZMP [m], shape (2,)."""
-        return np.asarray(self.trajectory.get_p_world_ZMP(self._clamp(t), self.omega))
+        tc = self._clamp(t)
+        return np.asarray(self._at(tc).get_p_world_ZMP(tc, self.omega))
 
     def sample(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)
-        traj = self.trajectory
+        traj = self._at(tc)
         return ReferenceSample(
             t=t,
             p_world_com=np.asarray(traj.get_p_world_CoM(tc)),
@@ -91,7 +151,9 @@ class PlacoWalkReference(WalkReference):
         )
 
 
-def _phases_of(trajectory: placo.WPGTrajectory, gait: GaitParameters) -> tuple[SupportPhase, ...]:
+def _phases_of(
+    trajectory: placo.WPGTrajectory | WindowedTrajectory, gait: GaitParameters
+) -> tuple[SupportPhase, ...]:
     phases: list[SupportPhase] = []
     t = float(trajectory.t_start)
     t_end = float(trajectory.t_end)
@@ -116,7 +178,9 @@ class PlacoWalkPlanner:
     """Plans a straight walk with PlaCo: footsteps, then the CoM/ZMP reference.
 
     The generator (``placo.WalkPatternGenerator``) solves one jerk QP over the
-    whole support sequence; its ZMP is then checked densely against the support
+    support sequence of a walk of up to ``WINDOW_STEPS + PREVIEW_STEPS`` steps, and
+    a longer walk window by window (:class:`WindowedTrajectory`: the planning cost
+    grows linearly with the steps); its ZMP is then checked densely against the support
     polygons (:func:`~udewalk.planning.zmp_check.require_zmp_in_support`).
     Then the dynamics filter (:mod:`udewalk.planning.dynamics_filter`) runs the
     plan through the walk's IK from the robot's pose, and where the whole body's
@@ -171,22 +235,15 @@ class PlacoWalkPlanner:
             PlanningError: PlaCo fails, or the ZMP leaves the support polygon.
             SolverError: The IK diverges on the dynamics filter's pass.
         """
-        import placo
-
         if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
             raise InvalidParameterError("steps", steps, "must be a positive integer")
         T_left = np.asarray(self.robot.get_T_world_left() if T_world_left is None else T_world_left)
         T_right = np.asarray(
             self.robot.get_T_world_right() if T_world_right is None else T_world_right
         )
-        com = finite_array(
-            "p_world_com", self.robot.com_world() if p_world_com is None else p_world_com, (3,)
-        )
-        gait = self.gait
-        horizon = math.ceil(gait.walk_duration(steps) / gait.dt) + gait.single_support_timesteps
-        parameters = gait.to_placo(planned_timesteps=horizon)
+        parameters = self.gait.to_placo(planned_timesteps=self._horizon(steps))
         plan, placo_steps = plan_footsteps(
-            gait,
+            self.gait,
             parameters,
             T_left,
             T_right,
@@ -195,12 +252,134 @@ class PlacoWalkPlanner:
             first_swing=first_swing,
             planner=self.footstep_planner,
         )
+        return self._plan_supports(plan, placo_steps, parameters, p_world_com)
+
+    def plan_along(
+        self, footstep_plan: FootstepPlan, *, p_world_com: ArrayLike | None = None
+    ) -> PlacoWalkReference | CorrectedWalkReference:
+        """Plan the CoM/ZMP along given footsteps (e.g. :func:`footsteps_from_command`'s).
+
+        Args:
+            footstep_plan: The two initial soles (flying foot first), then one
+                footstep per step, alternating sides.
+            p_world_com: Initial CoM [m] (default: the robot's), shape (3,).
+
+        Raises:
+            PlanningError: Two successive footsteps on one side, PlaCo fails, or
+                the ZMP leaves the support polygon.
+            SolverError: The IK diverges on the dynamics filter's pass.
+        """
+        footsteps = footstep_plan.footsteps
+        for i in range(1, len(footsteps)):
+            if footsteps[i].side == footsteps[i - 1].side:
+                raise PlanningError(f"footstep {i} is on the same side as footstep {i - 1}")
+        parameters = self.gait.to_placo(planned_timesteps=self._horizon(footstep_plan.steps))
+        placo_steps = to_placo_footsteps(footsteps, self.gait)
+        return self._plan_supports(footstep_plan, placo_steps, parameters, p_world_com)
+
+    def replan_along(
+        self, reference: WalkReference, footstep_plan: FootstepPlan, t_replan: float
+    ) -> PlacoWalkReference | CorrectedWalkReference:
+        """``reference`` until ``t_replan``, then replanned along ``footstep_plan``.
+
+        ``t_replan`` is the start of a double support of ``reference``, whose
+        footsteps up to it are ``footstep_plan``'s. The generator replans from
+        ``reference``'s PlaCo CoM position, velocity and acceleration there, in
+        windows to the end; a dynamics filter's correction of the old plan fades
+        out over :data:`CORRECTION_FADE` s after ``t_replan`` (the filter's
+        whole-body pass is not run again). Nothing jumps at ``t_replan``: both
+        feet stand on the same footsteps in both plans.
+
+        Raises:
+            InvalidParameterError: ``reference`` is not PlaCo's (or its corrected
+                form), or ``t_replan`` is not the start of a double support.
+            PlanningError: PlaCo fails, or the ZMP leaves the support polygon.
+        """
+        import placo
+
+        correction = None
+        base = reference
+        if isinstance(reference, CorrectedWalkReference):
+            base, correction = reference.base, reference.correction
+        if not isinstance(base, PlacoWalkReference):
+            raise InvalidParameterError("reference", type(reference).__name__, "not PlaCo's plan")
+        index = next(
+            (i for i, p in enumerate(base.phases) if abs(p.t_start - t_replan) < 1e-9), None
+        )
+        if index is None or not base.phases[index].is_double or index == 0:
+            raise InvalidParameterError(
+                "t_replan", t_replan, "must be the start of a double support between steps"
+            )
+        gait = self.gait
+        parameters = gait.to_placo(planned_timesteps=self._horizon(footstep_plan.steps))
+        placo_steps = to_placo_footsteps(footstep_plan.footsteps, gait)
+        try:
+            supports = placo.FootstepsPlanner.make_supports(
+                placo_steps, 0.0, True, parameters.has_double_support(), True
+            )
+            if len(supports) != len(base.phases):
+                raise InvalidParameterError(
+                    "footstep_plan", footstep_plan.steps, f"needs {base.footstep_plan.steps} steps"
+                )
+            generator = placo.WalkPatternGenerator(self.robot, parameters)
+            old = base.trajectory
+            starts, trajectories = (
+                (old.starts, old.trajectories)
+                if isinstance(old, WindowedTrajectory)
+                else ([old.t_start], [old])
+            )
+            keep = [i for i, t in enumerate(starts) if t < t_replan - 1e-9]
+            windowed = _generate(
+                generator,
+                supports,
+                None,
+                first=index,
+                previous=(
+                    [starts[i] for i in keep],
+                    [trajectories[i] for i in keep],
+                    base._at(t_replan),
+                    t_replan,
+                ),
+            )
+        except RuntimeError as exc:
+            raise PlanningError(f"PlaCo's walk pattern generator failed: {exc}") from exc
+        new = PlacoWalkReference(
+            windowed,
+            gait,
+            footstep_plan,
+            keep_alive=(*base._keep_alive, parameters, generator, supports, placo_steps),
+        )
+        out: PlacoWalkReference | CorrectedWalkReference = new
+        if correction is not None:
+            out = CorrectedWalkReference(new, correction.faded(t_replan, CORRECTION_FADE))
+        out.zmp_check = require_zmp_in_support(out, self.check_dt)
+        return out
+
+    def _horizon(self, steps: int) -> int:
+        """Generator samples of one window of a walk of ``steps`` steps."""
+        gait = self.gait
+        window = min(steps, WINDOW_STEPS + PREVIEW_STEPS)
+        return math.ceil(gait.walk_duration(window) / gait.dt) + gait.single_support_timesteps
+
+    def _plan_supports(
+        self,
+        plan: FootstepPlan,
+        placo_steps: object,
+        parameters: placo.HumanoidParameters,
+        p_world_com: ArrayLike | None,
+    ) -> PlacoWalkReference | CorrectedWalkReference:
+        import placo
+
+        com = finite_array(
+            "p_world_com", self.robot.com_world() if p_world_com is None else p_world_com, (3,)
+        )
+        gait = self.gait
         try:
             supports = placo.FootstepsPlanner.make_supports(
                 placo_steps, 0.0, True, parameters.has_double_support(), True
             )
             generator = placo.WalkPatternGenerator(self.robot, parameters)
-            trajectory = generator.plan(supports, com, 0.0)
+            trajectory = _generate(generator, supports, com)
         except RuntimeError as exc:
             raise PlanningError(f"PlaCo's walk pattern generator failed: {exc}") from exc
         reference = PlacoWalkReference(
@@ -209,8 +388,7 @@ class PlacoWalkPlanner:
         expected = gait.walk_duration(plan.steps)
         if abs(reference.t_end - expected) > 1e-6:
             raise PlanningError(
-                f"PlaCo planned {reference.t_end:.3f} s of walk, expected {expected:.3f} s "
-                f"(horizon of {horizon} samples too short?)"
+                f"PlaCo planned {reference.t_end:.3f} s of walk, expected {expected:.3f} s"
             )
         reference.zmp_check = require_zmp_in_support(reference, self.check_dt)
         if self.dynamics_filter is None:
@@ -228,3 +406,79 @@ class PlacoWalkPlanner:
         corrected.zmp_check = require_zmp_in_support(corrected, self.check_dt)
         corrected.filter_result = result
         return corrected
+
+
+def to_placo_footsteps(footsteps: tuple[Footstep, ...], gait: GaitParameters) -> placo.Footsteps:
+    """:class:`Footstep` as PlaCo footsteps (a ``placo.Footsteps`` vector) of ``gait``'s soles."""
+    import placo
+
+    out = placo.Footsteps()
+    for footstep in footsteps:
+        f = placo.Footstep(gait.foot_width, gait.foot_length)
+        f.side = (
+            placo.HumanoidRobot_Side.left
+            if footstep.side == "left"
+            else placo.HumanoidRobot_Side.right
+        )
+        f.frame = np.array(footstep.T_world_sole)
+        out.append(f)
+    return out
+
+
+def _window(supports: placo.Supports, first: int, count: int) -> placo.Supports:
+    import placo
+
+    out = placo.Supports()
+    for support in list(supports)[first : first + count]:
+        out.append(support)
+    return out
+
+
+def _generate(
+    generator: placo.WalkPatternGenerator,
+    supports: placo.Supports,
+    com: NDArray[np.float64] | None,
+    *,
+    first: int = 0,
+    previous: tuple[list[float], list[placo.WPGTrajectory], placo.WPGTrajectory, float]
+    | None = None,
+) -> placo.WPGTrajectory | WindowedTrajectory:
+    """The generator's trajectory along ``supports``, in windows when they are many
+    (:class:`WindowedTrajectory`); one QP when one window holds the walk.
+
+    ``supports`` alternate double and single supports: ``2 n + 1`` of them for
+    ``n`` steps, a double support first and last.
+
+    Args:
+        generator: PlaCo's generator.
+        supports: The supports.
+        com: Initial CoM (a new plan).
+        first: Index of the support to start from (a replan: a double support).
+        previous: A replan's kept segments (starts, trajectories), the trajectory
+            to replan from and the time ``supports[first]`` starts.
+    """
+    n = len(supports)
+    span = 2 * (WINDOW_STEPS + PREVIEW_STEPS) + 1  # ends in a double support
+    if previous is None:
+        assert com is not None
+        if n <= span:
+            return generator.plan(supports, com, 0.0)
+        trajectory = generator.plan(_window(supports, 0, span), com, 0.0)
+        starts, trajectories = [0.0], [trajectory]
+    else:
+        kept_starts, kept, old, t_replan = previous
+        trajectory = generator.replan(_window(supports, first, span), old, t_replan)
+        if not trajectory.replan_success:
+            raise PlanningError(f"PlaCo's walk pattern generator failed to replan at t={t_replan}")
+        starts, trajectories = [*kept_starts, t_replan], [*kept, trajectory]
+    while first + span < n:
+        t = starts[-1]
+        for _ in range(2 * WINDOW_STEPS):  # to the double support after the kept steps
+            t = float(trajectory.get_part_t_end(t + 1e-6))
+        first += 2 * WINDOW_STEPS
+        trajectory = generator.replan(_window(supports, first, span), trajectory, t)
+        if not trajectory.replan_success:
+            raise PlanningError(f"PlaCo's walk pattern generator failed to replan at t={t:.3f} s")
+        starts.append(t)
+        trajectories.append(trajectory)
+    return WindowedTrajectory(starts, trajectories)

@@ -144,6 +144,43 @@ class FootSpec:
 MAX_PHASE_DURATION = 5.0
 #: Largest trunk pitch a gait may ask for [rad].
 MAX_TRUNK_PITCH = math.pi / 4.0
+#: Most rows of a spec's ``[[walking.gait_by_speed]]`` table.
+MAX_GAIT_SPEEDS = 50
+
+
+def _phase_duration(name: str, value: Any) -> float | None:
+    """A support duration [s] in (0, :data:`MAX_PHASE_DURATION`], or None."""
+    if value is None:
+        return None
+    duration = positive(name, value)
+    if duration > MAX_PHASE_DURATION:
+        raise InvalidParameterError(name, value, f"must be <= {MAX_PHASE_DURATION} s")
+    return duration
+
+
+@dataclass(frozen=True)
+class SpeedGait:
+    """The gait timing of a speed: one row of the spec's ``[[walking.gait_by_speed]]``.
+
+    Attributes:
+        speed: The row serves velocity commands up to this planar speed [m/s].
+        single_support_duration: Duration of a single support [s].
+        double_support_duration: Duration of a double support between two
+            steps [s]; None: the spec's, else the rule's (half a single support).
+        swing_height: Apex height of the swing sole [m]; None: the spec's or the rule's.
+    """
+
+    speed: float
+    single_support_duration: float
+    double_support_duration: float | None = None
+    swing_height: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "speed", positive("speed", self.speed))
+        for name in ("single_support_duration", "double_support_duration"):
+            object.__setattr__(self, name, _phase_duration(name, getattr(self, name)))
+        if self.swing_height is not None:
+            object.__setattr__(self, "swing_height", positive("swing_height", self.swing_height))
 
 
 @dataclass(frozen=True)
@@ -172,6 +209,12 @@ class GaitSpec:
         max_lateral_step: Largest lateral step offset [m]; default 0.05.
         zmp_margin: Distance the planned ZMP keeps from the sole's edges [m];
             default 20 % of the narrower sole dimension.
+        max_step_turn: Largest yaw change between successive footsteps [rad]
+            (a velocity command's turn per step); default 0.3.
+        gait_by_speed: Gait timing per commanded speed (``[[walking.gait_by_speed]]``
+            rows, sorted by speed); a velocity-command walk takes the first row
+            whose speed is at least its fastest command's (the last row beyond).
+            Not one of :meth:`fields` (not a number).
 
     Raises:
         InvalidParameterError: A value out of its range (named with its value).
@@ -185,8 +228,16 @@ class GaitSpec:
     trunk_pitch: float | None = None
     max_lateral_step: float | None = None
     zmp_margin: float | None = None
+    max_step_turn: float | None = None
+    gait_by_speed: tuple[SpeedGait, ...] = ()
 
     def __post_init__(self) -> None:
+        rows = tuple(self.gait_by_speed)
+        if len(rows) > MAX_GAIT_SPEEDS or not all(isinstance(r, SpeedGait) for r in rows):
+            raise InvalidParameterError(
+                "gait_by_speed", rows, f"must be at most {MAX_GAIT_SPEEDS} SpeedGait rows"
+            )
+        object.__setattr__(self, "gait_by_speed", tuple(sorted(rows, key=lambda r: r.speed)))
         for name, value in self.given().items():
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InvalidParameterError(name, value, "must be a number")
@@ -195,16 +246,11 @@ class GaitSpec:
             "double_support_duration",
             "startend_double_support_duration",
         ):
-            value = getattr(self, name)
-            if value is not None:
-                duration = positive(name, value)
-                if duration > MAX_PHASE_DURATION:
-                    raise InvalidParameterError(name, value, f"must be <= {MAX_PHASE_DURATION} s")
-                object.__setattr__(self, name, duration)
+            object.__setattr__(self, name, _phase_duration(name, getattr(self, name)))
         for name in ("feet_spacing", "swing_height"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, positive(name, getattr(self, name)))
-        for name in ("max_lateral_step", "zmp_margin"):
+        for name in ("max_lateral_step", "zmp_margin", "max_step_turn"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, non_negative(name, getattr(self, name)))
         if self.trunk_pitch is not None:
@@ -217,8 +263,16 @@ class GaitSpec:
 
     @classmethod
     def fields(cls) -> tuple[str, ...]:
-        """Names of the gait parameters, in their documented order."""
-        return tuple(f.name for f in dataclasses.fields(cls))
+        """Names of the gait parameters (numbers), in their documented order."""
+        return tuple(f.name for f in dataclasses.fields(cls) if f.name != "gait_by_speed")
+
+    def gait_for_speed(self, speed: float) -> SpeedGait | None:
+        """The :attr:`gait_by_speed` row serving ``speed`` [m/s] (None without rows)."""
+        v = non_negative("speed", speed)
+        for row in self.gait_by_speed:
+            if row.speed >= v - 1e-12:
+                return row
+        return self.gait_by_speed[-1] if self.gait_by_speed else None
 
     def given(self) -> dict[str, float]:
         """The fields that are set (not None), by name."""
@@ -226,7 +280,8 @@ class GaitSpec:
 
     def merged(self, overrides: GaitSpec) -> GaitOverrides:
         """This gait with the fields ``overrides`` sets replaced."""
-        return GaitOverrides(**{**self.given(), **overrides.given()})
+        values: dict[str, Any] = {**self.given(), **overrides.given()}
+        return GaitOverrides(**values)
 
 
 @dataclass(frozen=True)
@@ -442,8 +497,29 @@ def _gait(walking: _Table) -> GaitSpec:
         for name in GaitSpec.fields()
         if (value := walking.optional(name, (int, float))) is not None
     }
+    rows = walking.optional("gait_by_speed", list) or []
+    speeds = []
+    for i, row in enumerate(rows):
+        table = _Table(row if isinstance(row, dict) else {}, f"walking.gait_by_speed[{i}]")
+        if not isinstance(row, dict):
+            raise RobotSpecError(f"{table.path}: expected a table, got {row!r}")
+        values_i = {
+            name: value
+            for name in ("speed", "single_support_duration")
+            if (value := table.required(name, (int, float))) is not None
+        }
+        for name in ("double_support_duration", "swing_height"):
+            if (value := table.optional(name, (int, float))) is not None:
+                values_i[name] = value
+        table.reject_unknown()
+        try:
+            speeds.append(SpeedGait(**values_i))
+        except InvalidParameterError as exc:
+            raise RobotSpecError(
+                f"{table.path}.{exc.name}: {exc.reason}, got {exc.value!r}"
+            ) from None
     try:
-        return GaitSpec(**values)
+        return GaitSpec(**values, gait_by_speed=tuple(speeds))
     except InvalidParameterError as exc:
         raise RobotSpecError(f"walking.{exc.name}: {exc.reason}, got {exc.value!r}") from None
 

@@ -10,6 +10,7 @@ from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.footsteps import FOOTSTEP_PLANNERS
 from udewalk.planning.gait import GaitParameters
+from udewalk.planning.steering import CommandSchedule, VelocityCommand
 from udewalk.planning.step_adjuster import StepAdjusterConfig
 from udewalk.wholebody.id import InverseDynamicsGains
 from udewalk.wholebody.ik import IkSettings
@@ -40,7 +41,10 @@ class WalkingConfig:
             (joint positions).
         steps: Number of steps (0: stand).
         step_length: Forward offset between successive footsteps [m]
-            (required when walking).
+            (required when walking without a ``command``).
+        command: A velocity command or a schedule of them: the footsteps follow
+            it (:func:`~udewalk.planning.steering.footsteps_from_command`, clamped
+            to the gait's step limits) instead of ``step_length``.
         gait: Gait timing, feet and CoM height of the plan (required when walking).
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         settling_time: 2 % settling time of the CoM tracking error [s].
@@ -66,6 +70,7 @@ class WalkingConfig:
     mode: str = "dynamics"
     steps: int = 0
     step_length: float | None = None
+    command: VelocityCommand | CommandSchedule | None = None
     gait: GaitParameters | None = None
     footstep_planner: str = "repetitive"
     settling_time: float = 0.5
@@ -91,10 +96,12 @@ class WalkingConfig:
         if self.steps > 0:
             if self.gait is None:
                 raise InvalidParameterError("gait", None, "a walk (steps > 0) needs its gait")
-            if self.step_length is None:
+            if self.step_length is None and self.command is None:
                 raise InvalidParameterError(
-                    "step_length", None, "a walk (steps > 0) needs its step length"
+                    "step_length", None, "a walk (steps > 0) needs its step length or a command"
                 )
+        if self.command is not None:
+            object.__setattr__(self, "command", CommandSchedule.of(self.command))
         if self.step_length is not None:
             length = finite("step_length", self.step_length)
             if length < 0.0:

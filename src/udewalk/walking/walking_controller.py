@@ -49,6 +49,13 @@ from udewalk.errors import InvalidParameterError, SolverError
 from udewalk.model import LipmParameters
 from udewalk.planning.base import ReferenceSample, WalkReference
 from udewalk.planning.placo_planner import PlacoWalkPlanner
+from udewalk.planning.steering import (
+    CommandFootsteps,
+    CommandSchedule,
+    StepLimits,
+    VelocityCommand,
+    footsteps_from_command,
+)
 from udewalk.robots import Robot
 from udewalk.walking.joint_command import JointCommand
 from udewalk.walking.standing_reference import StandingReference
@@ -95,11 +102,14 @@ class WalkingController:
         self._pin_data = robot.model.createData()
         self._ik: WalkIk | None = None
         self._reference: WalkReference | None = reference
+        self._planner: PlacoWalkPlanner | None = None
+        self._command_footsteps: CommandFootsteps | None = None
+        self._schedule: CommandSchedule | None = None  # set_command's
         if config.walking:
             gait = config.gait
             assert gait is not None  # checked by WalkingConfig
             length = float(config.step_length or 0.0)
-            if length > gait.max_step_length:
+            if config.command is None and length > gait.max_step_length:
                 raise InvalidParameterError(
                     "step_length",
                     length,
@@ -112,10 +122,18 @@ class WalkingController:
             self._ik.reach_initial_pose(
                 T_world_left, gait.feet_spacing, gait.com_height, gait.trunk_pitch
             )
-            if reference is None:
-                planner = PlacoWalkPlanner(
-                    placo_robot, gait, config.footstep_planner, check_dt=config.dt
+            planner = PlacoWalkPlanner(
+                placo_robot, gait, config.footstep_planner, check_dt=config.dt
+            )
+            self._planner = planner
+            if reference is None and config.command is not None:
+                self._command_footsteps = self._footsteps(
+                    CommandSchedule.of(config.command),
+                    placo.flatten_on_floor(placo_robot.get_T_world_left()),
+                    placo.flatten_on_floor(placo_robot.get_T_world_right()),
                 )
+                self._reference = planner.plan_along(self._command_footsteps.plan)
+            elif reference is None:
                 self._reference = planner.plan(config.steps, length)
             self.initial_q = self.configuration_map.q_from_placo(placo_robot.state.q)
             com_height = gait.com_height
@@ -149,6 +167,28 @@ class WalkingController:
         self._status: WalkingStatus | None = None
         self._failed: JointCommand | None = None
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
+
+    def _footsteps(
+        self,
+        schedule: CommandSchedule,
+        T_world_left: ArrayLike,
+        T_world_right: ArrayLike,
+        first_swing: str | None = None,
+    ) -> CommandFootsteps:
+        gait = self.config.gait
+        assert gait is not None
+        return footsteps_from_command(
+            schedule,
+            T_world_left,
+            T_world_right,
+            steps=self.config.steps,
+            step_period=gait.single_support_duration + gait.double_support_duration,
+            first_lift_off=gait.startend_double_support_duration,
+            feet_spacing=gait.feet_spacing,
+            limits=StepLimits(gait.max_step_length, gait.max_lateral_step, gait.max_step_turn),
+            first_swing=first_swing,  # type: ignore[arg-type]
+            robot_name=self.robot.name,
+        )
 
     def _make_inverse_dynamics(self) -> InverseDynamicsController:
         robot = self.robot
@@ -199,6 +239,86 @@ class WalkingController:
         """Follow ``reference`` from the next tick on (same clock as :meth:`step`'s ``t``)."""
         self._reference = reference
         self._nominal_reference = reference
+
+    @property
+    def command_footsteps(self) -> CommandFootsteps | None:
+        """The footsteps of a velocity-command walk, with the commands and the
+        clamping warnings (None for a walk of given step length)."""
+        return self._command_footsteps
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """Warnings of the plan (a velocity command clamped to the step limits)."""
+        return () if self._command_footsteps is None else self._command_footsteps.warnings
+
+    def schedule(self) -> CommandSchedule:
+        """The commands the plan follows (a walk of given step length: its forward
+        velocity, step length over step period)."""
+        config, gait = self.config, self.config.gait
+        if self._schedule is not None:
+            return self._schedule
+        if isinstance(config.command, CommandSchedule):
+            return config.command
+        assert gait is not None
+        period = gait.single_support_duration + gait.double_support_duration
+        return CommandSchedule.constant(VelocityCommand(vx=float(config.step_length or 0) / period))
+
+    def set_command(self, command: VelocityCommand, t: float | None = None) -> float | None:
+        """Walk with ``command`` from the next step boundary on, replanning the rest.
+
+        The steps that lift off before the next double support (the one in the
+        air included) keep their footsteps; from that double support's start
+        ``t_r``, where both feet are on the ground, PlaCo's generator replans
+        from the plan's CoM position, velocity and acceleration at ``t_r`` (no
+        jump in the CoM or the feet references), along footsteps derived from
+        ``command`` (clamped to the step limits, reported in :attr:`warnings`).
+        The gait timing and the number of steps stay.
+
+        Args:
+            command: The new command.
+            t: Current time [s] (default: the last tick's).
+
+        Returns:
+            ``t_r``, or None when no step is left to steer (the walk is ending).
+
+        Raises:
+            InvalidParameterError: A standing controller, or not a command.
+            PlanningError: The replanned ZMP leaves the support polygon.
+        """
+        if not isinstance(command, VelocityCommand):
+            raise InvalidParameterError("command", command, "must be a VelocityCommand")
+        if self._planner is None:
+            raise InvalidParameterError("command", command, "a standing controller has no walk")
+        now = t if t is not None else (self._status.t if self._status is not None else 0.0)
+        reference = self.nominal_reference
+        phases = reference.phases
+        # the next double support between two steps (not the last one)
+        starts = [p.t_start for p in phases[1:-2] if p.is_double and p.t_start > now + 1e-9]
+        if not starts:
+            return None
+        t_replan = starts[0]
+        old = self.schedule()
+        times = [s for s in old.times if s < t_replan - 1e-9]
+        commands = list(old.commands[: len(times)])
+        schedule = CommandSchedule((*times, t_replan), (*commands, command))
+        plan = reference.footstep_plan.footsteps
+        by_side = {plan[0].side: plan[0], plan[1].side: plan[1]}
+        footsteps = self._footsteps(
+            schedule,
+            by_side["left"].T_world_sole,
+            by_side["right"].T_world_sole,
+            first_swing=plan[0].side,
+        )
+        previous = self._command_footsteps.warnings if self._command_footsteps else ()
+        new_reference = self._planner.replan_along(reference, footsteps.plan, t_replan)
+        warnings = previous + tuple(w for w in footsteps.warnings if w not in previous)
+        self._command_footsteps = CommandFootsteps(
+            footsteps.plan, footsteps.increments, footsteps.headings, footsteps.commands, warnings
+        )
+        self._schedule = schedule
+        self._samples = []
+        self.replan(new_reference)
+        return t_replan
 
     # ----------------------------------------------------------------- loop
     def reset(self, q: ArrayLike, v: ArrayLike) -> None:

@@ -1,0 +1,407 @@
+"""Velocity commands: footsteps from ``(vx, vy, yaw_rate)``, constant or scheduled.
+
+A walk steered by a velocity command moves a *heading frame* ``H`` (the midpoint
+of the soles, x forward, yaw of the walk) by one increment per step,
+
+.. math::
+
+    H_k = H_{k-1} \\, \\Delta_k, \\qquad
+    \\Delta_k = (dx, dy, d\\theta) = (v_x, v_y, \\dot\\psi) \\, T,
+
+composed in SE(2) (translation in ``H_{k-1}``'s axes, then the turn), where ``T``
+is the step period (single plus double support) and the command is the one in
+force when step ``k`` lifts off. The increments are clamped to the robot's step
+limits (:class:`StepLimits`: ``max_step_length``, ``max_lateral_step``,
+``max_step_turn`` of its spec), and each clamping is reported.
+
+Footstep ``k`` (``1 <= k < N``) puts its side's sole at ``H_k`` shifted by half the
+feet spacing to its side; a sole on the side the walk moves sideways to is
+shifted by ``dy`` more, so that side steps open the feet to ``spacing + 2 dy`` and
+close them back to ``spacing`` (never closer). The last step brings the feet
+side by side, the feet spacing beside the last footstep, as the straight
+planner does: ``N`` steps move the heading by ``N - 1`` increments (a side-stepping
+walk ends ``dy / 2`` further when its last increment opened the feet).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from udewalk._validation import finite, finite_array, non_negative, positive
+from udewalk.errors import InvalidParameterError
+from udewalk.planning.footsteps import Footstep, FootstepPlan, Side
+
+#: Most commands in one schedule.
+MAX_SCHEDULE_COMMANDS = 1000
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """A walking velocity in the robot's heading frame.
+
+    Attributes:
+        vx: Forward velocity [m/s].
+        vy: Lateral velocity, to the left [m/s].
+        yaw_rate: Turning rate, counter-clockwise [rad/s].
+    """
+
+    vx: float = 0.0
+    vy: float = 0.0
+    yaw_rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("vx", "vy", "yaw_rate"):
+            object.__setattr__(self, name, finite(name, getattr(self, name)))
+
+    @property
+    def speed(self) -> float:
+        """Planar speed ``|(vx, vy)|`` [m/s]."""
+        return math.hypot(self.vx, self.vy)
+
+    def as_dict(self) -> dict[str, float]:
+        """``{"vx", "vy", "yaw_rate"}``."""
+        return {"vx": self.vx, "vy": self.vy, "yaw_rate": self.yaw_rate}
+
+
+@dataclass(frozen=True)
+class CommandSchedule:
+    """Velocity commands, each held from its time until the next one's.
+
+    Before the first time the command is zero (stand in place).
+
+    Attributes:
+        times: Start time of each command [s], increasing, >= 0.
+        commands: The commands.
+    """
+
+    times: tuple[float, ...]
+    commands: tuple[VelocityCommand, ...]
+
+    def __post_init__(self) -> None:
+        times = tuple(self.times) if isinstance(self.times, Sequence) else self.times
+        commands = tuple(self.commands) if isinstance(self.commands, Sequence) else self.commands
+        if not isinstance(times, tuple) or not isinstance(commands, tuple):
+            raise InvalidParameterError("times", self.times, "must be sequences")
+        if not commands:
+            raise InvalidParameterError("commands", commands, "needs at least one command")
+        if len(commands) > MAX_SCHEDULE_COMMANDS:
+            raise InvalidParameterError(
+                "commands", len(commands), f"must be at most {MAX_SCHEDULE_COMMANDS}"
+            )
+        if len(times) != len(commands):
+            raise InvalidParameterError(
+                "times", len(times), f"needs one time per command ({len(commands)})"
+            )
+        checked = tuple(non_negative(f"times[{i}]", t) for i, t in enumerate(times))
+        for i in range(1, len(checked)):
+            if checked[i] <= checked[i - 1]:
+                raise InvalidParameterError(
+                    f"times[{i}]", checked[i], f"must be after times[{i - 1}]={checked[i - 1]}"
+                )
+        for i, command in enumerate(commands):
+            if not isinstance(command, VelocityCommand):
+                raise InvalidParameterError(f"commands[{i}]", command, "must be a VelocityCommand")
+        object.__setattr__(self, "times", checked)
+        object.__setattr__(self, "commands", commands)
+
+    @classmethod
+    def constant(cls, command: VelocityCommand) -> CommandSchedule:
+        """One command held from ``t = 0``."""
+        return cls((0.0,), (command,))
+
+    @classmethod
+    def of(cls, value: VelocityCommand | CommandSchedule) -> CommandSchedule:
+        """``value`` as a schedule (a command is held from ``t = 0``)."""
+        if isinstance(value, CommandSchedule):
+            return value
+        if isinstance(value, VelocityCommand):
+            return cls.constant(value)
+        raise InvalidParameterError(
+            "command", value, "must be a VelocityCommand or a CommandSchedule"
+        )
+
+    @classmethod
+    def from_mapping(cls, data: Any, where: str = "command") -> CommandSchedule:
+        """From a parsed TOML document: ``[[command]]`` tables of ``t``, ``vx``, ``vy``,
+        ``yaw_rate`` (missing velocities 0).
+
+        Raises:
+            InvalidParameterError: A missing or unknown key or a bad value, named
+                ``command[i].key``.
+        """
+        if not isinstance(data, dict) or set(data) - {"command"}:
+            unknown = sorted(set(data) - {"command"}) if isinstance(data, dict) else [data]
+            raise InvalidParameterError(
+                str(unknown[0]), data, "a command file holds only [[command]] tables"
+            )
+        rows = data.get("command")
+        if not isinstance(rows, list) or not rows:
+            raise InvalidParameterError(where, rows, "needs at least one [[command]] table")
+        times: list[float] = []
+        commands: list[VelocityCommand] = []
+        for i, row in enumerate(rows):
+            name = f"{where}[{i}]"
+            if not isinstance(row, dict):
+                raise InvalidParameterError(name, row, "must be a table")
+            for key in row:
+                if key not in ("t", "vx", "vy", "yaw_rate"):
+                    raise InvalidParameterError(
+                        f"{name}.{key}", row[key], "unknown key; known: t, vx, vy, yaw_rate"
+                    )
+            if "t" not in row:
+                raise InvalidParameterError(f"{name}.t", None, "missing start time [s]")
+            times.append(non_negative(f"{name}.t", row["t"]))
+            values = {k: finite(f"{name}.{k}", row.get(k, 0.0)) for k in ("vx", "vy", "yaw_rate")}
+            commands.append(VelocityCommand(**values))
+            if i > 0 and times[-1] <= times[-2]:
+                raise InvalidParameterError(
+                    f"{name}.t", row["t"], f"must be after {where}[{i - 1}].t={times[-2]}"
+                )
+        return cls(tuple(times), tuple(commands))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> CommandSchedule:
+        """Read a command file::
+
+            [[command]]
+            t = 0.0      # [s]
+            vx = 0.2     # [m/s]
+            [[command]]
+            t = 4.0
+            yaw_rate = 0.3   # [rad/s]
+
+        Raises:
+            InvalidParameterError: The file is missing, not TOML, or a value is bad
+                (named ``command``, or ``command[i].key``).
+        """
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise InvalidParameterError("command", str(p), "file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidParameterError("command", str(p), f"cannot read: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidParameterError("command", str(p), f"not valid TOML: {exc}") from None
+        return cls.from_mapping(data)
+
+    def at(self, t: float) -> VelocityCommand:
+        """The command in force at ``t`` [s]."""
+        time = finite("t", t)
+        current = VelocityCommand()
+        for start, command in zip(self.times, self.commands, strict=True):
+            if start <= time + 1e-12:
+                current = command
+            else:
+                break
+        return current
+
+    @property
+    def fastest_speed(self) -> float:
+        """The largest planar speed of the commands [m/s]."""
+        return max(c.speed for c in self.commands)
+
+    def as_list(self) -> list[dict[str, float]]:
+        """``[{"t", "vx", "vy", "yaw_rate"}, ...]`` (for summaries)."""
+        return [{"t": t, **c.as_dict()} for t, c in zip(self.times, self.commands, strict=True)]
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """How far one step may move the heading frame.
+
+    Attributes:
+        max_step_length: Largest forward or backward increment ``|dx|`` [m].
+        max_lateral_step: Largest lateral increment ``|dy|`` [m].
+        max_step_turn: Largest turn ``|dtheta|`` [rad].
+    """
+
+    max_step_length: float
+    max_lateral_step: float
+    max_step_turn: float
+
+    def __post_init__(self) -> None:
+        for name in ("max_step_length", "max_lateral_step", "max_step_turn"):
+            object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+
+
+@dataclass(frozen=True, eq=False)
+class CommandFootsteps:
+    """Footsteps of a commanded walk, with what the command asked for and got.
+
+    Attributes:
+        plan: The footsteps (the two initial soles first).
+        increments: ``(dx, dy, dtheta)`` of each step's heading [m, m, rad], shape
+            (steps, 3); the last step's is zero (it brings the feet together).
+        headings: The heading frame before the first step and after each step
+            (SE(2) matrices), shape (steps + 1, 3, 3).
+        commands: The command in force at each step's lift-off.
+        warnings: One line per command that the step limits clamped.
+    """
+
+    plan: FootstepPlan
+    increments: NDArray[np.float64]
+    headings: NDArray[np.float64]
+    commands: tuple[VelocityCommand, ...]
+    warnings: tuple[str, ...]
+
+
+def _se2(x: float, y: float, theta: float) -> NDArray[np.float64]:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+
+
+def _sole(H: NDArray[np.float64], lateral: float, z: float) -> NDArray[np.float64]:
+    """Sole frame (4, 4) at lateral offset ``lateral`` in heading ``H`` (3, 3)."""
+    p = H @ np.array([0.0, lateral, 1.0])
+    T = np.eye(4)
+    T[:2, :2] = H[:2, :2]
+    T[:2, 3] = p[:2]
+    T[2, 3] = z
+    return T
+
+
+def _yaw(T: NDArray[np.float64]) -> float:
+    return math.atan2(T[1, 0], T[0, 0])
+
+
+def heading_of(T_world_left: ArrayLike, T_world_right: ArrayLike) -> NDArray[np.float64]:
+    """The heading frame (3, 3) of two soles: their midpoint and mean yaw."""
+    T_left = finite_array("T_world_left", T_world_left, (4, 4))
+    T_right = finite_array("T_world_right", T_world_right, (4, 4))
+    yaw_left, yaw_right = _yaw(T_left), _yaw(T_right)
+    yaw = yaw_right + 0.5 * math.remainder(yaw_left - yaw_right, 2.0 * math.pi)
+    mid = 0.5 * (T_left[:2, 3] + T_right[:2, 3])
+    return _se2(float(mid[0]), float(mid[1]), yaw)
+
+
+def _clamp(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+def footsteps_from_command(
+    command: VelocityCommand | CommandSchedule,
+    T_world_left: ArrayLike,
+    T_world_right: ArrayLike,
+    *,
+    steps: int,
+    step_period: float,
+    first_lift_off: float,
+    feet_spacing: float,
+    limits: StepLimits,
+    first_swing: Side | None = None,
+    robot_name: str = "the robot",
+) -> CommandFootsteps:
+    """``steps`` footsteps following ``command`` (module docstring), clamped to ``limits``.
+
+    Args:
+        command: A command, or a schedule read at each step's lift-off.
+        T_world_left: Initial left sole, shape (4, 4).
+        T_world_right: Initial right sole, shape (4, 4).
+        steps: Number of steps (> 0); the last brings the feet side by side.
+        step_period: Single plus double support [s]: step ``k`` lifts off at
+            ``first_lift_off + (k - 1) step_period``.
+        first_lift_off: Lift-off time of the first step [s] (the first double
+            support's duration).
+        feet_spacing: Lateral distance between the sole centres [m].
+        limits: Step limits.
+        first_swing: Foot that swings first; None: the side the first step moves
+            or turns to (left when it goes straight).
+        robot_name: Name used in the warnings.
+
+    Raises:
+        InvalidParameterError: Bad ``steps``, ``step_period``, or ``first_swing``.
+    """
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
+        raise InvalidParameterError("steps", steps, "must be a positive integer")
+    period = positive("step_period", step_period)
+    t0 = non_negative("first_lift_off", first_lift_off)
+    spacing = positive("feet_spacing", feet_spacing)
+    schedule = CommandSchedule.of(command)
+    T_left = finite_array("T_world_left", T_world_left, (4, 4))
+    T_right = finite_array("T_world_right", T_world_right, (4, 4))
+    z = 0.5 * (T_left[2, 3] + T_right[2, 3])
+    commands = tuple(schedule.at(t0 + k * period) for k in range(steps))
+    increments = np.zeros((steps, 3))
+    warnings: list[str] = []
+    reported: set[VelocityCommand] = set()
+    for k, c in enumerate(commands[: steps - 1]):
+        asked = (c.vx * period, c.vy * period, c.yaw_rate * period)
+        got = (
+            _clamp(asked[0], limits.max_step_length),
+            _clamp(asked[1], limits.max_lateral_step),
+            _clamp(asked[2], limits.max_step_turn),
+        )
+        increments[k] = got
+        if got != asked and c not in reported:
+            reported.add(c)
+            warnings.append(_clamp_warning(c, asked, got, period, limits, robot_name))
+    if first_swing is None:
+        dx, dy, dtheta = increments[0] if steps > 1 else (0.0, 0.0, 0.0)
+        first_swing = "right" if (dy < 0.0 or (dy == 0.0 and dtheta < 0.0)) else "left"
+    if first_swing not in ("left", "right"):
+        raise InvalidParameterError("first_swing", first_swing, "must be 'left' or 'right'")
+    initial = (
+        (Footstep("left", T_left), Footstep("right", T_right))
+        if first_swing == "left"
+        else (Footstep("right", T_right), Footstep("left", T_left))
+    )
+    footsteps = list(initial)
+    H = heading_of(T_left, T_right)
+    side: Side = first_swing
+    headings = [H]
+    for k in range(steps):
+        dx, dy, dtheta = increments[k]
+        sign = 1.0 if side == "left" else -1.0
+        if k == steps - 1:  # beside the last footstep, at the feet spacing
+            T_other = footsteps[-1].T_world_sole
+            T = T_other.copy()
+            T[:3, 3] = T_other[:3, 3] + T_other[:3, 1] * sign * spacing
+        else:
+            H = H @ _se2(dx, dy, dtheta)
+            # a sole on the side the walk moves to opens by dy; the other closes to spacing
+            T = _sole(H, sign * (0.5 * spacing + max(0.0, sign * dy)), z)
+        headings.append(H)
+        footsteps.append(Footstep(side, T))
+        side = "right" if side == "left" else "left"
+    plan = FootstepPlan(tuple(footsteps), float(increments[0, 0]))
+    return CommandFootsteps(plan, increments, np.stack(headings), commands, tuple(warnings))
+
+
+def _clamp_warning(
+    command: VelocityCommand,
+    asked: tuple[float, float, float],
+    got: tuple[float, float, float],
+    period: float,
+    limits: StepLimits,
+    robot_name: str,
+) -> str:
+    parts = []
+    names = (
+        ("vx", "m/s", "step length", limits.max_step_length, "m", "walking.max_step_length"),
+        ("vy", "m/s", "lateral step", limits.max_lateral_step, "m", "walking.max_lateral_step"),
+        (
+            "yaw_rate",
+            "rad/s",
+            "turn per step",
+            limits.max_step_turn,
+            "rad",
+            "walking.max_step_turn",
+        ),
+    )
+    for i, (name, unit, what, limit, lunit, field) in enumerate(names):
+        if got[i] != asked[i]:
+            parts.append(
+                f"{name}={getattr(command, name):g} {unit} asks for a {what} of "
+                f"{abs(asked[i]):.3f} {lunit} per {period:g} s step, beyond {robot_name}'s "
+                f"limit of {limit:g} {lunit} ({field}): clamped to {got[i] / period:.3f} {unit}"
+            )
+    return "command clamped: " + "; ".join(parts)

@@ -1,0 +1,202 @@
+"""Velocity commands: footsteps against N analytic steps of (dx, dy, dtheta), clamping,
+schedules, windowed planning of long walks, and replanning on a new command."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from udewalk.errors import InvalidParameterError
+from udewalk.planning import (
+    CommandSchedule,
+    PlacoWalkPlanner,
+    StepLimits,
+    VelocityCommand,
+    WindowedTrajectory,
+    footsteps_from_command,
+    placo_planner,
+)
+
+SPACING = 0.2
+PERIOD = 0.5
+LIMITS = StepLimits(max_step_length=0.3, max_lateral_step=0.05, max_step_turn=0.3)
+
+
+def _soles(spacing: float = SPACING) -> tuple[np.ndarray, np.ndarray]:
+    left, right = np.eye(4), np.eye(4)
+    left[1, 3], right[1, 3] = spacing / 2, -spacing / 2
+    return left, right
+
+
+def _plan(command: VelocityCommand | CommandSchedule, steps: int, **kw):  # noqa: ANN202
+    left, right = _soles()
+    return footsteps_from_command(
+        command,
+        left,
+        right,
+        steps=steps,
+        step_period=PERIOD,
+        first_lift_off=1.0,
+        feet_spacing=SPACING,
+        limits=kw.pop("limits", LIMITS),
+        **kw,
+    )
+
+
+def _yaw(T: np.ndarray) -> float:
+    return math.atan2(T[1, 0], T[0, 0])
+
+
+def _rot(a: float) -> np.ndarray:
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+
+def test_straight_command_is_n_steps_of_dx() -> None:
+    plan = _plan(VelocityCommand(vx=0.4), steps=6).plan  # dx = 0.2 m
+    steps = plan.footsteps[2:]
+    assert [f.side for f in plan.footsteps] == ["left", "right"] + ["left", "right"] * 3
+    for k, f in enumerate(steps[:-1], start=1):
+        np.testing.assert_allclose(
+            f.p_world_sole[:2], [0.2 * k, SPACING / 2 * (1 if k % 2 else -1)]
+        )
+    # the last step closes beside the one before; N steps walk (N - 1) dx
+    np.testing.assert_allclose(steps[-1].p_world_sole[:2], [1.0, -SPACING / 2], atol=1e-12)
+    assert plan.distance == pytest.approx(5 * 0.2)
+
+
+def test_turning_command_follows_the_composed_headings() -> None:
+    """A circle of (dx, 0, dtheta) steps: heading k at sum_j R(j dtheta) (dx, 0), yaw k dtheta."""
+    vx, yaw_rate, n = 0.2, 0.4, 8
+    dx, dtheta = vx * PERIOD, yaw_rate * PERIOD
+    plan = _plan(VelocityCommand(vx=vx, yaw_rate=yaw_rate), steps=n).plan
+    for k, f in enumerate(plan.footsteps[2:-1], start=1):
+        heading = sum((_rot(j * dtheta) @ [dx, 0.0] for j in range(k)), np.zeros(2))
+        side = 1.0 if f.side == "left" else -1.0
+        expected = heading + _rot(k * dtheta) @ [0.0, side * SPACING / 2]
+        np.testing.assert_allclose(f.p_world_sole[:2], expected, atol=1e-12)
+        assert _yaw(f.T_world_sole) == pytest.approx(k * dtheta)
+    # turning left: the left foot opens first
+    assert plan.footsteps[2].side == "left"
+    # the feet end side by side, both at (n - 1) dtheta
+    last, before = plan.footsteps[-1], plan.footsteps[-2]
+    assert _yaw(last.T_world_sole) == pytest.approx((n - 1) * dtheta)
+    assert np.linalg.norm(last.p_world_sole - before.p_world_sole) == pytest.approx(SPACING)
+
+
+def test_turning_in_place_rotates_the_feet_about_the_heading() -> None:
+    plan = _plan(VelocityCommand(yaw_rate=-0.5), steps=5).plan  # dtheta = -0.25 rad
+    assert plan.footsteps[2].side == "right"  # turning right: the right foot first
+    for k, f in enumerate(plan.footsteps[2:-1], start=1):
+        assert np.linalg.norm(f.p_world_sole[:2]) == pytest.approx(SPACING / 2)
+        assert _yaw(f.T_world_sole) == pytest.approx(-0.25 * k)
+
+
+def test_lateral_command_opens_then_closes_the_feet() -> None:
+    """vy = 0.08 m/s: dy = 0.04 m per step; the feet open to spacing + 2 dy and close
+    to spacing, the heading (their midpoint) moving dy per step."""
+    dy, n = 0.04, 7
+    plan = _plan(VelocityCommand(vy=dy / PERIOD), steps=n).plan
+    feet = plan.footsteps
+    assert feet[2].side == "left"  # stepping left: the left foot leads
+    for k in range(1, n):
+        new, other = feet[k + 1], feet[k]
+        gap = new.p_world_sole[1] - other.p_world_sole[1]
+        gap = gap if new.side == "left" else -gap
+        assert gap == pytest.approx(SPACING + 2 * dy if new.side == "left" else SPACING)
+        np.testing.assert_allclose(new.p_world_sole[0], 0.0, atol=1e-12)
+    # after each right (closing) step the feet are at the spacing, centred on k dy
+    for k in range(2, n, 2):
+        mid = 0.5 * (feet[k + 1].p_world_sole[1] + feet[k].p_world_sole[1])
+        assert mid == pytest.approx(k * dy)
+
+
+def test_a_command_beyond_the_limits_is_clamped_and_reported() -> None:
+    result = _plan(VelocityCommand(vx=2.0, vy=-1.0, yaw_rate=0.1), steps=4)
+    np.testing.assert_allclose(result.increments[0], [0.3, -0.05, 0.05])
+    assert len(result.warnings) == 1
+    warning = result.warnings[0]
+    for word in ("vx=2", "walking.max_step_length", "vy=-1", "walking.max_lateral_step"):
+        assert word in warning
+    assert "yaw_rate" not in warning  # within its limit
+    feet = result.plan.footsteps
+    assert feet[3].p_world_sole[0] - feet[2].p_world_sole[0] == pytest.approx(0.3, abs=0.02)
+    assert not _plan(VelocityCommand(vx=0.5), steps=4).warnings
+
+
+def test_a_schedule_is_read_at_each_lift_off(tmp_path: Path) -> None:
+    path = tmp_path / "c.toml"
+    path.write_text("[[command]]\nt = 0.0\nvx = 0.4\n[[command]]\nt = 2.0\nyaw_rate = 0.4\n")
+    schedule = CommandSchedule.from_toml(path)
+    assert schedule.at(1.99) == VelocityCommand(vx=0.4)
+    assert schedule.at(2.0) == VelocityCommand(yaw_rate=0.4)
+    result = _plan(schedule, steps=6)  # lift-offs at 1.0, 1.5, 2.0, 2.5, 3.0
+    np.testing.assert_allclose(result.increments[:, 0], [0.2, 0.2, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(result.increments[:, 2], [0.0, 0.0, 0.2, 0.2, 0.2, 0.0])
+    assert CommandSchedule((1.0,), (VelocityCommand(vx=1.0),)).at(0.5) == VelocityCommand()
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [
+        ("[[command]]\nvx = 0.1\n", "command[0].t"),
+        ("[[command]]\nt = 0\nvx = nan\n", "command[0].vx"),
+        ("[[command]]\nt = 0\nspeed = 1\n", "command[0].speed"),
+        ("[[command]]\nt = 1\n[[command]]\nt = 0.5\n", "command[1].t"),
+        ("[[command]]\nt = -1\n", "command[0].t"),
+        ("vx = 1\n", "vx"),
+        ("[[command", "command"),
+    ],
+)
+def test_bad_command_files_name_the_value(tmp_path: Path, text: str, name: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InvalidParameterError) as info:
+        CommandSchedule.from_toml(path)
+    assert info.value.name == name
+
+
+def test_bad_command_values() -> None:
+    with pytest.raises(InvalidParameterError, match="yaw_rate"):
+        VelocityCommand(yaw_rate=math.inf)
+    with pytest.raises(InvalidParameterError, match="vx"):
+        VelocityCommand(vx="fast")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="command"):
+        CommandSchedule.of(0.3)  # type: ignore[arg-type]
+
+
+def test_a_long_walk_is_planned_in_windows_of_bounded_size(small_start, monkeypatch) -> None:
+    """30 steps: windows of 8 + 4 steps, each segment spanning at most one window's
+    time; its CoM matches the single QP over the whole walk (5 um apart)."""
+    _, gait, placo_robot = small_start
+    planner = PlacoWalkPlanner(placo_robot, gait, dynamics_filter=None)
+    windowed = planner.plan(30, 0.05)
+    trajectory = windowed.trajectory
+    assert isinstance(trajectory, WindowedTrajectory)
+    window = placo_planner.WINDOW_STEPS + placo_planner.PREVIEW_STEPS
+    assert len(trajectory.trajectories) == math.ceil((30 - window) / placo_planner.WINDOW_STEPS) + 1
+    longest = gait.walk_duration(window) + 1e-6
+    for start, segment in zip(trajectory.starts, trajectory.trajectories, strict=True):
+        assert segment.t_end - start <= longest
+    monkeypatch.setattr(placo_planner, "WINDOW_STEPS", 100)  # one QP
+    single = planner.plan(30, 0.05)
+    assert not isinstance(single.trajectory, WindowedTrajectory)
+    t = np.arange(0.0, single.t_end, 0.01)
+    error = max(np.linalg.norm(windowed.com(s) - single.com(s)) for s in t)
+    assert error < 2e-5  # 5 um measured
+    assert [p.stance for p in windowed.phases] == [p.stance for p in single.phases]
+
+
+@pytest.mark.slow
+def test_a_200_step_talos_walk_plans() -> None:
+    """The whole plan of a 200-step LIPM walk (IK start pose, windows, dense ZMP check,
+    dynamics filter): it took 16 s and 0.23 GB on a loaded 2-core machine."""
+    from udewalk.experiments.walk import WalkConfig, prepare_walk
+
+    prepared = prepare_walk(WalkConfig(robot="talos", steps=200, step_length=0.15))
+    reference = prepared.reference
+    assert len(reference.phases) == 2 * 200 + 1
+    assert reference.footstep_plan.distance == pytest.approx(199 * 0.15, abs=1e-6)
+    assert reference.zmp_check is not None and reference.zmp_check.ok  # type: ignore[attr-defined]
