@@ -75,9 +75,13 @@ def test_a_signal_leaves_a_final_summary(
     assert stderr.rstrip().endswith("udewalk walk: interrupted")
     at_once = signals[0][0] == 0.0
     summary = _check_folder_after_interrupt(out, before_the_loop=at_once)
-    first = signal.Signals(signals[0][1]).name
-    assert summary["failure"]["signal"] == first  # the summary names what stopped the run
-    assert summary["failure"]["message"] == f"interrupted by {first}"
+    # The summary names the signal that stopped the run: the first one, or either of two
+    # sent at once (each may reach another thread first; Python then handles that one).
+    sent_first = {signal.Signals(signals[0][1]).name}
+    sent_first |= {signal.Signals(signum).name for delay, signum in signals[1:] if delay == 0.0}
+    named = summary["failure"]["signal"]
+    assert named in sent_first
+    assert summary["failure"]["message"] == f"interrupted by {named}"
     if not at_once:
         assert 0 < summary["ticks"] < 15_000  # stopped during the walk
         assert 0.0 < summary["failure"]["t"] == pytest.approx(summary["t_end_s"])

@@ -127,3 +127,35 @@ def test_push_bounds_walking_measures_from_the_moving_capture_point() -> None:
     assert backward.edge_distance == pytest.approx(0.1 + 0.2 / omega)
     assert backward.exact == pytest.approx(backward.exact_at_com * z_c / 1.0)
     assert backward.impulsive == pytest.approx(30.0 * omega * backward.edge_distance / 0.1)
+
+
+def test_walking_bounds_in_single_support_measure_from_the_planned_zmp() -> None:
+    """Mid single support the planned capture point may lie outside a narrow stance
+    sole (G1's, 5 cm wide; the next step catches it). The ankle's room is from the
+    planned ZMP to the edge: the capture point's deviation from its plan grows like
+    the pendulum's about that ZMP, so the bound puts it exactly on the edge."""
+    from types import SimpleNamespace
+
+    from udewalk.metrics import walking_push_bounds
+
+    z_c, m, T = 0.67, 33.0, 0.1
+    stance = SupportPolygon.of_feet([sole(0, 0)], 0.17, 0.05)
+    phase = SimpleNamespace(
+        is_double=False, polygon=stance, footsteps=[SimpleNamespace(T_world_sole=sole(0, 0))]
+    )
+    sample = SimpleNamespace(
+        p_world_com=np.array([0.0, 0.03, z_c]),
+        v_world_com=np.array([0.3, 0.1, 0.0]),  # capture point ~4 cm outside the sole
+        p_world_zmp=np.array([0.01, 0.005]),
+        phase=phase,
+    )
+    reference = SimpleNamespace(sample=lambda t: sample)
+    forward = walking_push_bounds(reference, m, 1.0, 0.0, T)
+    assert forward.support == "single"
+    assert forward.edge_distance == pytest.approx(0.085 - 0.01)
+    assert dcm_at_rest_after_push(m, z_c, 0.075, forward.exact, T, z_c) == pytest.approx(
+        0.0, abs=1e-9
+    )
+    left = walking_push_bounds(reference, m, 1.0, 90.0, T)
+    assert left.edge_distance == pytest.approx(0.025 - 0.005)
+    assert left.exact > 0.0

@@ -199,3 +199,6 @@ def test_standing_trigger_fires_within_the_margin_of_the_edge() -> None:
     assert not adjuster.standing_needs_step([front - 0.03, 0.0], polygon)
     assert adjuster.standing_needs_step([front - 0.01, 0.0], polygon)
     assert adjuster.standing_needs_step([front + 0.05, 0.0], polygon)
+    # After a recovery step the capture point rests near the edge by design.
+    assert not adjuster.standing_needs_step([front - 0.01, 0.0], polygon, outside_only=True)
+    assert adjuster.standing_needs_step([front + 0.01, 0.0], polygon, outside_only=True)

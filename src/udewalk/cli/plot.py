@@ -27,7 +27,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the plots; print one line per file."""
     from udewalk.experiments.saved_run import WalkGeometry, load_run, pushes_from_summary
-    from udewalk.experiments.walk_plots import write_dynamics_plots, write_walk_plots
+    from udewalk.experiments.walk_plots import write_run_figures
 
     saved = load_run(args.run)
     out = args.run if args.to is None else args.to
@@ -38,10 +38,8 @@ def run(args: argparse.Namespace) -> int:
     pushes = pushes_from_summary(summary)
     robot, controller = summary.get("robot", "?"), summary.get("controller", "?")
     title = f"{robot} {controller} ({summary.get('plant', '?')})"
-    paths = write_walk_plots(out, data, WalkGeometry.from_arrays(data), pushes, title)
-    if "tau" in data:
-        names = [str(n) for n in data["joint_names"]]
-        paths += write_dynamics_plots(out, data, names, pushes, title)
-    for path in paths:
+    names = [str(n) for n in data.get("joint_names", ())]
+    paths = write_run_figures(out, data, WalkGeometry.from_arrays(data), pushes, title, names)
+    for path in paths.values():
         print(path)
     return 0

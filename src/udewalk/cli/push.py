@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-from typing import Any
+from pathlib import Path
+from typing import Any, NamedTuple
 
 from udewalk.cli import _strict
 from udewalk.cli._strict import add_strict_argument
@@ -29,12 +31,27 @@ def register(subparsers: Any) -> None:
         "--robot", default="talos", help="robot name or a spec file's path (default: talos)"
     )
     p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
-    p.add_argument("--force", type=float, default=100.0, help="push magnitude [N]")
     p.add_argument(
-        "--direction", type=float, default=0.0, help="push direction [deg]: 0 forward, 90 left"
+        "--push",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help='the push, in the syntax of `udewalk walk --push`: "t=START,fx=FX,fy=FY,'
+        'duration=D,body=LINK": start [s] (optional here, default as --start), world-frame '
+        "horizontal force [N] (missing components 0; fz must be 0), duration [s] (default "
+        '0.1), body a URDF link (default: trunk), e.g. "fy=120,duration=0.2"; with '
+        "--find-max fx, fy give the direction only. Replaces --force, --direction, "
+        "--duration, --body, --start",
     )
-    p.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
-    p.add_argument("--body", default="trunk", help="body pushed (default: the trunk frame)")
+    p.add_argument("--force", type=float, default=None, help="push magnitude [N] (default: 100)")
+    p.add_argument(
+        "--direction",
+        type=float,
+        default=None,
+        help="push direction [deg]: 0 forward, 90 left (default: 0)",
+    )
+    p.add_argument("--duration", type=float, default=None, help="push duration [s] (default: 0.1)")
+    p.add_argument("--body", default=None, help="body pushed (default: the trunk frame)")
     p.add_argument("--phase", choices=("standing", "walking"), default="standing")
     p.add_argument(
         "--start",
@@ -92,8 +109,87 @@ def register(subparsers: Any) -> None:
         "--jobs", type=int, default=None, help="parallel trials of --find-max (default: cores)"
     )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder: summary.json, trajectory.npz, plots, replay.html, as "
+        "`udewalk walk --out` (default: none, print only; not with --find-max)",
+    )
+    p.add_argument("--no-replay", action="store_true", help="with --out: no replay.html")
+    p.add_argument("--no-plots", action="store_true", help="with --out: no PNG plots")
     add_strict_argument(p)
     p.set_defaults(func=run)
+
+
+#: The push of ``udewalk push`` when neither --push nor the polar flags say otherwise.
+DEFAULT_FORCE = 100.0  # [N]
+DEFAULT_DURATION = 0.1  # [s]
+_POLAR_FLAGS = ("force", "direction", "duration", "body", "start")
+
+
+class PushArguments(NamedTuple):
+    """The push of a command line, in :class:`~udewalk.experiments.push.PushSetup`'s terms."""
+
+    force: float  # [N]
+    direction_deg: float  # [deg], 0 forward, 90 left
+    duration: float  # [s]
+    body: str
+    start: float | None  # [s], None: the phase's default
+
+
+def push_arguments(args: argparse.Namespace) -> PushArguments:
+    """The push of ``--push SPEC`` or of ``--force/--direction/--duration/--body/--start``.
+
+    Raises:
+        InvalidParameterError: Both forms given, ``--push`` repeated, a bad
+            spec, a vertical component, or (with ``--find-max``) no direction.
+    """
+    from udewalk.errors import InvalidParameterError
+
+    if not args.push:
+        return PushArguments(
+            DEFAULT_FORCE if args.force is None else args.force,
+            0.0 if args.direction is None else args.direction,
+            DEFAULT_DURATION if args.duration is None else args.duration,
+            "trunk" if args.body is None else args.body,
+            args.start,
+        )
+    if len(args.push) > 1:
+        raise InvalidParameterError(
+            "push", args.push, "udewalk push applies one push; give --push once"
+        )
+    mixed = [f"--{name}" for name in _POLAR_FLAGS if getattr(args, name) is not None]
+    if mixed:
+        raise InvalidParameterError(
+            "push",
+            args.push[0],
+            f"give the push either as --push or with {', '.join(mixed)}, not both",
+        )
+    from udewalk.plants.push import Push
+
+    text = args.push[0]
+    keys = {item.partition("=")[0].strip() for item in text.split(",")}
+    push = Push.parse(text if "t" in keys else f"{text},t=0")  # t optional here
+    fx, fy, fz = (float(f) for f in push.force_in_world)
+    if fz != 0.0:
+        raise InvalidParameterError(
+            "push",
+            text,
+            "udewalk push applies horizontal pushes (fz=0); `udewalk walk "
+            "--plant mujoco --push` takes a vertical component",
+        )
+    if args.find_max and fx == 0.0 and fy == 0.0:
+        raise InvalidParameterError(
+            "push", text, "--find-max takes the direction from fx, fy: give one of them"
+        )
+    return PushArguments(
+        math.hypot(fx, fy),
+        math.degrees(math.atan2(fy, fx)),
+        push.duration,
+        push.body,
+        push.start if "t" in keys else None,
+    )
 
 
 def _stepping_flags(p: argparse.ArgumentParser) -> None:
@@ -119,15 +215,16 @@ def run(args: argparse.Namespace) -> int:
     from udewalk.experiments.push import PushSetup, run_push
     from udewalk.wholebody.id import InverseDynamicsGains
 
+    push = push_arguments(args)
     setup = PushSetup(
         robot=args.robot,
         controller=args.controller,
-        force=args.force,
-        direction_deg=args.direction,
-        duration=args.duration,
-        body=args.body,
+        force=push.force,
+        direction_deg=push.direction_deg,
+        duration=push.duration,
+        body=push.body,
         phase=args.phase,
-        start=args.start,
+        start=push.start,
         recovery=args.recovery,
         hold_time=args.hold_time,
         steps=args.steps,
@@ -139,10 +236,32 @@ def run(args: argparse.Namespace) -> int:
         use_d_hat=args.step_d_hat == "on",
     )
     if args.find_max:
+        if args.out is not None:
+            from udewalk.errors import InvalidParameterError
+
+            raise InvalidParameterError(
+                "out", str(args.out), "--find-max writes no folder (use --json for its trials)"
+            )
         return _find_max(setup, args)
-    result = run_push(setup)
+    from udewalk.cli._progress import ProgressBar
+
+    progress = ProgressBar(f"push {setup.robot} {setup.controller}", sys.stderr)
+    try:
+        result = run_push(
+            setup,
+            out_dir=args.out,
+            write_plots=not args.no_plots,
+            write_replay=not args.no_replay,
+            progress=progress,
+        )
+    finally:
+        progress.close()
     summary = result.to_dict()
     strict_failed = _strict.apply(summary, args.strict)
+    if args.out is not None:  # the folder's summary again, with the strict verdict
+        from udewalk.io import write_json_atomic
+
+        write_json_atomic(args.out / "summary.json", summary)
     if args.json:
         print(dumps_strict(summary))
     else:
@@ -172,6 +291,8 @@ def run(args: argparse.Namespace) -> int:
             print(_stepping_line(result.stepping))
         if summary["violations"]:
             print(_strict.note(summary["violations"], args.strict))
+        if args.out is not None:
+            print(f"written to {args.out}")
     sys.stdout.flush()
     return 0 if result.recovered and not strict_failed else 1
 

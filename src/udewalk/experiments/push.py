@@ -26,7 +26,9 @@ i.e. ``F_max ~ m omega d / T``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
@@ -45,12 +47,15 @@ from udewalk._validation import (
 )
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
+from udewalk.experiments.saved_run import push_records, write_run_folder
+from udewalk.experiments.walk_plots import PLOT_FILES
+from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
 from udewalk.model import LipmParameters
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
 from udewalk.plants.push import Push, PushSchedule
-from udewalk.runner import RunResult, Scenario, run
+from udewalk.runner import Progress, RunResult, Scenario, run
 from udewalk.walking import WalkingConfig, WalkingController
 from udewalk.walking.stepping import default_adjuster_config, stepping_summary
 from udewalk.wholebody.id import InverseDynamicsGains
@@ -165,7 +170,7 @@ class PushSetup:
         at_most("start + duration + recovery", horizon, MAX_RUN_DURATION, "[s] simulated")
         if self.settling_time is not None:
             object.__setattr__(self, "settling_time", positive("settling_time", self.settling_time))
-        steps = count("steps", self.steps, maximum=MAX_STEPS, why="the plan is one QP per walk")
+        steps = count("steps", self.steps, maximum=MAX_STEPS, why="bounds the plan and the logs")
         object.__setattr__(self, "steps", steps)
         object.__setattr__(self, "damping_ratio", positive("damping_ratio", self.damping_ratio))
         object.__setattr__(
@@ -303,6 +308,23 @@ class PushTrace:
     push_force: NDArray[np.float64]
 
 
+@dataclass(frozen=True, eq=False)
+class PushRecording:
+    """What a push run recorded, for its files (``trajectory.npz``, plots, replay).
+
+    Attributes:
+        arrays: The recorded arrays with the plant's constants (``tau_limit``,
+            ``friction``, ``sole_bounds``, ``feet``, ``joint_position_limits``,
+            ``joint_names``): the keys of :mod:`udewalk.experiments.saved_run`.
+        reference: The plan followed (standing: zero steps), a ``WalkReference``.
+        followed: The reference at the end (a recovery step's), or None.
+    """
+
+    arrays: dict[str, Any]
+    reference: Any
+    followed: Any = None
+
+
 @dataclass(frozen=True)
 class PushResult:
     """The outcome and the figures of one push run.
@@ -330,6 +352,9 @@ class PushResult:
             (:func:`~udewalk.metrics.balance.balance_summary`).
         failure: Time, message and constraint group of a failure, else None.
         stepping: Recovery steps (:func:`~udewalk.walking.stepping.stepping_summary`).
+        recording: The recorded arrays and the plan (when recorded), else None.
+        files: Files written (``out_dir``), by role (``summary``, ``trajectory``,
+            plot names, ``replay``).
     """
 
     setup: PushSetup
@@ -349,6 +374,8 @@ class PushResult:
     balance_figures: dict[str, Any] = field(default_factory=dict)
     failure: dict[str, Any] | None = None
     stepping: dict[str, Any] = field(default_factory=dict)
+    recording: PushRecording | None = None
+    files: dict[str, str] = field(default_factory=dict)
 
     @property
     def recovered(self) -> bool:
@@ -359,6 +386,11 @@ class PushResult:
         """JSON-ready summary (no trace)."""
         return _json_ready(
             {
+                "robot": self.setup.robot,
+                "controller": self.setup.controller,
+                "plant": "mujoco",
+                "phase": self.setup.phase,
+                "pushes": push_records(self.setup.schedule().pushes),
                 "setup": asdict(self.setup),
                 "outcome": self.outcome,
                 "recovered": self.recovered,
@@ -381,6 +413,7 @@ class PushResult:
                 "capture_point_bound": asdict(self.bound),
                 "timing": asdict(self.timing),
                 "stepping": self.stepping,
+                "files": dict(self.files),
             }
         )
 
@@ -460,12 +493,21 @@ def _balance_figures(data: dict[str, Any]) -> dict[str, Any]:
     )
 
 
+#: The files ``run_push(..., out_dir=...)`` writes (older ones it does not rewrite
+#: are removed when it starts: :class:`~udewalk.io.RunFolder`'s "remove-stale").
+PUSH_OUTPUTS = ("summary.json", "trajectory.npz", *PLOT_FILES, "replay.html")
+
+
 def run_push(
     setup: PushSetup,
     *,
     robot: Any = None,
     record: bool = False,
     plant_options: MujocoPlantOptions | None = None,
+    out_dir: str | Path | None = None,
+    write_plots: bool = True,
+    write_replay: bool = True,
+    progress: Callable[[Progress], None] | None = None,
 ) -> PushResult:
     """Run one push experiment until its balance is decided, a fall or a QP failure.
 
@@ -475,15 +517,92 @@ def run_push(
     the push, ``fell``, ``not_settled`` within ``recovery`` (the horizon) after
     the push, or ``qp_failed`` (:mod:`udewalk.metrics.balance`).
 
+    With ``out_dir``, the run's folder gets what a walk's gets
+    (:class:`~udewalk.io.RunFolder`: checked first, ``summary.json`` first and
+    last, stale files removed, stops survived): ``summary.json``
+    (:meth:`PushResult.to_dict` and ``files``), ``trajectory.npz`` (the schema of
+    :mod:`udewalk.experiments.saved_run`), the plots and ``replay.html``. A
+    ``KeyboardInterrupt`` (SIGINT, SIGTERM) then writes what was recorded
+    (outcome ``"interrupted"``, ``failure`` naming the signal) and is raised again.
+
     Args:
         setup: The experiment.
         robot: Loaded robot (loaded from ``setup.robot`` when None).
-        record: Keep the time series in the result.
+        record: Keep the time series and the recorded arrays in the result
+            (always with ``out_dir``).
         plant_options: MuJoCo settings.
+        out_dir: Output folder (None writes nothing).
+        write_plots: Write the PNG plots into ``out_dir``.
+        write_replay: Write ``replay.html`` into ``out_dir``.
+        progress: Called about every 0.1 s of simulated time.
+
+    Raises:
+        InvalidParameterError: ``out_dir`` cannot be used (before any work).
     """
+    folder = None if out_dir is None else RunFolder(out_dir, outputs=PUSH_OUTPUTS)
+    if folder is not None:
+        folder.check()
     robot = robot if robot is not None else _load(setup.robot)
+    if folder is None:
+        return _run_push(setup, robot, record, plant_options, progress)
+    header = {"robot": robot.name, "controller": setup.controller, "setup": asdict(setup)}
+    with folder.running(_json_ready(header)):
+        result = _run_push(setup, robot, True, plant_options, progress)
+        files = _write_push_folder(folder, result, robot, plots=write_plots, replay=write_replay)
+        if result.outcome == "interrupted":
+            raise KeyboardInterrupt
+    return replace(result, files={k: str(v) for k, v in files.items()})
+
+
+def _write_push_folder(
+    folder: RunFolder, result: PushResult, robot: Any, *, plots: bool, replay: bool
+) -> dict[str, Path]:
+    """The push's ``trajectory.npz``, final ``summary.json``, plots and replay; the files."""
+    from udewalk.experiments.saved_run import trajectory_arrays, write_run_views
+    from udewalk.experiments.walk_plots import SteppingFigure
+
+    recording = result.recording
+    if recording is None:
+        raise ValueError("a push run writes its folder from its recording")
+    data, setup = recording.arrays, result.setup
+    summary = result.to_dict()
+    if result.outcome == "interrupted" and summary["failure"] is None:
+        summary["failure"] = folder.interruption(float(data["t"][-1]) if len(data["t"]) else None)
+    pushes = setup.schedule().pushes
+    stepping = (
+        SteppingFigure(result.stepping, recording.followed)
+        if result.stepping.get("steps") and recording.followed is not None
+        else None
+    )
+    arrays = trajectory_arrays(data, recording.reference, robot.joint_names)
+    return write_run_folder(
+        folder,
+        summary,
+        arrays,
+        lambda: write_run_views(
+            folder.path,
+            robot,
+            data,
+            recording.reference,
+            pushes,
+            title=f"{robot.name} {setup.controller} ({setup.phase} push, mujoco)",
+            replay_title=f"udewalk push: {robot.name}, {setup.controller}, {setup.phase}",
+            plots=plots,
+            replay=replay and result.outcome != "interrupted",
+            stepping=stepping,
+        ),
+    )
+
+
+def _run_push(
+    setup: PushSetup,
+    robot: Any,
+    record: bool,
+    plant_options: MujocoPlantOptions | None,
+    progress: Callable[[Progress], None] | None,
+) -> PushResult:
     if setup.phase == "walking":
-        return _run_walking_push(setup, robot, record=record)
+        return _run_walking_push(setup, robot, record=record, progress=progress)
     controller = WalkingController(
         robot,
         WalkingConfig(
@@ -514,15 +633,38 @@ def run_push(
         ),
         name="standing push",
     )
-    result = run(controller, plant, scenario)
+    result = run(controller, plant, scenario, progress=progress)
     data = result.recorder.arrays()
     pushed = _push_result(setup, robot, result.outcome, result, data, bound, plant.dt, record)
     limits = _limit_figures(robot, data, plant)  # what `push --strict` fails on
+    recording = None
+    if record:
+        data.update(_plant_constants(robot, plant))
+        recording = PushRecording(data, controller.nominal_reference, controller.reference)
     return replace(
         pushed,
         stepping=stepping_summary(controller.stepping, data),
         balance_figures={**pushed.balance_figures, **limits},
+        recording=recording,
     )
+
+
+def _plant_constants(robot: Any, plant: MujocoPlant) -> dict[str, Any]:
+    """The constants ``trajectory.npz`` holds beside a MuJoCo run's arrays (a walk's too)."""
+    from udewalk.metrics.walk_metrics import SoleGeometry
+    from udewalk.runner import FEET
+
+    foot = robot.spec.foot
+    return {
+        "tau_limit": np.asarray(plant.tau_limit),
+        "friction": np.array(float(plant.options.friction)),
+        "sole_bounds": SoleGeometry(foot.length, foot.width, tuple(foot.offset)).bounds(),
+        "feet": np.array(FEET),
+        "joint_position_limits": np.stack(  # [rad], (2, nu): lower, upper
+            [robot.model.lowerPositionLimit[7:], robot.model.upperPositionLimit[7:]]
+        ),
+        "joint_names": np.array(robot.joint_names),
+    }
 
 
 def _limit_figures(robot: Any, data: dict[str, Any], plant: MujocoPlant) -> dict[str, Any]:
@@ -625,7 +767,13 @@ def _walking_start(robot: Any) -> float:
     return gait.startend_double_support_duration + single + double + 0.5 * single
 
 
-def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> PushResult:
+def _run_walking_push(
+    setup: PushSetup,
+    robot: Any,
+    *,
+    record: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+) -> PushResult:
     """A push during a walk: the walk on the MuJoCo plant, pushed once, through the run loop.
 
     ``recovered`` when the walk completes and balance then holds (the walk's
@@ -649,7 +797,7 @@ def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> 
         stepping=setup.stepping,
         use_d_hat=setup.use_d_hat,
     )
-    walk = run_walk(config)
+    walk = run_walk(config, progress=progress)
     # The bound of a walk: the stance sole of the planned support at the push.
     walk_reference = walk.reference
     sample = walk_reference.sample(setup.push_start)
@@ -691,6 +839,7 @@ def _run_walking_push(setup: PushSetup, robot: Any, *, record: bool = False) -> 
         balance=balance,
         stepping=walk.summary.get("stepping", {}),
         balance_figures={**result.balance_figures, **limits},
+        recording=PushRecording(walk.data, walk.reference) if record else None,
     )
 
 

@@ -73,6 +73,7 @@ so N steps advance the robot by ``(N - 1) * step_length``.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -281,8 +282,44 @@ class WalkGeometry:
         return cls(tuple(phases), footsteps)
 
 
+def trajectory_arrays(
+    data: dict[str, Any], reference: Any, joint_names: Sequence[str]
+) -> dict[str, Any]:
+    """What ``trajectory.npz`` holds: the recorded arrays and the plan's constants.
+
+    Args:
+        data: The recorded arrays (with the plant constants the run added).
+        reference: The planned ``WalkReference`` (its phases and footsteps).
+        joint_names: The actuated joints, order of ``q[7:]`` (empty: no joints).
+    """
+    from udewalk.planning.base import STANCE_CODES
+
+    arrays = dict(data)
+    arrays.update(WalkGeometry.from_reference(reference).arrays())  # footsteps, polygons
+    arrays["phases"] = np.array(
+        [[p.t_start, p.t_end, STANCE_CODES[p.stance]] for p in reference.phases]
+    )
+    arrays["joint_names"] = np.array(tuple(joint_names))
+    arrays["support_codes"] = np.array([f"{v}={k}" for k, v in STANCE_CODES.items()])
+    return arrays
+
+
+def push_records(pushes: Sequence[Any]) -> list[dict[str, Any]]:
+    """A summary's ``pushes``: ``t`` [s], ``duration`` [s], ``force_in_world`` [N], ``body``."""
+    return [
+        {
+            "t": p.start,
+            "duration": p.duration,
+            "force_in_world": np.asarray(p.force_in_world).tolist(),
+            "body": p.body,
+        }
+        for p in pushes
+    ]
+
+
 def pushes_from_summary(summary: dict[str, Any]) -> list[Any]:
-    """The run's pushes (plant ``Push`` objects) from ``summary.json``'s ``pushes``."""
+    """The run's pushes (plant ``Push`` objects) from ``summary.json``'s ``pushes``
+    (the inverse of :func:`push_records`)."""
     from udewalk.plants.push import Push
 
     return [
@@ -343,9 +380,93 @@ def write_run_replay(
         pushes=[PushMarker.from_push(p) for p in pushes],
         zmp=data["zmp"].T,
         capture_point=capture_point(t, data["com"]).T,
-        phases=[
-            ReplayPhase(p.t_start, p.t_end, labels[p.stance], p.vertices) for p in geometry.phases
+        phases=[  # a standing plan's last phase has no end: it ends with the run
+            ReplayPhase(p.t_start, min(p.t_end, float(t[-1])), labels[p.stance], p.vertices)
+            for p in geometry.phases
+            if p.t_start <= t[-1]
         ],
         title=title,
     )
     return replay.path
+
+
+def write_run_views(
+    out: Path,
+    robot: Any,
+    data: dict[str, Any],
+    reference: Any,
+    pushes: Sequence[Any],
+    *,
+    title: str,
+    replay_title: str,
+    plots: bool = True,
+    replay: bool = True,
+    stepping: Any = None,
+) -> dict[str, Path]:
+    """The plots and ``replay.html`` of a walk or a push, by name (none under two ticks).
+
+    Args:
+        out: Output folder.
+        robot: The loaded robot (joint names, meshes of the replay).
+        data: The recorded arrays with the run's constants (``trajectory.npz``'s keys).
+        reference: The planned ``WalkReference``.
+        pushes: Plant pushes (shaded in the plots, arrows in the replay).
+        title: Title prefix of the plots.
+        replay_title: Title of the replay page.
+        plots: Write the PNG plots (:func:`~udewalk.experiments.walk_plots.write_run_figures`).
+        replay: Write ``replay.html``.
+        stepping: A :class:`~udewalk.experiments.walk_plots.SteppingFigure` for
+            ``stepping.png``, or None.
+    """
+    files: dict[str, Path] = {}
+    if len(data["t"]) < 2:
+        return files
+    if plots:
+        from udewalk.experiments.walk_plots import write_run_figures
+
+        files.update(
+            write_run_figures(
+                out, data, reference, pushes, title, robot.joint_names, stepping=stepping
+            )
+        )
+    if replay:
+        geometry = WalkGeometry.from_reference(reference)
+        files["replay"] = write_run_replay(
+            out / "replay.html", robot, data, geometry, pushes, replay_title
+        )
+    return files
+
+
+def write_run_folder(
+    folder: Any,
+    summary: dict[str, Any],
+    arrays: dict[str, Any],
+    write_views: Callable[[], dict[str, Path]],
+) -> dict[str, Path]:
+    """A finished run's files, in the order that survives a stop; the files, by role.
+
+    ``trajectory.npz`` and the final ``summary.json`` first, with SIGINT/SIGTERM
+    deferred (:meth:`~udewalk.io.RunFolder.finalizing`); then ``write_views()``
+    (plots, replay: :func:`write_run_views`), after which the summary is written
+    again. ``summary["files"]`` lists what was written, also when a signal cuts
+    the views.
+
+    Args:
+        folder: The run's :class:`~udewalk.io.RunFolder` (inside its ``running``).
+        summary: The final summary (updated with ``files``).
+        arrays: What ``trajectory.npz`` holds (:func:`trajectory_arrays`).
+        write_views: Writes the plots and the replay, returns them by name.
+    """
+    with folder.finalizing():  # signals wait: the trajectory and summary are complete
+        files: dict[str, Path] = {
+            "summary": folder.summary_path,
+            "trajectory": folder.write_npz("trajectory.npz", arrays),
+        }
+        summary["files"] = {k: str(v) for k, v in files.items()}
+        folder.finish(summary)
+    try:
+        files.update(write_views())
+    finally:  # the summary lists what was written, also when a signal cut the views
+        summary["files"] = {k: str(v) for k, v in files.items()}
+        folder.finish(summary)
+    return files

@@ -44,18 +44,13 @@ from udewalk._validation import (
 )
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
+from udewalk.experiments.saved_run import push_records
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
 from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
-from udewalk.metrics.walk_metrics import (
-    RigidBodyLimits,
-    SoleGeometry,
-    walk_summary,
-    walk_velocity,
-)
-from udewalk.planning.base import STANCE_CODES, WalkReference
-from udewalk.planning.steering import CommandSchedule, VelocityCommand
+from udewalk.metrics.walk_metrics import RigidBodyLimits, SoleGeometry, walk_summary
+from udewalk.planning.base import WalkReference
 from udewalk.plants.kinematic_plant import KinematicPlant
 from udewalk.plants.mujoco_plant import MujocoPlant
 from udewalk.plants.push import Push, PushSchedule
@@ -99,12 +94,7 @@ class WalkConfig:
         controller: ``"ude-sfc"`` or ``"sfc"``.
         steps: Number of steps (> 0).
         step_length: Forward offset between successive footsteps [m]; None
-            takes two thirds of the robot's step-length limit (without a command).
-        command: A velocity command (:class:`~udewalk.planning.steering.VelocityCommand`)
-            or a schedule of them: the footsteps follow it within the robot's
-            step limits (clamping is reported in the summary's ``warnings``), the
-            gait timing from the spec's ``[[walking.gait_by_speed]]`` row of its
-            fastest speed; None walks straight steps of ``step_length``.
+            takes two thirds of the robot's step-length limit.
         pushes: Pushes on the robot (on the CoM for the LIPM plant).
         plant: ``"lipm"`` or ``"mujoco"``.
         dt: Control, plant and IK period [s].
@@ -127,7 +117,6 @@ class WalkConfig:
     controller: str = "ude-sfc"
     steps: int = 10
     step_length: float | None = None
-    command: VelocityCommand | CommandSchedule | None = None
     pushes: tuple[Push, ...] = ()
     plant: str = "lipm"
     dt: float = 1e-3
@@ -153,21 +142,13 @@ class WalkConfig:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
             )
-        steps = count("steps", self.steps, maximum=MAX_STEPS, why="bounds the plan and the logs")
+        steps = count("steps", self.steps, maximum=MAX_STEPS, why="the plan is one QP per walk")
         object.__setattr__(self, "steps", steps)
         if self.step_length is not None:
             length = finite("step_length", self.step_length)
             if length < 0.0:
                 raise InvalidParameterError("step_length", self.step_length, "must be >= 0")
             object.__setattr__(self, "step_length", length)
-        if self.command is not None:
-            object.__setattr__(self, "command", CommandSchedule.of(self.command))
-            if self.step_length is not None:
-                raise InvalidParameterError(
-                    "step_length",
-                    self.step_length,
-                    "give a step length or a velocity command, not both",
-                )
         object.__setattr__(self, "pushes", PushSchedule.of(self.pushes).pushes)
         for i, push in enumerate(self.pushes):
             if not isinstance(push, Push):
@@ -278,13 +259,9 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
         SolverError: The IK cannot reach the initial pose.
     """
     robot = load_walk_robot(config.robot)
-    schedule = None if config.command is None else CommandSchedule.of(config.command)
-    speed = None if schedule is None else schedule.fastest_speed
-    tuning = default_tuning(robot, config.gait, speed=speed)
+    tuning = default_tuning(robot, config.gait)
     gait = tuning.gait
-    if schedule is not None:
-        step_length = 0.0  # the command's footsteps (clamped to the limits)
-    elif config.step_length is None:
+    if config.step_length is None:
         step_length = round(DEFAULT_STEP_FRACTION * gait.max_step_length, 3)
     else:
         step_length = config.step_length
@@ -318,8 +295,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             controller=config.controller,
             mode="dynamics" if config.plant == "mujoco" else "kinematic",
             steps=config.steps,
-            step_length=None if schedule is not None else step_length,
-            command=schedule,
+            step_length=step_length,
             gait=gait,
             footstep_planner=config.footstep_planner,
             settling_time=tuning.settling_time,
@@ -330,8 +306,6 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             step_adjuster=default_adjuster_config(robot, use_d_hat=config.use_d_hat),
         ),
     )
-    if controller.command_footsteps is not None:
-        step_length = controller.command_footsteps.plan.step_length
     return PreparedWalk(
         config, robot, tuning, step_length, controller, PushSchedule.of(config.pushes)
     )
@@ -426,15 +400,7 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
         "plant": config.plant,
         "steps": reference.footstep_plan.steps,
         "step_length_m": prepared.step_length,
-        "pushes": [
-            {
-                "t": p.start,
-                "duration": p.duration,
-                "force_in_world": p.force_in_world.tolist(),
-                "body": p.body,
-            }
-            for p in config.pushes
-        ],
+        "pushes": push_records(config.pushes),
         "duration_s": reference.t_end - reference.t_start,
         "dt_s": config.dt,
         "mass_kg": robot.mass,
@@ -453,8 +419,6 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
         "trunk_pitch_rad": tuning.gait.trunk_pitch,
         "planned_distance_m": reference.footstep_plan.distance,
         "planned_zmp_min_margin_m": None if check is None else check.min_margin,
-        "command": None if config.command is None else CommandSchedule.of(config.command).as_list(),
-        "warnings": list(prepared.controller.warnings),
     }
 
 
@@ -515,14 +479,6 @@ def _finish(
             )
         )
     summary["stepping"] = stepping_summary(prepared.controller.stepping, data)
-    summary.update(
-        walk_velocity(
-            data["t"],
-            data["T_world_soles"],
-            reference,
-            prepared.controller.schedule(),
-        )
-    )
     # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
     kinematic = config.plant != "mujoco" and config.whole_body
     summary.update(
@@ -547,88 +503,40 @@ def _finish(
         data["q"] = data["q"][:, :0]
     files: dict[str, Path] = {}
     if folder is not None:
-        with folder.finalizing():  # signals wait: the trajectory and summary are complete
-            files = _write_trajectory(prepared, data, folder)
-            summary["files"] = {k: str(v) for k, v in files.items()}
-            folder.finish(summary)
-        try:
-            files.update(_write_figures(prepared, data, folder, replay=outcome != "interrupted"))
-        finally:  # the summary lists what was written, also when a signal cut the figures
-            summary["files"] = {k: str(v) for k, v in files.items()}
-            folder.finish(summary)
+        from udewalk.experiments.saved_run import trajectory_arrays, write_run_folder
+
+        names = robot.joint_names if config.whole_body else ()
+        files = write_run_folder(
+            folder,
+            summary,
+            trajectory_arrays(data, reference, names),
+            lambda: _write_figures(prepared, data, folder, replay=outcome != "interrupted"),
+        )
     return WalkResult(summary=summary, data=data, reference=reference, files=files)
-
-
-def _write_trajectory(
-    prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder
-) -> dict[str, Path]:
-    from udewalk.experiments.saved_run import WalkGeometry
-
-    config, robot = prepared.config, prepared.robot
-    reference = prepared.reference
-    files: dict[str, Path] = {"summary": folder.summary_path}
-    arrays = dict(data)
-    arrays.update(WalkGeometry.from_reference(reference).arrays())  # footsteps, polygons
-    arrays["phases"] = np.array(
-        [[p.t_start, p.t_end, STANCE_CODES[p.stance]] for p in reference.phases]
-    )
-    arrays["joint_names"] = np.array(robot.joint_names if config.whole_body else ())
-    arrays["support_codes"] = np.array([f"{v}={k}" for k, v in STANCE_CODES.items()])
-    files["trajectory"] = folder.write_npz("trajectory.npz", arrays)
-    return files
 
 
 def _write_figures(
     prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder, *, replay: bool
 ) -> dict[str, Path]:
+    from udewalk.experiments.saved_run import write_run_views
+    from udewalk.experiments.walk_plots import SteppingFigure
+
     config, robot = prepared.config, prepared.robot
-    reference = prepared.reference
-    out = folder.path
-    files: dict[str, Path] = {}
-    if len(data["t"]) < 2:
-        return files
-    title = f"{robot.name} {config.controller} ({config.plant})"
-    if config.write_plots:
-        from udewalk.experiments.walk_plots import write_walk_plots
-
-        for path in write_walk_plots(out, data, reference, config.pushes, title):
-            files[path.stem] = path
-        if "tau" in data:
-            from udewalk.experiments.walk_plots import write_dynamics_plots
-
-            for path in write_dynamics_plots(out, data, robot.joint_names, config.pushes, title):
-                files[path.stem] = path
-        stepping = prepared.controller.stepping
-        if stepping is not None and stepping.log:
-            from udewalk.experiments.walk_plots import write_stepping_plot
-
-            path = write_stepping_plot(
-                out,
-                data,
-                reference,
-                stepping_summary(stepping, data),
-                title,
-                prepared.controller.reference,
-            )
-            files[path.stem] = path
-    if config.write_replay and config.whole_body and replay:
-        files.update(_write_replay(prepared, data, out))
-    return files
-
-
-def _write_replay(prepared: PreparedWalk, data: dict[str, Any], out: Path) -> dict[str, Path]:
-    from udewalk.experiments.saved_run import WalkGeometry, write_run_replay
-
-    robot = prepared.robot
-    path = write_run_replay(
-        out / "replay.html",
+    stepping = prepared.controller.stepping
+    return write_run_views(
+        folder.path,
         robot,
         data,
-        WalkGeometry.from_reference(prepared.reference),
-        prepared.config.pushes,
-        title=f"udewalk walk: {robot.name}, {prepared.config.controller}",
+        prepared.reference,
+        config.pushes,
+        title=f"{robot.name} {config.controller} ({config.plant})",
+        replay_title=f"udewalk walk: {robot.name}, {config.controller}",
+        plots=config.write_plots,
+        replay=config.write_replay and config.whole_body and replay,
+        stepping=None
+        if stepping is None or not stepping.log
+        else SteppingFigure(stepping_summary(stepping, data), prepared.controller.reference),
     )
-    return {"replay": path}
 
 
 def known_plants() -> Sequence[str]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +22,22 @@ from udewalk.planning.base import WalkReference
 from udewalk.plants.push import Push
 
 _AXES = ("x", "y")
+
+#: Every plot a run can write (:func:`write_run_figures`), for its folder's stale-file list.
+PLOT_FILES = (
+    "com.png",
+    "zmp.png",
+    "zmp_top.png",
+    "disturbance.png",
+    "capture_point.png",
+    "com_height.png",
+    "base_orientation.png",
+    "joints.png",
+    "contact_forces.png",
+    "cop.png",
+    "torques.png",
+    "stepping.png",
+)
 
 
 def _pyplot() -> Any:
@@ -40,13 +56,14 @@ def _shade_pushes(ax: Any, pushes: Sequence[Push]) -> None:
         )
 
 
-def _shade_supports(ax: Any, geometry: WalkGeometry, axis: int) -> None:
-    """Each phase's support polygon extent along ``axis``, darker in double support."""
+def _shade_supports(ax: Any, geometry: WalkGeometry, axis: int, t_end: float) -> None:
+    """Each phase's support polygon extent along ``axis`` until ``t_end`` [s] (a
+    standing plan's last phase has no end), darker in double support."""
     labelled: set[bool] = set()
     for phase in geometry.phases:
         lo, hi = float(phase.vertices[:, axis].min()), float(phase.vertices[:, axis].max())
         ax.fill_between(
-            [phase.t_start, phase.t_end],
+            [phase.t_start, min(phase.t_end, t_end)],
             lo,
             hi,
             color="tab:gray",
@@ -57,6 +74,46 @@ def _shade_supports(ax: Any, geometry: WalkGeometry, axis: int) -> None:
             else ("support, double" if phase.is_double else "support, single"),
         )
         labelled.add(phase.is_double)
+
+
+class SteppingFigure(NamedTuple):
+    """What ``stepping.png`` draws beyond the run's arrays.
+
+    Attributes:
+        summary: :func:`~udewalk.walking.stepping.stepping_summary` of the run.
+        followed: The reference followed at the end (a recovery step's), or None.
+    """
+
+    summary: dict[str, Any]
+    followed: WalkReference | None
+
+
+def write_run_figures(
+    out_dir: Path,
+    data: dict[str, NDArray[Any]],
+    reference: WalkReference | WalkGeometry,
+    pushes: Sequence[Push],
+    title: str,
+    joint_names: Sequence[str],
+    *,
+    stepping: SteppingFigure | None = None,
+) -> dict[str, Path]:
+    """Every plot of a run (a walk's or a push's), by name (the file's stem).
+
+    :func:`write_walk_plots`; on a rigid-body plant (``tau`` recorded) also
+    :func:`write_dynamics_plots`; ``stepping.png`` when ``stepping`` is given
+    and ``reference`` is the plan itself.
+    """
+    paths = write_walk_plots(out_dir, data, reference, pushes, title)
+    if "tau" in data:
+        paths += write_dynamics_plots(out_dir, data, joint_names, pushes, title)
+    if stepping is not None and not isinstance(reference, WalkGeometry):
+        paths.append(
+            write_stepping_plot(
+                out_dir, data, reference, stepping.summary, title, stepping.followed
+            )
+        )
+    return {path.stem: path for path in paths}
 
 
 def _contact_switches(data: dict[str, NDArray[Any]]) -> NDArray[np.float64]:
@@ -121,7 +178,7 @@ def write_walk_plots(
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
-        _shade_supports(ax, geometry, i)
+        _shade_supports(ax, geometry, i, float(t[-1]))
         ax.plot(t, data["zmp_ref"][:, i], "k--", lw=1.0, label="planned ZMP")
         ax.plot(t, data["zmp_cmd"][:, i], "tab:orange", lw=0.6, alpha=0.7, label="commanded ZMP")
         ax.plot(t, data["zmp"][:, i], "tab:blue", lw=1.0, label="applied ZMP")
@@ -181,7 +238,7 @@ def write_walk_plots(
     xi = capture_point(t, data["com"])
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
-        _shade_supports(ax, geometry, i)
+        _shade_supports(ax, geometry, i, float(t[-1]))
         ax.plot(t, data["com"][:, i], "tab:orange", lw=0.8, alpha=0.8, label="CoM")
         ax.plot(t, xi[:, i], "tab:purple", lw=1.0, label="capture point c + v / omega")
         _shade_pushes(ax, pushes)

@@ -257,8 +257,8 @@ def walking_push_bounds(
     """Bounds of a push at ``t_push`` [s] of a planned walk, on the support of that instant.
 
     In single support the polygon is the stance sole and ``d`` is measured from the
-    planned capture point (CoM and velocity of the reference); in double support
-    the hull of both soles.
+    planned ZMP (the room the ankle has for the capture point's deviation from its
+    plan); in double support the hull of both soles, from the planned capture point.
 
     Args:
         reference: The :class:`~udewalk.planning.WalkReference`.
@@ -271,10 +271,18 @@ def walking_push_bounds(
     sample = reference.sample(t_push)
     phase = sample.phase
     ground = float(np.mean([f.T_world_sole[2, 3] for f in phase.footsteps]))
+    # In single support the ankle holds a deviation of the capture point from its
+    # plan by moving the ZMP off the planned one, up to the sole's edge: ``d`` runs
+    # from the planned ZMP (the planned capture point itself may lie outside the
+    # stance sole, the next step catching it: G1's 5 cm wide soles gave d < 0).
+    origin, velocity = sample.p_world_com, sample.v_world_com
+    if not phase.is_double:
+        origin = np.array([*sample.p_world_zmp[:2], sample.p_world_com[2]])
+        velocity = np.zeros(3)
     return push_bounds(
         mass=mass,
-        p_world_com=sample.p_world_com,
-        v_world_com=sample.v_world_com,
+        p_world_com=origin,
+        v_world_com=velocity,
         polygon=phase.polygon,
         direction_deg=direction_deg,
         duration=duration,

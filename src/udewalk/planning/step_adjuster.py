@@ -341,10 +341,13 @@ class StepAdjuster:
         delta = R.T @ (np.asarray(xi_e)[:2] - np.asarray(xi_nominal)[:2])
         return bool(np.any(np.abs(delta) > self.capture_region()))
 
-    def standing_needs_step(self, xi_e: ArrayLike, polygon: SupportPolygon) -> bool:
+    def standing_needs_step(
+        self, xi_e: ArrayLike, polygon: SupportPolygon, outside_only: bool = False
+    ) -> bool:
         """Standing: whether ``xi_e`` is closer than ``standing_trigger_margin`` to the
-        double-support polygon's edge, or outside it."""
-        return polygon.margin(np.asarray(xi_e)[:2]) < self.config.standing_trigger_margin
+        double-support polygon's edge, or outside it (``outside_only``: outside)."""
+        margin = 0.0 if outside_only else self.config.standing_trigger_margin
+        return polygon.margin(np.asarray(xi_e)[:2]) < margin
 
     def ankle_zmp(
         self, xi_e: ArrayLike, T_world_stance: ArrayLike, room: ArrayLike | None = None

@@ -235,7 +235,10 @@ class Stepping:
             xi_h = xi_e
             if cfg.use_d_hat:
                 xi_h = xi_e - d / (w * w) * (2.0 - math.exp(w * cfg.standing_horizon))
-            if adjuster.standing_needs_step(xi_h, phase.polygon):
+            # After a recovery step the capture point rests over the landed sole by
+            # design, near the polygon's edge: a further step once it leaves it.
+            after_step = isinstance(reference, RecoveryStepReference)
+            if adjuster.standing_needs_step(xi_h, phase.polygon, after_step):
                 if self._persists(True):
                     return self._standing_step(t, c, cd, d, xi_e, sample)
                 return None
@@ -340,12 +343,16 @@ class Stepping:
         mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
         R = feet["left"].T_world_sole[:2, :2]
         lateral = float((R.T @ (xi_e - mid))[1])
-        # Both feet are tried; the step that captures (else the smaller offset left)
-        # wins, the side the capture point runs to on a tie.
+        # The foot on the side the capture point runs to is tried first; if it does
+        # not capture, the other too, and the step that captures (else the smaller
+        # offset left) wins (one QP on most ticks that step, two at most).
         best: (
             tuple[tuple[bool, float, bool], StepAdjustment, Footstep, NDArray[np.float64]] | None
         ) = None
-        for swing in ("left", "right"):
+        order: tuple[Side, Side] = ("left", "right") if lateral >= 0.0 else ("right", "left")
+        for swing in order:
+            if best is not None and best[1].captured:
+                break
             stance = feet["right" if swing == "left" else "left"]
             trial, p_zmp = self._from_ground(t, xi_e, stance, swing, feet[swing].p_world_sole[:2])
             key = (
@@ -379,17 +386,25 @@ class Stepping:
         far = max(feet, key=lambda side: float(np.linalg.norm(feet[side].p_world_sole[:2] - xi_e)))
         swing: Side = "left" if far == "left" else "right"
         stance = feet["right" if swing == "left" else "left"]
-        R, p = stance.T_world_sole[:2, :2], stance.p_world_sole[:2]
-        sign = 1.0 if swing == "left" else -1.0
-        u_nom = p + R @ np.array([0.0, sign * self._spacing])
-        if (
-            np.linalg.norm(feet[swing].p_world_sole[:2] - u_nom)
-            <= adjuster.config.closing_tolerance
-        ):
+        if not self._spread(stance, feet[swing].p_world_sole[:2]):
             return None
+        u_nom = self._beside(stance)
         adjustment, p_zmp = self._from_ground(t, xi_e, stance, swing, u_nom, closing=True)
         T_swing = feet[swing].T_world_sole
         return self._lift("closing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+
+    def _beside(self, stance: Footstep) -> NDArray[np.float64]:
+        """The nominal place of the other sole beside ``stance`` [m], shape (2,)."""
+        R, p = stance.T_world_sole[:2, :2], stance.p_world_sole[:2]
+        sign = -1.0 if stance.side == "left" else 1.0
+        return np.asarray(p + R @ np.array([0.0, sign * self._spacing]))
+
+    def _spread(self, stance: Footstep, p_world_other: NDArray[np.float64]) -> bool:
+        """Whether the other sole at ``p_world_other`` is farther than
+        ``closing_tolerance`` from its place beside ``stance``."""
+        assert self.adjuster is not None
+        gap = float(np.linalg.norm(np.asarray(p_world_other)[:2] - self._beside(stance)))
+        return gap > self.adjuster.config.closing_tolerance
 
     def _from_ground(
         self,
