@@ -514,7 +514,7 @@ def walk_velocity(
     out: dict[str, Any] = dict.fromkeys(WALK_VELOCITY_KEYS)
     t = np.asarray(t, dtype=float)
     lift_offs = [p for p in reference.phases if not p.is_double]
-    steady = lift_offs[1:-1]  # the second step's lift-off ... the last one's
+    steady = lift_offs[1:]  # steps 2 .. N - 1: from the second lift-off to the last
     steady = [p for p in steady if len(t) and p.t_start <= t[-1] + 1e-9]
     if len(steady) < 2:
         return out

@@ -1,0 +1,120 @@
+"""Walks steered by velocity commands: CLI flags and command files, bad values, the
+summary's velocities against the command, clamping, and a MuJoCo turning walk."""
+
+import json
+
+import pytest
+
+from udewalk.cli import main
+from udewalk.experiments.walk import WalkConfig, run_walk
+from udewalk.experiments.walk_tuning import default_tuning
+from udewalk.planning import CommandSchedule, VelocityCommand
+from udewalk.robots import load_robot
+
+
+def _walk(capsys, *args):
+    status = main(["walk", *args])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [
+        (["--vx", "nan"], "vx"),
+        (["--yaw-rate", "inf"], "yaw_rate"),
+        (["--vx", "0.1", "--step-length", "0.05"], "step_length"),
+        (["--command", "/nonexistent/c.toml"], "command"),
+        (["--command", "/nonexistent/c.toml", "--vy", "0.1"], "command"),
+    ],
+)
+def test_bad_commands_give_one_line_and_exit_2(capsys, tmp_path, args, name) -> None:
+    status, out, err = _walk(capsys, "--robot", "small_humanoid", *args, "--out", str(tmp_path))
+    assert status == 2
+    assert err.count("\n") == 1 and name in err
+    assert not (tmp_path / "summary.json").exists()  # refused before any work
+
+
+def test_a_command_file_walk_reports_each_segment(capsys, tmp_path) -> None:
+    """--command: forward, then a left turn in place; the summary lists the schedule
+    and compares the steady steps' velocities with the commands in force."""
+    robot = load_robot("small_humanoid")
+    gait = default_tuning(robot, speed=0.05).gait
+    period = gait.single_support_duration + gait.double_support_duration
+    lift_off = gait.startend_double_support_duration
+    path = tmp_path / "c.toml"
+    t_turn = lift_off + 3 * period  # the fourth step on turns
+    path.write_text(f"[[command]]\nt = 0\nvx = 0.05\n[[command]]\nt = {t_turn}\nyaw_rate = 0.3\n")
+    status, out, _ = _walk(
+        capsys,
+        *("--robot", "small_humanoid", "--steps", "8", "--command", str(path)),
+        *("--out", str(tmp_path / "w"), "--json", "--no-replay", "--no-plots"),
+    )
+    assert status == 0
+    summary = json.loads(out)
+    assert summary["command"] == CommandSchedule.from_toml(path).as_list()
+    assert summary["warnings"] == []
+    # steady steps 2..7 (6 intervals: steps 2, 3 forward, 4..7 turning)
+    assert summary["steady_steps"] == 6
+    assert summary["commanded_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0])
+    assert summary["commanded_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6)
+    assert summary["planned_velocity_m_s"] == pytest.approx(summary["commanded_velocity_m_s"])
+    assert summary["planned_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6)
+    assert summary["mean_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0], abs=2e-3)
+    assert summary["mean_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6, abs=2e-3)
+
+
+def test_a_command_beyond_the_limits_is_clamped_and_walked(tmp_path) -> None:
+    """vx = 1 m/s asks for steps far beyond the small humanoid's 0.1 m: each is 0.1 m,
+    the walk completes at 0.1 m per period, and the summary says so."""
+    result = run_walk(
+        WalkConfig(
+            robot="small_humanoid",
+            steps=5,
+            command=VelocityCommand(vx=1.0),
+            write_plots=False,
+            write_replay=False,
+        ),
+        tmp_path,
+    )
+    summary = result.summary
+    assert result.outcome == "completed"
+    (warning,) = summary["warnings"]
+    assert "vx=1 m/s" in warning and "walking.max_step_length" in warning
+    period = summary["single_support_s"] + summary["double_support_s"]
+    assert summary["commanded_velocity_m_s"] == [1.0, 0.0]
+    assert summary["planned_velocity_m_s"] == pytest.approx([0.1 / period, 0.0])
+    assert summary["mean_velocity_m_s"] == pytest.approx([0.1 / period, 0.0], abs=2e-3)
+    assert summary["step_length_m"] == pytest.approx(0.1)
+    assert summary["planned_distance_m"] == pytest.approx(4 * 0.1)
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["warnings"] == summary["warnings"]
+
+
+@pytest.mark.slow
+def test_a_mujoco_turning_walk_keeps_every_feasibility_count_at_zero(tmp_path) -> None:
+    """The small humanoid (the cheapest robot to simulate) walking a tight left turn in
+    MuJoCo: no joint-position, joint-velocity, torque or friction-cone violation."""
+    result = run_walk(
+        WalkConfig(
+            robot="small_humanoid",
+            plant="mujoco",
+            steps=6,
+            command=VelocityCommand(vx=0.05, yaw_rate=0.3),
+            write_plots=False,
+            write_replay=False,
+        ),
+        tmp_path,
+    )
+    s = result.summary
+    assert result.outcome == "completed", s["failure"]
+    for key in (
+        "joint_position_violations",
+        "joint_velocity_violations",
+        "torque_limit_violations",
+        "friction_cone_violations",
+    ):
+        assert s[key] == 0, key
+    assert s["warnings"] == []
+    assert s["mean_yaw_rate_rad_s"] == pytest.approx(0.3, abs=0.03)  # 0.286 measured
+    assert s["mean_velocity_m_s"][0] == pytest.approx(0.05, abs=0.01)
