@@ -49,8 +49,14 @@ from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
 from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
-from udewalk.metrics.walk_metrics import RigidBodyLimits, SoleGeometry, walk_summary
+from udewalk.metrics.walk_metrics import (
+    RigidBodyLimits,
+    SoleGeometry,
+    walk_summary,
+    walk_velocity,
+)
 from udewalk.planning.base import WalkReference
+from udewalk.planning.steering import CommandSchedule, VelocityCommand
 from udewalk.plants.kinematic_plant import KinematicPlant
 from udewalk.plants.mujoco_plant import MujocoPlant
 from udewalk.plants.push import Push, PushSchedule
@@ -94,7 +100,12 @@ class WalkConfig:
         controller: ``"ude-sfc"`` or ``"sfc"``.
         steps: Number of steps (> 0).
         step_length: Forward offset between successive footsteps [m]; None
-            takes two thirds of the robot's step-length limit.
+            takes two thirds of the robot's step-length limit (without a command).
+        command: A velocity command (:class:`~udewalk.planning.steering.VelocityCommand`)
+            or a schedule of them: the footsteps follow it within the robot's
+            step limits (clamping is reported in the summary's ``warnings``), the
+            gait timing from the spec's ``[[walking.gait_by_speed]]`` row of its
+            fastest speed; None walks straight steps of ``step_length``.
         pushes: Pushes on the robot (on the CoM for the LIPM plant).
         plant: ``"lipm"`` or ``"mujoco"``.
         dt: Control, plant and IK period [s].
@@ -117,6 +128,7 @@ class WalkConfig:
     controller: str = "ude-sfc"
     steps: int = 10
     step_length: float | None = None
+    command: VelocityCommand | CommandSchedule | None = None
     pushes: tuple[Push, ...] = ()
     plant: str = "lipm"
     dt: float = 1e-3
@@ -142,13 +154,21 @@ class WalkConfig:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
             )
-        steps = count("steps", self.steps, maximum=MAX_STEPS, why="the plan is one QP per walk")
+        steps = count("steps", self.steps, maximum=MAX_STEPS, why="bounds the plan and the logs")
         object.__setattr__(self, "steps", steps)
         if self.step_length is not None:
             length = finite("step_length", self.step_length)
             if length < 0.0:
                 raise InvalidParameterError("step_length", self.step_length, "must be >= 0")
             object.__setattr__(self, "step_length", length)
+        if self.command is not None:
+            object.__setattr__(self, "command", CommandSchedule.of(self.command))
+            if self.step_length is not None:
+                raise InvalidParameterError(
+                    "step_length",
+                    self.step_length,
+                    "give a step length or a velocity command, not both",
+                )
         object.__setattr__(self, "pushes", PushSchedule.of(self.pushes).pushes)
         for i, push in enumerate(self.pushes):
             if not isinstance(push, Push):
@@ -259,9 +279,13 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
         SolverError: The IK cannot reach the initial pose.
     """
     robot = load_walk_robot(config.robot)
-    tuning = default_tuning(robot, config.gait)
+    schedule = None if config.command is None else CommandSchedule.of(config.command)
+    speed = None if schedule is None else schedule.fastest_speed
+    tuning = default_tuning(robot, config.gait, speed=speed)
     gait = tuning.gait
-    if config.step_length is None:
+    if schedule is not None:
+        step_length = 0.0  # the command's footsteps (clamped to the limits)
+    elif config.step_length is None:
         step_length = round(DEFAULT_STEP_FRACTION * gait.max_step_length, 3)
     else:
         step_length = config.step_length
@@ -295,7 +319,8 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             controller=config.controller,
             mode="dynamics" if config.plant == "mujoco" else "kinematic",
             steps=config.steps,
-            step_length=step_length,
+            step_length=None if schedule is not None else step_length,
+            command=schedule,
             gait=gait,
             footstep_planner=config.footstep_planner,
             settling_time=tuning.settling_time,
@@ -306,6 +331,8 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             step_adjuster=default_adjuster_config(robot, use_d_hat=config.use_d_hat),
         ),
     )
+    if controller.command_footsteps is not None:
+        step_length = controller.command_footsteps.plan.step_length
     return PreparedWalk(
         config, robot, tuning, step_length, controller, PushSchedule.of(config.pushes)
     )
@@ -419,6 +446,8 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
         "trunk_pitch_rad": tuning.gait.trunk_pitch,
         "planned_distance_m": reference.footstep_plan.distance,
         "planned_zmp_min_margin_m": None if check is None else check.min_margin,
+        "command": None if config.command is None else CommandSchedule.of(config.command).as_list(),
+        "warnings": list(prepared.controller.warnings),
     }
 
 
@@ -479,6 +508,14 @@ def _finish(
             )
         )
     summary["stepping"] = stepping_summary(prepared.controller.stepping, data)
+    summary.update(
+        walk_velocity(
+            data["t"],
+            data["T_world_soles"],
+            reference,
+            prepared.controller.schedule(),
+        )
+    )
     # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
     kinematic = config.plant != "mujoco" and config.whole_body
     summary.update(
