@@ -92,3 +92,72 @@ def test_bad_polygons_raise():
         convex_hull([[0, 0], [1, 1], [2, 2]])
     with pytest.raises(InvalidParameterError, match="length"):
         foot_rectangle(np.eye(4), length=0.0, width=0.1)
+
+
+class _OldPolygon:
+    """The numpy implementation of margin/contains/clamp before the scalar fast path
+    (commit 2d13715), kept as the reference the fast one must reproduce."""
+
+    def __init__(self, v: np.ndarray) -> None:
+        self.v = v
+        edges = np.roll(v, -1, axis=0) - v
+        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        self.normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+        self.offsets = np.einsum("ij,ij->i", self.normals, v)
+
+    def margin(self, p: np.ndarray) -> float:
+        return float(np.min(self.normals @ p - self.offsets))
+
+    def contains(self, p: np.ndarray, tolerance: float = 1e-9) -> bool:
+        return self.margin(p) >= -tolerance
+
+    def clamp(self, p: np.ndarray) -> np.ndarray:
+        if self.margin(p) >= 0.0:
+            return p.copy()
+        a = self.v
+        ab = np.roll(a, -1, axis=0) - a
+        s = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+        candidates = a + s[:, None] * ab
+        return np.asarray(candidates[np.argmin(np.linalg.norm(candidates - p, axis=1))])
+
+
+@pytest.mark.parametrize(
+    "feet",
+    [
+        [_T(0.0, 0.0, 0.4)],  # one turned sole (4 vertices)
+        [_T(0.0, 0.1, 0.3), _T(0.25, -0.12, -0.2)],  # staggered, turned (up to 8)
+        [_T(0.0, 0.1), _T(0.0, -0.1)],  # side by side
+    ],
+)
+def test_fast_margin_contains_clamp_equal_the_numpy_implementation(feet):
+    rng = np.random.default_rng(1)
+    poly = SupportPolygon.of_feet(feet, 0.22, 0.13)
+    old = _OldPolygon(poly.vertices)
+    points = np.concatenate(
+        [
+            rng.uniform(-0.6, 0.8, size=(3000, 2)),  # mostly outside, near every edge/vertex
+            rng.uniform(-0.05, 0.05, size=(1000, 2)) + poly.centroid,  # inside
+            poly.vertices + rng.normal(scale=1e-10, size=poly.vertices.shape),  # at vertices
+        ]
+    )
+    for p in points:
+        assert poly.margin(p) == pytest.approx(old.margin(p), abs=1e-15)
+        np.testing.assert_allclose(poly.clamp(p), old.clamp(p), rtol=0.0, atol=1e-15)
+        for tol in (0.0, 1e-9, 0.01):
+            # (a point within round-off of an edge may fall either side)
+            if abs(old.margin(p) + tol) > 1e-15:
+                assert poly.contains(p, tol) == old.contains(p, tol)
+        assert poly.distance_outside(p) == pytest.approx(
+            float(np.linalg.norm(old.clamp(p) - p)), abs=1e-15
+        )
+    np.testing.assert_allclose(poly.margins(points), [old.margin(p) for p in points], atol=1e-15)
+
+
+def test_clamp_returns_a_new_array_and_refuses_a_3d_point():
+    poly = SupportPolygon.of_feet([_T(0, 0)], length=0.2, width=0.1)
+    p = np.array([0.01, 0.0])
+    out = poly.clamp(p)
+    out[0] = 5.0
+    assert p[0] == 0.01
+    with pytest.raises(InvalidParameterError, match=r"shape \(2,\)"):
+        poly.margin([0.0, 0.0, 0.0])

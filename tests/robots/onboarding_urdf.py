@@ -49,6 +49,7 @@ def biped_urdf(
     virtual_hip_roll: bool = False,
     foot_names: tuple[str, str] = ("l_foot", "r_foot"),
     velocity_limit: float = 10.0,
+    right_foot_box: tuple[float, float] = (0.2, 0.1),
 ) -> Path:
     """Write ``biped.urdf`` in ``folder``: a pelvis and two 3-pitch-joint legs.
 
@@ -56,10 +57,14 @@ def biped_urdf(
     to stay a pitch joint. ``virtual_hip_roll`` adds a hip roll joint whose child is
     a massless link (a URDF's way to chain a 2-DoF hip); ``foot_names`` may take the
     names of the spec's own frames (``left_foot``, ``right_foot``); ``velocity_limit``
-    [rad/s] is the hips' and ankles'.
+    [rad/s] is the hips' and ankles'; ``right_foot_box`` the right foot box's length
+    and width [m] (the left's is 0.2 x 0.1; both centred 3 cm ahead of the ankle).
     """
     box = '<origin xyz="0 0 -0.15"/><geometry><box size="0.05 0.05 0.3"/></geometry>'
-    foot = '<origin xyz="0.03 0 -0.035"/><geometry><box size="0.2 0.1 0.03"/></geometry>'
+    feet = {
+        side: f'<origin xyz="0.03 0 -0.035"/><geometry><box size="{a} {b} 0.03"/></geometry>'
+        for side, (a, b) in (("l", (0.2, 0.1)), ("r", right_foot_box))
+    }
     parts = [_link("pelvis", 5.0, GOOD_INERTIA, pelvis_collision)]
     sides = (("l", 0.1, left_ankle_rpy, foot_names[0]), ("r", -0.1, right_ankle_rpy, foot_names[1]))
     for side, y, ankle_rpy, foot_name in sides:
@@ -74,7 +79,7 @@ def biped_urdf(
         parts += [
             _link(f"{side}_thigh", 1.0, thigh_inertia, box),
             _link(f"{side}_shank", 1.0, GOOD_INERTIA, box),
-            _link(foot_name, 0.5, GOOD_INERTIA, foot),
+            _link(foot_name, 0.5, GOOD_INERTIA, feet[side]),
             _joint(
                 f"{side}_hip",
                 hip_parent,

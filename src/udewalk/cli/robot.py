@@ -96,14 +96,23 @@ def run_init(args: argparse.Namespace) -> int:
     )
     if out is None:
         sys.stdout.write(result.text)
+        for line in result.warnings:  # stdout is the spec
+            print(f" warning: {line}", file=sys.stderr)
         return 0
     write_bytes_atomic(out, result.text.encode())
     missing = f"; missing limits: {len(result.missing_limits)}" if result.missing_limits else ""
+    left, right = result.left, result.right
+    foot = f"foot {left.length:.3f} x {left.width:.3f} m"
+    if result.per_foot:
+        foot = (
+            f"feet {left.length:.3f} x {left.width:.3f} / {right.length:.3f} x {right.width:.3f} m"
+        )
     print(
-        f"wrote {out}: soles {result.left.link} / {result.right.link}, foot "
-        f"{result.left.length:.3f} x {result.left.width:.3f} m, trunk {result.trunk_link}, "
+        f"wrote {out}: soles {left.link} / {right.link}, {foot}, trunk {result.trunk_link}, "
         f"com_height {result.com_height:.4f} m ({time.perf_counter() - start:.1f} s){missing}"
     )
+    for line in result.warnings:
+        print(f" warning: {line}")
     return 0
 
 

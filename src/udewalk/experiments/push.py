@@ -245,9 +245,7 @@ def capture_point_bound(robot: Any, direction_deg: float, duration: float) -> Ca
     """
     T = positive("duration", duration)
     feet = [robot.frame_placement(f).homogeneous for f in ("left_foot", "right_foot")]
-    polygon = SupportPolygon.of_feet(
-        feet, robot.foot_length, robot.foot_width, robot.spec.foot.offset
-    )
+    polygon = SupportPolygon.of_soles(feet, robot.spec.foot.rectangles)
     com = pin.centerOfMass(robot.model, robot.model.createData(), np.asarray(robot.q0))
     u = direction_vector(direction_deg)
     d = ray_to_polygon_edge(polygon.vertices, com[:2], u)

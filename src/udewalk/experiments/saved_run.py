@@ -63,8 +63,9 @@ counter-clockwise, rows of NaN after its last vertex; ``support_codes`` strings
 ``"<code>=<name>"`` (0 double, 1 left, 2 right stance); ``joint_names`` (nu,) actuated
 joints in ``q``/``tau`` order; ``joint_position_limits`` (2, nu) lower and upper joint
 limits [rad] (whole-body runs); on MuJoCo also ``tau_limit`` (nu,) [N m], ``friction``
-(mu), ``sole_bounds`` (2, 2) rows x and y, each (min, max) [m] in the sole frame, and
-``feet`` (``"left"``, ``"right"``).
+(mu), ``sole_bounds`` (2, 2) rows x and y, each (min, max) [m] in the sole frame (the
+rectangle inside both feet), ``sole_bounds_per_foot`` (2, 2, 2) the same for each foot
+in ``feet`` order (feet whose rectangles differ), and ``feet`` (``"left"``, ``"right"``).
 
 Steps: ``--steps N`` plans N swing phases; the last brings the feet side by side,
 so N steps advance the robot by ``(N - 1) * step_length``.

@@ -466,13 +466,13 @@ def _finish(
     if outcome == "interrupted" and failure is None and folder is not None:
         # the signal that stopped the loop, and when ("SIGINT" / "SIGTERM")
         failure = folder.interruption(float(data["t"][-1]) if len(data["t"]) else None)
-    foot = robot.spec.foot
+    left, right = ((r.length, r.width, r.offset) for r in robot.spec.foot.rectangles)
     rigid = None
     if isinstance(plant, MujocoPlant):
         rigid = RigidBodyLimits(
             tau_limit=np.asarray(plant.tau_limit),
             friction=float(plant.options.friction),
-            sole=SoleGeometry(foot.length, foot.width, (foot.offset[0], foot.offset[1])),
+            sole=(SoleGeometry(*left), SoleGeometry(*right)),
         )
     summary = dict(header)
     summary["outcome"] = outcome
@@ -523,13 +523,16 @@ def _finish(
         if kinematic
         else dict.fromkeys(ZMP_MULTIBODY_KEYS)
     )
-    if config.plant == "mujoco":
-        summary["fell"] = outcome == "fell"
-        summary["fall_time_s"] = failure["t"] if outcome == "fell" and failure else None
+    summary["fell"] = outcome == "fell"  # every plant's summary has the same keys
+    summary["fall_time_s"] = failure["t"] if outcome == "fell" and failure else None
     if rigid is not None:  # the constants the checks and plots use
         data["tau_limit"] = rigid.tau_limit
         data["friction"] = np.array(rigid.friction)
-        data["sole_bounds"] = rigid.sole.bounds()
+        common = robot.spec.foot.common  # inside both feet; each foot's own per foot
+        data["sole_bounds"] = SoleGeometry(common.length, common.width, common.offset).bounds()
+        data["sole_bounds_per_foot"] = np.stack(
+            [s.bounds() for s in (SoleGeometry(*left), SoleGeometry(*right))]
+        )
         data["feet"] = np.array(FEET)
     if config.whole_body:  # [rad], (2, nu): lower, upper, in joint_names order
         data["joint_position_limits"] = np.stack(

@@ -378,14 +378,15 @@ def write_dynamics_plots(
     fig.suptitle(f"{title}: measured contact force per foot (MuJoCo)")
     paths.append(_save(fig, out_dir / "contact_forces.png", plt))
 
-    bounds = data["sole_bounds"]
+    # [foot, axis, (min, max)]; runs saved before per-foot rectangles have one for both
+    per_foot = data.get("sole_bounds_per_foot", np.stack([data["sole_bounds"]] * 2))
     cop = loaded_cop(data["contact_force"], data["cop_in_sole"])
     fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey="row")
     for row, axis in enumerate(_AXES):
         for col, foot in enumerate(feet):
             ax = axes[row, col]
             ax.plot(t, 1e3 * cop[:, col, row], "tab:blue", lw=1.0, label="CoP")
-            for k, bound in enumerate(bounds[row]):
+            for k, bound in enumerate(per_foot[col][row]):
                 ax.axhline(
                     1e3 * bound, color="k", ls="--", lw=0.8, label="sole edge" if k == 0 else None
                 )

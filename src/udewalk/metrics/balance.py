@@ -296,8 +296,8 @@ def dcm_margin(
     p_world_com: ArrayLike,
     v_world_com: ArrayLike,
     T_world_soles_in_contact: Sequence[ArrayLike],
-    foot_length: float,
-    foot_width: float,
+    foot_length: float | Sequence[float],
+    foot_width: float | Sequence[float],
     *,
     omega: float | None = None,
     offset: ArrayLike = (0.0, 0.0),
@@ -312,11 +312,13 @@ def dcm_margin(
         p_world_com: CoM position [m], shape (3,).
         v_world_com: CoM velocity [m/s], shape (3,).
         T_world_soles_in_contact: Frames of the soles actually in contact; none gives NaN.
-        foot_length: Sole length [m].
-        foot_width: Sole width [m].
+        foot_length: Sole length [m]: one for every sole, or one per sole in
+            contact (feet whose rectangles differ).
+        foot_width: Sole width [m]: one for every sole, or one per sole.
         omega: LIPM frequency [1/s]; by default ``sqrt(g / h)`` with ``h`` the CoM
             height above the mean sole height.
-        offset: Centre of the sole rectangle in the sole frame [m].
+        offset: Centre of the sole rectangle in the sole frame [m]: shape (2,),
+            or (n, 2) one per sole.
         gravity: [m/s^2], for the default ``omega``.
     """
     if len(T_world_soles_in_contact) == 0:

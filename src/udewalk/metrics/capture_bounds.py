@@ -227,9 +227,7 @@ def standing_push_bounds(
     import pinocchio as pin
 
     feet = [robot.frame_placement(f).homogeneous for f in ("left_foot", "right_foot")]
-    polygon = SupportPolygon.of_feet(
-        feet, robot.foot_length, robot.foot_width, robot.spec.foot.offset
-    )
+    polygon = SupportPolygon.of_soles(feet, robot.spec.foot.rectangles)
     q0 = np.asarray(robot.q0)
     com = pin.centerOfMass(robot.model, robot.model.createData(), q0)
     ground = float(np.mean([T[2, 3] for T in feet]))

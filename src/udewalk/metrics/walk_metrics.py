@@ -281,7 +281,7 @@ def dynamics_summary(
     d_hat: NDArray[np.float64],
     mass: float,
     joint_names: Sequence[str],
-    sole: SoleGeometry,
+    sole: SoleGeometry | tuple[SoleGeometry, SoleGeometry],
     pushes: Sequence[Push],
     estimates_disturbance: bool,
     loop_wall: float,
@@ -292,8 +292,10 @@ def dynamics_summary(
     cone = friction_cone_check(
         arrays["contact_force"], arrays["touching"], float(arrays["friction"])
     )
-    cop = arrays["cop_in_sole"]
-    margins = sole.margins(cop)  # NaN where the foot carries no load
+    cop = arrays["cop_in_sole"]  # (n, foot, 2), feet in FEET order
+    per_foot = sole if isinstance(sole, tuple) else (sole, sole)
+    margins = np.stack([s.margins(cop[:, k]) for k, s in enumerate(per_foot)], axis=-1)
+    # (NaN where the foot carries no load)
     loaded = np.isfinite(margins)
     n = len(t)
     ctrl, plant = arrays["ctrl_time"], arrays["plant_time"]
@@ -331,12 +333,12 @@ class RigidBodyLimits:
     Attributes:
         tau_limit: Effort limit of each actuated joint [N m], order of ``tau``.
         friction: Friction coefficient of the plant's floor.
-        sole: The sole rectangle of the CoP check.
+        sole: The sole rectangle of the CoP check, or one per foot (left, right).
     """
 
     tau_limit: NDArray[np.float64]
     friction: float
-    sole: SoleGeometry
+    sole: SoleGeometry | tuple[SoleGeometry, SoleGeometry]
 
 
 def walk_summary(

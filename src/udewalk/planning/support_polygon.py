@@ -1,9 +1,16 @@
-"""Convex support polygons of the feet in the ground plane."""
+"""Convex support polygons of the feet in the ground plane.
+
+The left and right soles may have different rectangles (a spec's per-foot
+``[foot.left]``/``[foot.right]``): :meth:`SupportPolygon.of_feet` takes one
+length, width and offset for every sole or one per sole.
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +41,34 @@ def foot_rectangle(
         np.array([[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]]) + o
     )
     return corners_in_sole @ T[:2, :2].T + T[:2, 3]
+
+
+class Rectangle(Protocol):
+    """A sole rectangle in its sole frame (e.g. :class:`udewalk.robots.FootRectangle`)."""
+
+    @property
+    def length(self) -> float:
+        """Extent along the sole's x [m]."""
+
+    @property
+    def width(self) -> float:
+        """Extent along the sole's y [m]."""
+
+    @property
+    def offset(self) -> tuple[float, float]:
+        """Centre in the sole frame [m]."""
+
+
+def _per_sole(name: str, value: ArrayLike, n: int, shape: tuple[int, ...]) -> list[ArrayLike]:
+    """``value`` for each of ``n`` soles: one value for all, or a sequence of ``n``."""
+    array = np.asarray(value, dtype=float)
+    if array.shape == shape:
+        return [value] * n
+    if array.shape == (n, *shape):
+        return list(array)
+    raise InvalidParameterError(
+        name, value, f"needs shape {shape} (every sole) or {(n, *shape)} (one per sole)"
+    )
 
 
 def _cross(o: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
@@ -86,6 +121,11 @@ class SupportPolygon:
     # Inward unit normals n_i (M, 2) and offsets b_i (M,): inside iff n_i . p >= b_i.
     _normals: NDArray[np.float64] = field(init=False, repr=False)
     _offsets: NDArray[np.float64] = field(init=False, repr=False)
+    # The same per edge as Python floats, for one point at a time (numpy's per-call
+    # overhead is most of the work for a handful of edges): (n_x, n_y, b_i) and
+    # (a_x, a_y, ab_x, ab_y, |ab|^2) with a the edge's start, ab the edge.
+    _half_planes: tuple[tuple[float, float, float], ...] = field(init=False, repr=False)
+    _edges: tuple[tuple[float, float, float, float, float], ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         v = np.asarray(self.vertices, dtype=float)
@@ -109,30 +149,78 @@ class SupportPolygon:
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         object.__setattr__(self, "_normals", normals)
-        object.__setattr__(self, "_offsets", np.einsum("ij,ij->i", normals, v))
+        offsets = np.einsum("ij,ij->i", normals, v)
+        object.__setattr__(self, "_offsets", offsets)
+        object.__setattr__(
+            self,
+            "_half_planes",
+            tuple(
+                (nx, ny, b) for (nx, ny), b in zip(normals.tolist(), offsets.tolist(), strict=True)
+            ),
+        )
+        object.__setattr__(
+            self,
+            "_edges",
+            tuple(
+                (ax, ay, ex, ey, ex * ex + ey * ey)
+                for (ax, ay), (ex, ey) in zip(v.tolist(), edges.tolist(), strict=True)
+            ),
+        )
 
     @classmethod
     def of_feet(
         cls,
         T_world_soles: Sequence[ArrayLike],
-        length: float,
-        width: float,
+        length: float | Sequence[float],
+        width: float | Sequence[float],
         offset: ArrayLike = (0.0, 0.0),
     ) -> SupportPolygon:
         """The convex hull of one or more rectangular soles.
 
         Args:
             T_world_soles: Sole frames, each shape (4, 4).
-            length: Sole length [m].
-            width: Sole width [m].
-            offset: Centre of the rectangle in each sole frame [m], shape (2,).
+            length: Sole length [m]: one for every sole, or one per sole.
+            width: Sole width [m]: one for every sole, or one per sole.
+            offset: Centre of the rectangle in each sole frame [m]: shape (2,)
+                for every sole, or (n, 2) one per sole.
         """
-        if len(T_world_soles) == 0:
+        n = len(T_world_soles)
+        if n == 0:
             raise InvalidParameterError("T_world_soles", [], "needs at least one sole")
+        lengths = _per_sole("length", length, n, ())
+        widths = _per_sole("width", width, n, ())
+        offsets = _per_sole("offset", offset, n, (2,))
         corners = np.concatenate(
-            [foot_rectangle(T, length, width, offset) for T in T_world_soles], axis=0
+            [
+                foot_rectangle(T, float(np.asarray(l_i)), float(np.asarray(w_i)), o_i)
+                for T, l_i, w_i, o_i in zip(T_world_soles, lengths, widths, offsets, strict=True)
+            ],
+            axis=0,
         )
         return cls(convex_hull(corners))
+
+    @classmethod
+    def of_soles(
+        cls, T_world_soles: Sequence[ArrayLike], rectangles: Sequence[Rectangle]
+    ) -> SupportPolygon:
+        """The convex hull of soles, each with its own rectangle.
+
+        Args:
+            T_world_soles: Sole frames, each shape (4, 4).
+            rectangles: The rectangle of each sole, same order (anything with
+                ``length``, ``width``, ``offset``, e.g.
+                :meth:`udewalk.robots.FootSpec.rectangle`).
+        """
+        if len(rectangles) != len(T_world_soles):
+            raise InvalidParameterError(
+                "rectangles", len(rectangles), f"needs one per sole ({len(T_world_soles)})"
+            )
+        return cls.of_feet(
+            T_world_soles,
+            [r.length for r in rectangles],
+            [r.width for r in rectangles],
+            [tuple(r.offset) for r in rectangles] if rectangles else (0.0, 0.0),
+        )
 
     def margin(self, point: ArrayLike) -> float:
         """Signed distance [m] from ``point`` to the boundary: > 0 inside, < 0 outside.
@@ -141,8 +229,8 @@ class SupportPolygon:
         vertex it is the largest violated half-plane distance (a lower bound of the
         true distance). Use :meth:`distance_outside` for the Euclidean distance.
         """
-        p = np.asarray(point, dtype=float)
-        return float(np.min(self._normals @ p - self._offsets))
+        x, y = _xy(point)
+        return min(nx * x + ny * y - b for nx, ny, b in self._half_planes)
 
     def margins(self, points: ArrayLike) -> NDArray[np.float64]:
         """:meth:`margin` of each point [m], points of shape (T, 2) -> (T,)."""
@@ -151,23 +239,34 @@ class SupportPolygon:
 
     def contains(self, point: ArrayLike, tolerance: float = 1e-9) -> bool:
         """Whether ``point`` [m] is inside, allowing ``tolerance`` [m] outside."""
-        return self.margin(point) >= -tolerance
+        x, y = _xy(point)
+        bound = -tolerance
+        return all(nx * x + ny * y - b >= bound for nx, ny, b in self._half_planes)
 
     def clamp(self, point: ArrayLike) -> NDArray[np.float64]:
-        """The point of the polygon nearest to ``point`` [m] (itself when inside)."""
-        p = np.asarray(point, dtype=float)
-        if self.margin(p) >= 0.0:
-            return p.copy()
-        a = self.vertices
-        ab = np.roll(a, -1, axis=0) - a
-        s = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-        candidates = a + s[:, None] * ab
-        return np.asarray(candidates[np.argmin(np.linalg.norm(candidates - p, axis=1))])
+        """The point of the polygon nearest to ``point`` [m] (itself when inside).
+
+        Outside, the nearest of the edges' nearest points (each the projection
+        on its edge clipped to the edge's ends); a few float operations per edge.
+        """
+        x, y = _xy(point)
+        if all(nx * x + ny * y - b >= 0.0 for nx, ny, b in self._half_planes):
+            return np.array([x, y])
+        best, best_x, best_y = math.inf, x, y
+        for ax, ay, ex, ey, e2 in self._edges:
+            s = ((x - ax) * ex + (y - ay) * ey) / e2
+            s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+            cx, cy = ax + s * ex, ay + s * ey
+            d = math.sqrt((cx - x) * (cx - x) + (cy - y) * (cy - y))
+            if d < best:
+                best, best_x, best_y = d, cx, cy
+        return np.array([best_x, best_y])
 
     def distance_outside(self, point: ArrayLike) -> float:
         """Euclidean distance [m] from ``point`` to the polygon (0 inside)."""
-        p = np.asarray(point, dtype=float)
-        return float(np.linalg.norm(self.clamp(p) - p))
+        x, y = _xy(point)
+        cx, cy = self.clamp((x, y)).tolist()
+        return math.hypot(cx - x, cy - y)
 
     @property
     def centroid(self) -> NDArray[np.float64]:
@@ -177,3 +276,12 @@ class SupportPolygon:
         cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
         area = cross.sum() / 2.0
         return np.asarray(((v + w) * cross[:, None]).sum(axis=0) / (6.0 * area))
+
+
+def _xy(point: ArrayLike) -> tuple[float, float]:
+    """A 2D point as two Python floats (shape (2,) or it raises)."""
+    p = np.asarray(point, dtype=float)
+    if p.shape != (2,):
+        raise InvalidParameterError("point", point, f"needs shape (2,), got {p.shape}")
+    x, y = p.tolist()
+    return x, y

@@ -5,12 +5,15 @@ PlaCo's generator constrains the ZMP only at its samples (every
 CoM is a cubic and the ZMP ``c - c'' / omega^2`` a cubic too, free to leave the
 foot, and the lift-off instant is constrained only by the preceding double
 support. So the check samples every phase densely on its closed interval, with
-that phase's polygon.
+that phase's polygon: the planner's (PlaCo's one rectangle centred on the sole
+frame for both feet), or, given each foot's own rectangle (``rectangles``, a
+spec's ``foot.rectangle(side)``), the hull of the phase's soles with their own.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +21,8 @@ from numpy.typing import NDArray
 
 from udewalk._validation import non_negative, positive
 from udewalk.errors import PlanningError
-from udewalk.planning.base import WalkReference
+from udewalk.planning.base import SupportPhase, WalkReference
+from udewalk.planning.support_polygon import Rectangle, SupportPolygon
 
 #: Default period of the dense check [s] (the control period).
 DEFAULT_CHECK_DT = 1e-3
@@ -57,6 +61,7 @@ def check_zmp_in_support(
     reference: WalkReference,
     check_dt: float = DEFAULT_CHECK_DT,
     tolerance: float = 1e-9,
+    rectangles: Mapping[str, Rectangle] | None = None,
 ) -> ZmpSupportCheck:
     """Sample the reference ZMP every ``check_dt`` and measure its support margin.
 
@@ -67,6 +72,8 @@ def check_zmp_in_support(
         reference: The planned walk.
         check_dt: Largest spacing between checked instants [s].
         tolerance: How far outside [m] still counts as inside.
+        rectangles: Each foot's own rectangle by side (``"left"``, ``"right"``);
+            None checks against the phases' polygons (the planner's rectangle).
     """
     dt = positive("check_dt", check_dt)
     tol = non_negative("tolerance", tolerance)
@@ -81,7 +88,7 @@ def check_zmp_in_support(
         # Evaluate the end just inside the phase: PlaCo's part lookup is ambiguous there.
         times[-1] -= 1e-9
         zmps = np.array([reference.zmp(float(t)) for t in times])
-        margins = phase.polygon.margins(zmps)
+        margins = _polygon(phase, rectangles).margins(zmps)
         i = int(np.argmin(margins))
         if margins[i] < min_margin:
             min_margin = float(margins[i])
@@ -92,13 +99,23 @@ def check_zmp_in_support(
     return ZmpSupportCheck(min_margin, t_worst, p_worst, time_outside, dt, samples, tol)
 
 
+def _polygon(phase: SupportPhase, rectangles: Mapping[str, Rectangle] | None) -> SupportPolygon:
+    """The phase's polygon, or the hull of its soles with their own rectangles."""
+    if rectangles is None:
+        return phase.polygon
+    return SupportPolygon.of_soles(
+        [f.T_world_sole for f in phase.footsteps], [rectangles[f.side] for f in phase.footsteps]
+    )
+
+
 def require_zmp_in_support(
     reference: WalkReference,
     check_dt: float = DEFAULT_CHECK_DT,
     tolerance: float = 1e-9,
+    rectangles: Mapping[str, Rectangle] | None = None,
 ) -> ZmpSupportCheck:
     """:func:`check_zmp_in_support`, raising :class:`PlanningError` on a violation."""
-    check = check_zmp_in_support(reference, check_dt, tolerance)
+    check = check_zmp_in_support(reference, check_dt, tolerance, rectangles)
     if not check.ok:
         phase = reference.phase_at(check.t_worst)
         raise PlanningError(

@@ -12,6 +12,7 @@ from udewalk.robots.loader import list_specs, load_robot, load_spec
 from udewalk.robots.robot import Robot
 from udewalk.robots.spec import (
     BoxCollision,
+    FootRectangle,
     FootSpec,
     FrameSpec,
     RobotSpec,
@@ -21,6 +22,7 @@ from udewalk.robots.spec import (
 
 __all__ = [
     "BoxCollision",
+    "FootRectangle",
     "FootSpec",
     "FrameSpec",
     "Robot",

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from udewalk.errors import RobotSpecError
-from udewalk.robots.spec import FRAME_NAMES, BoxCollision, FrameSpec, RobotSpec
+from udewalk.robots.spec import FRAME_NAMES, BoxCollision, FootCollision, FrameSpec, RobotSpec
 
 #: Bump when the generated files change for the same inputs.
 _FORMAT_VERSION = "3"
@@ -459,18 +459,18 @@ def _make_mujoco(robot: ET.Element, spec: RobotSpec, path: Path) -> None:
     robot.insert(0, mujoco)
 
     links = _links(robot)
-    for frame in (spec.left_foot, spec.right_foot):
+    for side, frame in (("left", spec.left_foot), ("right", spec.right_foot)):
         link = links[generated_link_name(frame.parent)]
         for collision in link.findall("collision"):
             link.remove(collision)
-        _add_foot_collision(link, frame, spec)
+        _add_foot_collision(link, frame, spec.foot.collision_of(side))
 
 
 def foot_geom_names(spec: RobotSpec) -> dict[str, tuple[str, ...]]:
     """Names of the foot collision geoms of :func:`generate`'s MuJoCo URDF, by side."""
     names: dict[str, tuple[str, ...]] = {}
     for side, frame in (("left", spec.left_foot), ("right", spec.right_foot)):
-        shape = spec.foot.collision
+        shape = spec.foot.collision_of(side)
         if isinstance(shape, BoxCollision):
             names[side] = (f"{generated_link_name(frame.parent)}_sole_box",)
         else:
@@ -481,10 +481,9 @@ def foot_geom_names(spec: RobotSpec) -> dict[str, tuple[str, ...]]:
     return names
 
 
-def _add_foot_collision(link: ET.Element, sole: FrameSpec, spec: RobotSpec) -> None:
+def _add_foot_collision(link: ET.Element, sole: FrameSpec, shape: FootCollision) -> None:
     p_link_sole = np.asarray(sole.xyz)
     R_link_sole = _rpy_matrix(sole.rpy)
-    shape = spec.foot.collision
     if isinstance(shape, BoxCollision):
         p = p_link_sole + R_link_sole @ np.asarray(shape.offset)
         collision = ET.SubElement(link, "collision", name=f"{link.get('name')}_sole_box")

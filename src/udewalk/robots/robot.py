@@ -138,12 +138,13 @@ class Robot:
 
     @property
     def foot_length(self) -> float:
-        """Foot rectangle length along the sole's x [m]."""
+        """Foot rectangle length along the sole's x [m] (inside both feet when they
+        differ: ``spec.foot.rectangle(side)`` has each foot's own)."""
         return self.spec.foot.length
 
     @property
     def foot_width(self) -> float:
-        """Foot rectangle width along the sole's y [m]."""
+        """Foot rectangle width along the sole's y [m] (inside both feet when they differ)."""
         return self.spec.foot.width
 
     @property

@@ -1,7 +1,8 @@
 """Robot specifications: what a TOML file in ``robots/`` says about one humanoid.
 
-A spec names the URDF, the sole and trunk frames PlaCo needs, the foot rectangle
-the balance controllers use, the foot collision shape a simulator should use, the
+A spec names the URDF, the sole and trunk frames PlaCo needs, the foot rectangles
+the balance controllers use (one for both feet, or one per foot), the foot
+collision shapes a simulator should use, the
 nominal CoM height, the step-length limit, the gait (:class:`GaitSpec`, every field
 optional) and the initial posture. It is pure data: :func:`udewalk.robots.load_spec`
 reads and validates it, and :func:`udewalk.robots.load_robot` turns it into models.
@@ -118,26 +119,173 @@ FootCollision = BoxCollision | SpheresCollision
 
 
 @dataclass(frozen=True)
-class FootSpec:
-    """The foot's support rectangle and its simulator collision shape.
+class FootRectangle:
+    """A sole's support rectangle in its sole frame.
 
     Attributes:
-        length: Rectangle length along the sole frame's x [m].
-        width: Rectangle width along the sole frame's y [m].
-        offset: Rectangle centre in the sole frame (x, y) [m].
-        collision: Collision shape replacing the foot link's collision geometry
-            in the simulator's URDF.
+        length: Extent along the sole frame's x [m].
+        width: Extent along the sole frame's y [m].
+        offset: Centre of the rectangle in the sole frame (x, y) [m].
     """
 
     length: float
     width: float
-    collision: FootCollision
     offset: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "length", _positive("length", self.length))
         object.__setattr__(self, "width", _positive("width", self.width))
         object.__setattr__(self, "offset", _vec("offset", self.offset, 2))
+
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``((x_min, x_max), (y_min, y_max))`` in the sole frame [m]."""
+        (ox, oy), hl, hw = self.offset, self.length / 2.0, self.width / 2.0
+        return (ox - hl, ox + hl), (oy - hw, oy + hw)
+
+    def intersection(self, other: FootRectangle) -> FootRectangle:
+        """The rectangle inside both (each in its own sole frame).
+
+        Raises:
+            RobotSpecError: The two do not overlap.
+        """
+        (ax, bx), (ay, by) = self.bounds()
+        (cx, dx), (cy, dy) = other.bounds()
+        x0, x1, y0, y1 = max(ax, cx), min(bx, dx), max(ay, cy), min(by, dy)
+        if x1 <= x0 or y1 <= y0:
+            raise RobotSpecError(
+                f"foot: the left and right rectangles {self} and {other} do not overlap in "
+                "their sole frames"
+            )
+        return FootRectangle(x1 - x0, y1 - y0, ((x0 + x1) / 2.0, (y0 + y1) / 2.0))
+
+    def centred(self) -> FootRectangle:
+        """The largest rectangle centred on the sole frame inside this one.
+
+        PlaCo's walk planner and planar contacts take a rectangle centred on the
+        sole frame: an offset shrinks it by twice the offset along each axis.
+        """
+        (x0, x1), (y0, y1) = self.bounds()
+        half_l, half_w = min(x1, -x0), min(y1, -y0)
+        if half_l <= 0.0 or half_w <= 0.0:
+            raise RobotSpecError(
+                f"foot: the rectangle {self} does not contain its sole frame's origin, so no "
+                "rectangle centred on the sole frame fits inside it"
+            )
+        return FootRectangle(2.0 * half_l, 2.0 * half_w)
+
+
+@dataclass(frozen=True)
+class FootSpec:
+    """The feet's support rectangles and their simulator collision shapes.
+
+    Either one rectangle serves both feet (``length``, ``width``, ``offset``:
+    the TOML's ``[foot]``), or each foot has its own (``left``, ``right``: the
+    TOML's ``[foot.left]`` and ``[foot.right]``, made by :meth:`of_sides`); then
+    ``length``, ``width`` and ``offset`` are their :meth:`FootRectangle.intersection`
+    (inside both, what code that takes one rectangle for both feet gets).
+
+    Attributes:
+        length: Rectangle length along the sole frame's x [m] (both feet).
+        width: Rectangle width along the sole frame's y [m] (both feet).
+        collision: Collision shape replacing the foot link's collision geometry
+            in the simulator's URDF (both feet unless ``left_collision`` /
+            ``right_collision`` are set).
+        offset: Rectangle centre in the sole frame (x, y) [m].
+        left: The left sole's own rectangle, or None (one rectangle for both).
+        right: The right sole's own rectangle, or None.
+        left_collision: The left foot's own collision shape, or None (``collision``).
+        right_collision: The right foot's own collision shape, or None.
+    """
+
+    length: float
+    width: float
+    collision: FootCollision
+    offset: tuple[float, float] = (0.0, 0.0)
+    left: FootRectangle | None = None
+    right: FootRectangle | None = None
+    left_collision: FootCollision | None = None
+    right_collision: FootCollision | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", _positive("length", self.length))
+        object.__setattr__(self, "width", _positive("width", self.width))
+        object.__setattr__(self, "offset", _vec("offset", self.offset, 2))
+        if (self.left is None) != (self.right is None):
+            raise RobotSpecError("foot: give both [foot.left] and [foot.right], or neither")
+        if self.left is not None and self.right is not None:
+            common = self.left.intersection(self.right)
+            given = (self.length, self.width, *self.offset)
+            expected = (common.length, common.width, *common.offset)
+            if any(abs(a - b) > 1e-12 for a, b in zip(given, expected, strict=True)):
+                raise RobotSpecError(
+                    f"foot: length, width, offset {given} must be the intersection of the "
+                    f"left and right rectangles, {expected} (use FootSpec.of_sides)"
+                )
+
+    @classmethod
+    def of_sides(
+        cls,
+        left: FootRectangle,
+        right: FootRectangle,
+        collision: FootCollision | None = None,
+        *,
+        left_collision: FootCollision | None = None,
+        right_collision: FootCollision | None = None,
+    ) -> FootSpec:
+        """A foot spec with a rectangle (and optionally a collision shape) per foot.
+
+        Raises:
+            RobotSpecError: The rectangles do not overlap, or a foot has no
+                collision shape (neither ``collision`` nor its own).
+        """
+        if collision is None:
+            if left_collision is None or right_collision is None:
+                raise RobotSpecError(
+                    "foot.collision: missing (give [foot.collision], or both "
+                    "[foot.left.collision] and [foot.right.collision])"
+                )
+            collision = left_collision
+        common = left.intersection(right)
+        return cls(
+            common.length,
+            common.width,
+            collision,
+            common.offset,
+            left=left,
+            right=right,
+            left_collision=left_collision,
+            right_collision=right_collision,
+        )
+
+    @property
+    def per_foot(self) -> bool:
+        """Whether each foot has its own rectangle."""
+        return self.left is not None
+
+    @property
+    def common(self) -> FootRectangle:
+        """The rectangle inside both feet (the one rectangle when not per foot)."""
+        return FootRectangle(self.length, self.width, self.offset)
+
+    def rectangle(self, side: str) -> FootRectangle:
+        """The support rectangle of the ``"left"`` or ``"right"`` sole."""
+        return _of_side(side, self.left, self.right) or self.common
+
+    @property
+    def rectangles(self) -> tuple[FootRectangle, FootRectangle]:
+        """``(left, right)`` rectangles, the order of the plants' ``T_world_soles``."""
+        return self.rectangle("left"), self.rectangle("right")
+
+    def collision_of(self, side: str) -> FootCollision:
+        """The collision shape of the ``"left"`` or ``"right"`` foot."""
+        return _of_side(side, self.left_collision, self.right_collision) or self.collision
+
+    @property
+    def planner_rectangle(self) -> FootRectangle:
+        """What a planner or contact that takes one rectangle centred on the sole
+        frame for both feet gets: the largest such rectangle inside both feet's
+        (:meth:`FootRectangle.centred` of :attr:`common`)."""
+        return self.common.centred()
 
 
 #: Longest single or double support a gait may ask for [s] (bounds a walk's size).
@@ -331,7 +479,7 @@ class RobotSpec:
         left_foot: Left sole frame (sole centre, z up, x forward).
         right_foot: Right sole frame.
         trunk: Trunk frame (x forward, z up).
-        foot: Foot rectangle and collision shape (the same for both feet).
+        foot: Foot rectangles and collision shapes (one for both feet, or one per foot).
         com_height: Nominal CoM height above the soles [m], the LIPM's ``z_c``;
             NaN with ``com_height_auto`` until the loader measures it.
         max_step_length: Longest step a user may ask for [m].
@@ -444,16 +592,7 @@ class RobotSpec:
             )
             table.reject_unknown()
         frames.reject_unknown(f"expected only the frames {', '.join(FRAME_NAMES)}")
-        foot_table = fields.table("foot")
-        foot = _build(
-            FootSpec,
-            "foot",
-            length=foot_table.required("length", (int, float)),
-            width=foot_table.required("width", (int, float)),
-            offset=foot_table.optional("offset", list) or (0.0, 0.0),
-            collision=_collision(foot_table.table("collision")),
-        )
-        foot_table.reject_unknown()
+        foot = _foot(fields.table("foot"))
         walking = fields.table("walking")
         com_height = walking.required("com_height", (int, float, str))
         com_height_auto = isinstance(com_height, str)
@@ -490,6 +629,13 @@ class RobotSpec:
         )
 
 
+def _of_side(side: str, left: Any, right: Any) -> Any:
+    """``left`` or ``right`` by the side's name."""
+    if side not in ("left", "right"):
+        raise InvalidParameterError("side", side, "must be 'left' or 'right'")
+    return left if side == "left" else right
+
+
 def _gait(walking: _Table) -> GaitSpec:
     """The optional gait fields of the ``[walking]`` table."""
     values = {
@@ -522,6 +668,53 @@ def _gait(walking: _Table) -> GaitSpec:
         return GaitSpec(**values, gait_by_speed=tuple(speeds))
     except InvalidParameterError as exc:
         raise RobotSpecError(f"walking.{exc.name}: {exc.reason}, got {exc.value!r}") from None
+
+
+def _foot(table: _Table) -> FootSpec:
+    """``[foot]``: one rectangle for both feet, or ``[foot.left]`` and ``[foot.right]``."""
+    sides = [side for side in ("left", "right") if side in table.data]
+    if not sides:
+        foot = _build(
+            FootSpec,
+            "foot",
+            length=table.required("length", (int, float)),
+            width=table.required("width", (int, float)),
+            offset=table.optional("offset", list) or (0.0, 0.0),
+            collision=_collision(table.table("collision")),
+        )
+        table.reject_unknown("per-foot rectangles go in [foot.left] and [foot.right]")
+        return foot
+    for key in ("length", "width", "offset"):
+        if key in table.data:
+            raise RobotSpecError(
+                f"foot.{key}: give the rectangle either in [foot] (both feet) or in "
+                "[foot.left] and [foot.right] (each foot), not both"
+            )
+    if len(sides) == 1:
+        missing = "right" if sides == ["left"] else "left"
+        raise RobotSpecError(f"foot.{missing}: missing table [foot.{missing}] (per-foot form)")
+    rectangles: dict[str, FootRectangle] = {}
+    collisions: dict[str, FootCollision | None] = {}
+    for side in ("left", "right"):
+        own = table.table(side)
+        rectangles[side] = _build(
+            FootRectangle,
+            own.path,
+            length=own.required("length", (int, float)),
+            width=own.required("width", (int, float)),
+            offset=own.optional("offset", list) or (0.0, 0.0),
+        )
+        collisions[side] = _collision(own.table("collision")) if "collision" in own.data else None
+        own.reject_unknown()
+    shared = _collision(table.table("collision")) if "collision" in table.data else None
+    table.reject_unknown("expected left, right and collision")
+    return FootSpec.of_sides(
+        rectangles["left"],
+        rectangles["right"],
+        shared,
+        left_collision=collisions["left"],
+        right_collision=collisions["right"],
+    )
 
 
 def _collision(table: _Table) -> FootCollision:

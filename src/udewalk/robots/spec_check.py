@@ -6,7 +6,12 @@ loads the model (masses against the URDF, the initial posture's soles parallel,
 level and mirrored within :data:`~udewalk.robots.robot.SOLE_ANGLE_TOLERANCE` and
 :data:`~udewalk.robots.robot.SOLE_POSITION_TOLERANCE`); the trunk must stand
 upright over the flat soles (within :data:`TRUNK_TILT_TOLERANCE`) with the CoM
-inside their support polygon; every joint needs effort and velocity limits;
+inside their support polygon (each foot's own rectangle); the feet's rectangles
+are reported, with a warning when the one rectangle centred on the sole frames
+that PlaCo's planner and the whole-body QP's contacts take is smaller than a
+foot's own (an offset, or feet that differ); every joint needs effort and
+velocity limits, and a velocity limit outside :data:`TYPICAL_VELOCITY_LIMITS`
+is a warning that says what the whole-body QP's velocity rows will do with it;
 PlaCo and MuJoCo load the model (MuJoCo's mass equal to Pinocchio's); last, the
 robot stands :data:`STAND_TIME` in MuJoCo under the whole-body controller with
 no push, both soles in contact and flat (:data:`FOOT_TILT_TOLERANCE`) at the
@@ -23,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from udewalk.errors import UdewalkError
+from udewalk.robots.spec import FootSpec
 
 #: Largest tilt [rad] of the trunk's z axis from the vertical when the soles lie flat at q0.
 TRUNK_TILT_TOLERANCE = 0.05
@@ -32,6 +38,11 @@ STAND_TIME = 2.0
 FOOT_TILT_TOLERANCE = 0.02
 #: Relative tolerance of MuJoCo's total mass against Pinocchio's.
 MASS_RTOL = 1e-6
+#: Joint velocity limits [rad/s] of humanoid actuators: Talos' URDF has 1 to 7,
+#: Unitree G1's 20 to 37 (the fastest electric humanoid joints, ~35-40 rad/s at the
+#: joint). A limit outside is a warning: a unit slip (deg/s, rpm) or a placeholder
+#: (iCub's URDF has 100 on every joint).
+TYPICAL_VELOCITY_LIMITS = (0.5, 50.0)
 
 
 @dataclass(frozen=True)
@@ -233,19 +244,8 @@ def _check_posture(robot: Any, add: Any) -> None:
         )
     else:
         add(Finding("ok", f"trunk tilt over the flat soles {tilt:.2e} rad"))
-    offset = robot.spec.foot.offset
-    if any(offset):
-        add(
-            Finding(
-                "warning",
-                f"foot.offset = {list(offset)} m: the planner and the whole-body QP use the "
-                f"rectangle centred on the sole frame inside it, "
-                f"{robot.foot_length - 2 * abs(offset[0]):.4f} x "
-                f"{robot.foot_width - 2 * abs(offset[1]):.4f} m",
-                "foot.offset",
-                "move the sole frames to the rectangle's centre and set no offset",
-            )
-        )
+    for finding in foot_findings(robot.spec.foot):
+        add(finding)
     margin = _com_margin(robot)
     if margin < 0.0:
         add(
@@ -261,18 +261,18 @@ def _check_posture(robot: Any, add: Any) -> None:
 
 
 def _com_margin(robot: Any) -> float:
-    """Distance [m] of the CoM's ground projection inside the hull of both foot rectangles."""
+    """Distance [m] of the CoM's ground projection inside the hull of both feet's rectangles."""
     import pinocchio as pin
     from scipy.spatial import ConvexHull
 
-    foot = robot.spec.foot
     corners = []
-    for side in ("left_foot", "right_foot"):
-        T = robot.frame_placement(side)
+    for side in ("left", "right"):
+        T = robot.frame_placement(f"{side}_foot")
+        rect = robot.spec.foot.rectangle(side)
         for sx in (-0.5, 0.5):
             for sy in (-0.5, 0.5):
                 p = np.array(
-                    [foot.offset[0] + sx * foot.length, foot.offset[1] + sy * foot.width, 0.0]
+                    [rect.offset[0] + sx * rect.length, rect.offset[1] + sy * rect.width, 0.0]
                 )
                 corners.append((T.act(p))[:2])
     pts = np.array(corners)
@@ -280,6 +280,104 @@ def _com_margin(robot: Any) -> float:
     c = pin.centerOfMass(robot.model, robot.model.createData(), robot.q0)[:2]
     # Facet equations n.x + d <= 0 inside, n unit.
     return float(np.min(-(hull.equations[:, :2] @ c + hull.equations[:, 2])))
+
+
+def foot_findings(foot: FootSpec) -> list[Finding]:
+    """The feet's rectangles, and a warning when the walking rectangle is smaller.
+
+    PlaCo's walk planner takes one foot length and width, a rectangle centred on
+    the sole frame, for both feet; so do the whole-body QP's planar contacts.
+    They get :attr:`~udewalk.robots.FootSpec.planner_rectangle`, the largest such
+    rectangle inside both feet's own: conservative, since the planned ZMP and the
+    contact CoPs then lie inside whichever foot is on the ground. An offset
+    shrinks it by twice the offset; feet that differ shrink it to the smaller.
+    """
+    left, right = foot.rectangles
+
+    def describe(rect: Any) -> str:
+        offset = (
+            f" at offset ({rect.offset[0]:+.4f}, {rect.offset[1]:+.4f})" if any(rect.offset) else ""
+        )
+        return f"{rect.length:.4f} x {rect.width:.4f} m{offset}"
+
+    where = "[foot.left], [foot.right]" if foot.per_foot else "[foot]"
+    if foot.per_foot:
+        text = f"foot rectangles: left {describe(left)}, right {describe(right)}"
+    else:
+        text = f"foot rectangle (both feet): {describe(left)}"
+    findings = [Finding("ok", text + " in their sole frames")]
+    walk = foot.planner_rectangle
+    area = walk.length * walk.width
+    kept = [area / (r.length * r.width) for r in (left, right)]
+    if min(kept) < 1.0 - 1e-9:
+        causes = []
+        if any(any(r.offset) for r in (left, right)):
+            causes.append("an offset shrinks it by twice the offset along each axis")
+        if foot.per_foot and (left != right):
+            causes.append("the feet differ: it is inside both")
+        findings.append(
+            Finding(
+                "warning",
+                f"the walking rectangle is {walk.length:.4f} x {walk.width:.4f} m, "
+                f"{100 * kept[0]:.0f} % of the left foot's area and {100 * kept[1]:.0f} % of "
+                "the right's: PlaCo's walk planner and the whole-body QP's contacts take one "
+                f"rectangle centred on the sole frame for both feet ({'; '.join(causes)}); "
+                "the balance metrics, the CoP checks and the capture-point bounds use each "
+                "foot's own rectangle",
+                where,
+                "put each sole frame at its rectangle's centre (no offset) to walk on the "
+                "whole foot",
+            )
+        )
+    return findings
+
+
+def velocity_limit_findings(names: Any, velocity_limit: Any) -> list[Finding]:
+    """Warnings for joint velocity limits outside :data:`TYPICAL_VELOCITY_LIMITS`.
+
+    The whole-body QP (:class:`~udewalk.wholebody.InverseDynamicsController`) bounds
+    the next tick's joint velocity, ``|v + qdd dt| <= v_max``, and caps its
+    joint-limit braking at ``v_max / (2 dt)``; the walk summaries count velocity
+    violations against the same limits.
+    """
+    low, high = TYPICAL_VELOCITY_LIMITS
+    limits = [(str(n), float(v)) for n, v in zip(names, velocity_limit, strict=True)]
+    findings = []
+    fast = [(n, v) for n, v in limits if math.isfinite(v) and v > high]
+    slow = [(n, v) for n, v in limits if 0.0 < v < low]
+
+    def listed(items: list[tuple[str, float]]) -> str:
+        shown = ", ".join(f"{n} {v:g}" for n, v in items[:6])
+        return shown + (f" and {len(items) - 6} more" if len(items) > 6 else "")
+
+    if fast:
+        findings.append(
+            Finding(
+                "warning",
+                f"{len(fast)} joints have velocity limits above {high:g} rad/s, far beyond "
+                f"humanoid actuators ({low:g}-{high:g} rad/s): {listed(fast)} rad/s. The "
+                "whole-body QP's velocity rows |v + qdd dt| <= v_max will never bind, so these "
+                "joints are limited only by their torque, and the walk summaries' "
+                "joint_velocity_violations (and --strict) cannot flag them moving too fast",
+                "URDF <limit velocity>",
+                "set each joint's real actuator speed in the URDF's <limit velocity=...>",
+            )
+        )
+    if slow:
+        findings.append(
+            Finding(
+                "warning",
+                f"{len(slow)} joints have velocity limits below {low:g} rad/s: {listed(slow)} "
+                "rad/s. The whole-body QP will hold them to it (|v + qdd dt| <= v_max) and "
+                "brake them at their position limits at no more than v_max / (2 dt); a gait "
+                "that needs them faster lags, is counted as joint_velocity_violations (exit 1 "
+                "with --strict) or makes the QP infeasible (qp_failed, joint_velocity)",
+                "URDF <limit velocity>",
+                "check the unit (rad/s) against the actuator's data sheet; if it is real, "
+                "walk slower (a longer single support)",
+            )
+        )
+    return findings
 
 
 def _check_limits(robot: Any, add: Any) -> None:
@@ -312,6 +410,8 @@ def _check_limits(robot: Any, add: Any) -> None:
                 "ok", f"position, effort and velocity limits on all {len(robot.joint_names)} joints"
             )
         )
+    for finding in velocity_limit_findings(robot.joint_names, robot.velocity_limit):
+        add(finding)
 
 
 def _check_mujoco(robot: Any, add: Any) -> bool:

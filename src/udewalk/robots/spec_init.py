@@ -10,9 +10,14 @@ was made:
   forward.
 - **Forward** is the x axis of a link named ``*sole*``/``*foot*`` (projected on
   the horizontal plane), else the root link's x; left is the side of +y.
-- **Foot rectangle**: the footprint of the geometry within :data:`SOLE_BAND` of
-  the lowest point (a mesh, a box, a cylinder); for contact spheres, the widest
-  rectangle with the spheres' x extent inside their convex hull.
+- **Foot rectangle**: the footprint of each foot's geometry within
+  :data:`SOLE_BAND` of its lowest point (a mesh, a box, a cylinder); for contact
+  spheres, the widest rectangle with the spheres' x extent inside their convex
+  hull. One ``[foot]`` rectangle (the smaller of each side) when the two feet
+  agree within :data:`FOOT_SAME_TOLERANCE`, else ``[foot.left]`` and
+  ``[foot.right]``, each foot's own, with its own collision box.
+- **Limits**: read from the URDF and listed; a velocity limit outside
+  :data:`~udewalk.robots.spec_check.TYPICAL_VELOCITY_LIMITS` is marked and warned of.
 - **Trunk**: the URDF's root link (the free-flyer body), turned to face forward.
 - **Posture**: the legs solved by inverse kinematics (Pinocchio, damped least
   squares) so that both soles lie flat and level, mirrored about the trunk, the
@@ -38,6 +43,7 @@ from udewalk.robots._data import _example_robot_data_dirs
 from udewalk.robots._meshes import mesh_vertices
 from udewalk.robots._urdf import _resolve_mesh, _rpy_matrix
 from udewalk.robots.robot import DEFAULT_ANGLE_MARGIN
+from udewalk.robots.spec_check import TYPICAL_VELOCITY_LIMITS, velocity_limit_findings
 
 #: CoM height of the starter posture over the straight-leg CoM height: about the
 #: shipped specs' own (Talos 0.946, G1 0.958, small_humanoid 0.973).
@@ -51,6 +57,9 @@ STEP_LENGTH_RATIO = 0.3
 #: limits: iCub's elbows and shoulder rolls have a limit at (or 0.1 rad from) 0, and
 #: its MuJoCo walk falls with the arms held there and completes with them 10 % in.
 LIMIT_MARGIN_RATIO = 0.1
+#: Largest difference [m] of the two feet's lengths or widths for one ``[foot]``
+#: rectangle to serve both (the loader's sole position tolerance, 1 mm).
+FOOT_SAME_TOLERANCE = 1e-3
 #: Initial knee bend [rad] the IK starts from (straight legs are singular).
 _KNEE_START = 0.5
 #: Joint-limit margin [rad] the IK keeps.
@@ -98,6 +107,8 @@ class StarterSpec:
         com_height: CoM height above the soles at that posture [m].
         ik_residual: Norm of the IK's task error at the solution.
         missing_limits: ``"joint: effort"``-like names of limits the URDF lacks.
+        warnings: What the user should look at before walking (unusual velocity
+            limits, feet that differ), one line each.
     """
 
     text: str
@@ -110,6 +121,12 @@ class StarterSpec:
     com_height: float
     ik_residual: float
     missing_limits: tuple[str, ...]
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def per_foot(self) -> bool:
+        """Whether the spec has a rectangle per foot (the feet differ)."""
+        return not _same_feet(self.left, self.right)
 
 
 def starter_spec(
@@ -192,7 +209,30 @@ def starter_spec(
         com_height=height,
         ik_residual=residual,
         missing_limits=missing,
+        warnings=_warnings(model, left, right),
     )
+
+
+def _same_feet(left: SoleGuess, right: SoleGuess) -> bool:
+    return (
+        abs(left.length - right.length) <= FOOT_SAME_TOLERANCE
+        and abs(left.width - right.width) <= FOOT_SAME_TOLERANCE
+        and (left.spheres is None) == (right.spheres is None)
+    )
+
+
+def _warnings(model: pin.Model, left: SoleGuess, right: SoleGuess) -> tuple[str, ...]:
+    names = list(model.names)[2:]
+    velocity = [model.velocityLimit[j.idx_v] for j in list(model.joints)[2:]]
+    lines = [f"{f.what} -> fix: {f.fix}" for f in velocity_limit_findings(names, velocity)]
+    if not _same_feet(left, right):
+        lines.append(
+            f"the feet differ (left {left.length:.4f} x {left.width:.4f} m, right "
+            f"{right.length:.4f} x {right.width:.4f} m): each has its own rectangle; PlaCo's "
+            f"walk planner and the whole-body QP's contacts take the smaller of each side, "
+            f"{min(left.length, right.length):.4f} x {min(left.width, right.width):.4f} m"
+        )
+    return tuple(lines)
 
 
 # --- where the URDF is --------------------------------------------------------------
@@ -676,6 +716,9 @@ def _limits_table(model: pin.Model) -> list[tuple[str, bool]]:
         if not hi > lo:
             flags.append("position")
         note = f"  MISSING {' and '.join(flags)} limit" if flags else ""
+        low, high = TYPICAL_VELOCITY_LIMITS
+        if 0.0 < velocity < low or velocity > high:
+            note += f"  UNUSUAL velocity limit (humanoid actuators: {low:g}-{high:g} rad/s)"
         rows.append(
             (
                 f"{name}: [{lo:.4g}, {hi:.4g}] rad, {effort:g} N m, {velocity:g} rad/s{note}",
@@ -686,6 +729,35 @@ def _limits_table(model: pin.Model) -> list[tuple[str, bool]]:
 
 
 # --- the text ---------------------------------------------------------------------------
+
+
+def _collision_lines(table: str, sole: SoleGuess, length: float, width: float) -> list[str]:
+    """The ``[foot...collision]`` table: the URDF's spheres, else a box on the footprint."""
+
+    def vec(v: tuple[float, ...]) -> str:
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+    if sole.spheres is not None:
+        centers, radius = sole.spheres
+        return [
+            "# The URDF's own contact spheres, in the sole frame.",
+            f"[{table}]",
+            'shape = "spheres"',
+            f"radius = {radius!r}",
+            "centers = [",
+            *[f"    {vec(c)}," for c in centers],
+            "]",
+            "",
+        ]
+    return [
+        "# A box on the footprint, 2 cm thick, its bottom face on the sole: four corner",
+        "# contacts in MuJoCo instead of the foot's mesh.",
+        f"[{table}]",
+        'shape = "box"',
+        f"size = [{length!r}, {width!r}, 0.02]",
+        "offset = [0.0, 0.0, 0.01]",
+        "",
+    ]
 
 
 def _toml(
@@ -705,6 +777,7 @@ def _toml(
         return "[" + ", ".join(repr(float(x)) for x in v) + "]"
 
     length, width = min(left.length, right.length), min(left.width, right.width)
+    same = _same_feet(left, right)
 
     lines = [
         f"# Starter spec made by `udewalk robot init` from {urdf.name}; every value is a",
@@ -734,37 +807,36 @@ def _toml(
         "xyz = [0.0, 0.0, 0.0]",
         f"rpy = {vec(trunk_rpy)}",
         "",
-        "# The feet's footprints, centred on the sole frames (no offset): left "
-        f"{left.length:.4f} x {left.width:.4f} m,",
-        f"# right {right.length:.4f} x {right.width:.4f} m; one rectangle serves both feet, "
-        "the smaller of each side.",
-        "[foot]",
-        f"length = {length!r}  # [m] along the sole's x",
-        f"width = {width!r}  # [m] along the sole's y",
-        "",
     ]
-    if left.spheres is not None:
-        centers, radius = left.spheres
+    if same:
         lines += [
-            "# The URDF's own contact spheres, in the sole frame.",
-            "[foot.collision]",
-            'shape = "spheres"',
-            f"radius = {radius!r}",
-            "centers = [",
-            *[f"    {vec(c)}," for c in centers],
-            "]",
+            "# The feet's footprints, centred on the sole frames (no offset): left "
+            f"{left.length:.4f} x {left.width:.4f} m,",
+            f"# right {right.length:.4f} x {right.width:.4f} m; one rectangle serves both feet "
+            f"(they agree within {FOOT_SAME_TOLERANCE * 1e3:g} mm), the smaller of each side.",
+            "[foot]",
+            f"length = {length!r}  # [m] along the sole's x",
+            f"width = {width!r}  # [m] along the sole's y",
             "",
+            *_collision_lines("foot.collision", left, length, width),
         ]
     else:
         lines += [
-            "# A box on the footprint, 2 cm thick, its bottom face on the sole: four corner",
-            "# contacts in MuJoCo instead of the foot's mesh.",
-            "[foot.collision]",
-            'shape = "box"',
-            f"size = [{length!r}, {width!r}, 0.02]",
-            "offset = [0.0, 0.0, 0.01]",
-            "",
+            "# The feet differ by more than "
+            f"{FOOT_SAME_TOLERANCE * 1e3:g} mm: each has its own footprint, centred on its",
+            "# sole frame (no offset), and its own collision. The support polygons, balance",
+            "# metrics, CoP checks and capture-point bounds use each foot's own; PlaCo's walk",
+            "# planner and the whole-body QP's contacts take one rectangle for both feet,",
+            f"# the smaller of each side: {length:.4f} x {width:.4f} m (`robot check` says so).",
         ]
+        for sole in (left, right):
+            lines += [
+                f"[foot.{sole.side}]",
+                f"length = {sole.length!r}  # [m] along the sole's x",
+                f"width = {sole.width!r}  # [m] along the sole's y",
+                "",
+                *_collision_lines(f"foot.{sole.side}.collision", sole, sole.length, sole.width),
+            ]
     how_height = (
         f"the --com-height asked for ({com_height:g} m)"
         if com_height is not None

@@ -129,7 +129,8 @@ def run(
         )
     )
     balance_from = math.inf if scenario.balance_from is None else scenario.balance_from
-    foot = controller.robot.spec.foot
+    # Each sole's own rectangle (left, right: the order of T_world_soles).
+    soles = [(r.length, r.width, r.offset) for r in controller.robot.spec.foot.rectangles]
     mass = controller.robot.mass
     outcome, failure = "completed", None
     progress_every = max(1, int(round(0.1 / dt)))
@@ -160,16 +161,14 @@ def run(
             after = truth()
             margin = math.nan
             if watch is not None and after.t >= balance_from - 1e-9:
-                in_contact = [
-                    T for T, c in zip(after.T_world_soles, after.feet_in_contact, strict=True) if c
-                ]
+                contact = [k for k, c in enumerate(after.feet_in_contact) if c]
                 margin = dcm_margin(
                     after.p_world_com,
                     after.v_world_com,
-                    in_contact,
-                    foot.length,
-                    foot.width,
-                    offset=foot.offset,
+                    [after.T_world_soles[k] for k in contact],
+                    [soles[k][0] for k in contact],
+                    [soles[k][1] for k in contact],
+                    offset=[soles[k][2] for k in contact],
                 )
             add(
                 t=state.t,
