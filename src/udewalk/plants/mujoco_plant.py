@@ -693,20 +693,9 @@ class MujocoPlant(Plant):
             [pm.frames[pm.getFrameId(FOOT_FRAMES[s])].placement.homogeneous for s in FOOT_FRAMES]
         )
         self._contact_cache: tuple[int, _ContactTruth] | None = None
+        self._wrench = np.zeros(6)  # mj_contactForce's output
         self._leg_distance = math.nan
         self._leg_distance_age = 0
-
-    def _local_contact_forces(self, idx: list[int]) -> NDArray[np.float64]:
-        """Forces of contacts ``idx`` in their contact frames (``mj_contactForce``), (k, 3).
-
-        One C call a contact (a handful a tick) costs less than decoding
-        ``efc_force`` with numpy.
-        """
-        wrench = np.empty((len(idx), 6))
-        contact_force, m, d = self._mj.mj_contactForce, self.model, self.data
-        for row, i in enumerate(idx):
-            contact_force(m, d, i, wrench[row])
-        return wrench[:, :3]
 
     def _contact_truth(self) -> _ContactTruth:
         """What the last step's contacts say (computed once a step, from MuJoCo's arrays)."""
@@ -714,8 +703,8 @@ class MujocoPlant(Plant):
         if cached is not None and cached[0] == self._steps:
             return cached[1]
         contact, n = self.data.contact, self.data.ncon  # one access: each builds a view
-        # A few to a few tens of contacts: classified in Python (numpy's per-call
-        # overhead exceeds the work), forces decoded in one numpy pass.
+        # A few to a few tens of contacts: classified and summed in Python (numpy's
+        # per-call overhead exceeds the work).
         floor, foot_of, allowed, leg_of = (
             self._floor_geom,
             self._geom_foot_list,
@@ -741,27 +730,31 @@ class MujocoPlant(Plant):
                 signs[side].append(sign)
             elif not allowed[other]:
                 non_foot = True
+        # Each foot's force and fz-weighted contact points, summed in floats: per
+        # contact one C call (mj_contactForce: the force in the contact frame,
+        # whose rows are the normal, geom1 -> geom2, and the tangents) and the
+        # frame's transpose applied.
+        contact_force, m, d, wrench = self._mj.mj_contactForce, self.model, self.data, self._wrench
+        frames, points = contact.frame[:n].tolist(), contact.pos[:n].tolist()
+        force, cop = np.zeros((2, 3)), np.full((2, 3), np.nan)
+        for side in (0, 1):
+            fx = fy = fz = mx = my = mz = 0.0
+            for i, sign in zip(rows[side], signs[side], strict=True):
+                contact_force(m, d, i, wrench)
+                l0, l1, l2 = wrench[:3].tolist()
+                r = frames[i]
+                f_z = sign * (r[2] * l0 + r[5] * l1 + r[8] * l2)
+                fx += sign * (r[0] * l0 + r[3] * l1 + r[6] * l2)
+                fy += sign * (r[1] * l0 + r[4] * l1 + r[7] * l2)
+                fz += f_z
+                px, py, pz = points[i]
+                mx += f_z * px
+                my += f_z * py
+                mz += f_z * pz
+            force[side] = (fx, fy, fz)
+            if fz > 1e-9:
+                cop[side] = (mx / fz, my / fz, mz / fz)
         n_left, n_right = len(rows[0]), len(rows[1])
-        force = np.zeros((2, 3))
-        cop = np.full((2, 3), np.nan)
-        if n_left or n_right:
-            rows_feet = rows[0] + rows[1]
-            idx = np.array(rows_feet)
-            local = self._local_contact_forces(rows_feet) * np.array(signs[0] + signs[1])[:, None]
-            # Rows of the contact frame: normal (geom1 -> geom2), tangents; the world
-            # force is frame^T local, and each foot's force and fz-weighted points
-            # are the sums over its rows (``foot`` selects them).
-            frames = contact.frame[idx].reshape(-1, 3, 3)
-            f_world = np.matmul(local[:, None, :], frames)[:, 0, :]
-            foot = np.zeros((2, n_left + n_right))
-            foot[0, :n_left] = 1.0
-            foot[1, n_left:] = 1.0
-            force = foot @ f_world
-            moment = foot @ (f_world[:, 2:3] * contact.pos[idx])
-            fz = force[:, 2]
-            for i in (0, 1):
-                if fz[i] > 1e-9:
-                    cop[i] = moment[i] / fz[i]
         penetration = 0.0
         if robot_rows:
             penetration = max(0.0, -float(np.min(contact.dist[:n][robot_rows])))
