@@ -21,6 +21,11 @@ def test_recovery_ticks_are_those_from_each_adjustment_to_after_its_touchdown() 
     assert out["p50_ms"] == pytest.approx(0.5)
     assert out["max_ms"] == pytest.approx(2.0)
     assert out["over_1ms"] == 1
+    # The other ticks of the run, for comparison: the slow one outside is there.
+    assert out["outside"]["ticks"] == t.size - int(inside.sum())
+    assert out["outside"]["p50_ms"] == pytest.approx(0.2)
+    assert out["outside"]["max_ms"] == pytest.approx(9.0)
+    assert out["outside"]["over_1ms"] == 1
     assert recovery_tick_times(t, ctrl, [], after=0.1)["ticks"] == 0
 
 

@@ -546,18 +546,29 @@ def recovery_tick_times(
     t: NDArray[np.float64], ctrl_time: NDArray[np.float64], log: list[dict[str, Any]], after: float
 ) -> dict[str, Any]:
     """The controller's tick times during recoveries: from each adjustment to
-    ``after`` [s] past its touchdown.
+    ``after`` [s] past its touchdown, and (``outside``) the other ticks of the same
+    run, which saw the same machine load: the like-for-like comparison.
 
     Returns:
         ``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms`` (None without
-        recoveries) and ``over_1ms`` (ticks above 1 ms).
+        recoveries), ``over_1ms`` (ticks above 1 ms) and ``outside`` (the same
+        figures of the ticks outside the recoveries).
     """
     t = np.asarray(t, dtype=float)
     ctrl = np.asarray(ctrl_time, dtype=float)
     mask = np.zeros(t.shape, dtype=bool)
     for entry in log:
         mask |= (t >= entry["t"]) & (t <= entry["t_touchdown"] + after)
-    chosen = ctrl[mask & np.isfinite(ctrl)]
+    finite = np.isfinite(ctrl)
+    return {
+        **_tick_percentiles(ctrl[mask & finite]),
+        "outside": _tick_percentiles(ctrl[~mask & finite]),
+    }
+
+
+def _tick_percentiles(chosen: NDArray[np.float64]) -> dict[str, Any]:
+    """``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms``, ``over_1ms`` of tick
+    times [s] (None but the counts when there are none)."""
     if chosen.size == 0:
         return {
             "ticks": 0,
