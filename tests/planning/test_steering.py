@@ -200,3 +200,35 @@ def test_a_200_step_talos_walk_plans() -> None:
     assert len(reference.phases) == 2 * 200 + 1
     assert reference.footstep_plan.distance == pytest.approx(199 * 0.15, abs=1e-6)
     assert reference.zmp_check is not None and reference.zmp_check.ok  # type: ignore[attr-defined]
+
+
+def test_tight_turns_keep_the_soles_apart() -> None:
+    """Talos' 22 x 13.4 cm soles 17 cm apart, turning in place 0.3 rad a step: pivoting
+    about the heading leaves 2.7 mm between toe and heel; the footsteps move outward
+    until the soles keep 2 cm (PlaCo's margin), and only then."""
+    from udewalk.planning.steering import SOLE_GAP, sole_gap
+
+    sole = (0.22, 0.134)
+    left, right = _soles(0.17)
+    kwargs = dict(steps=8, step_period=1.0, first_lift_off=1.0, feet_spacing=0.17)
+    plain = footsteps_from_command(
+        VelocityCommand(yaw_rate=0.3), left, right, **kwargs, limits=LIMITS
+    )
+    kept = footsteps_from_command(
+        VelocityCommand(yaw_rate=0.3), left, right, **kwargs, limits=LIMITS, sole=sole
+    )
+    gaps = [
+        sole_gap(f.T_world_sole, g.T_world_sole, sole)
+        for plan in (plain, kept)
+        for f, g in zip(plan.plan.footsteps[1:], plan.plan.footsteps[:-1], strict=True)
+    ]
+    n = len(plain.plan.footsteps) - 1
+    assert min(gaps[:n]) == pytest.approx(0.0027, abs=5e-4)
+    assert min(gaps[n:]) >= SOLE_GAP - 1e-9
+    for f, g in zip(plain.plan.footsteps, kept.plan.footsteps, strict=True):
+        assert _yaw(f.T_world_sole) == pytest.approx(_yaw(g.T_world_sole))  # turns unchanged
+    straight = footsteps_from_command(
+        VelocityCommand(vx=0.2), left, right, **kwargs, limits=LIMITS, sole=sole
+    )  # parallel soles 3.6 cm apart: untouched
+    for f in straight.plan.footsteps[2:]:
+        assert abs(f.p_world_sole[1]) == pytest.approx(0.085)

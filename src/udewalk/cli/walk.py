@@ -223,6 +223,12 @@ def _interrupt_on_sigterm(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt  # so the run writes what it recorded, as on Ctrl-C
 
 
+def _velocity(summary: dict[str, Any], which: str) -> str:
+    """``vx, vy m/s, yaw rate rad/s`` of the summary's ``{which}_velocity_m_s`` keys."""
+    vx, vy = summary[f"{which}_velocity_m_s"]
+    return f"{vx:.3f}, {vy:.3f} m/s, {summary[f'{which}_yaw_rate_rad_s']:.3f} rad/s"
+
+
 def _command(args: argparse.Namespace) -> Any:
     """The velocity command of ``--vx/--vy/--yaw-rate`` or ``--command`` (None: neither)."""
     from udewalk.errors import InvalidParameterError
@@ -305,6 +311,11 @@ def run(args: argparse.Namespace) -> int:
         for key, fmt in report:
             value = summary.get(key)
             print(f"  {key:28s} {'-' if value is None else fmt.format(value)}")
+        if summary.get("command") and summary.get("mean_velocity_m_s") is not None:
+            print(f"  {'velocity (steady steps)':28s} {_velocity(summary, 'mean')}")
+            print(f"  {'  commanded':28s} {_velocity(summary, 'commanded')}")
+        for warning in summary.get("warnings") or ():
+            print(f"  warning: {warning}")
         if summary.get("failure"):
             print(f"  failure: {summary['failure']['message']}")
         if summary["violations"]:

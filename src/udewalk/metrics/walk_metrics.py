@@ -497,7 +497,9 @@ def walk_velocity(
     rate the heading's turn over its duration. A side step opens the feet on
     every other step, so an even number of steps is averaged (one dropped from
     an odd count). Measured: the true soles; planned: the reference's soles;
-    commanded: the ``schedule``'s command at each step's lift-off. (The CoM
+    commanded: the ``schedule``'s command at each step's lift-off. (A tight
+    turn's footsteps move outward to keep the soles apart, which this heading
+    sees as a little extra motion: 0.5 mm/s on a small-humanoid turn. The CoM
     travels the same path on average; on a turn its point is off the heading
     origin, so its displacement turns with it.)
 

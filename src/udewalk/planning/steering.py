@@ -17,7 +17,9 @@ limits (:class:`StepLimits`: ``max_step_length``, ``max_lateral_step``,
 Footstep ``k`` (``1 <= k < N``) puts its side's sole at ``H_k`` shifted by half the
 feet spacing to its side; a sole on the side the walk moves sideways to is
 shifted by ``dy`` more, so that side steps open the feet to ``spacing + 2 dy`` and
-close them back to ``spacing`` (never closer). The last step brings the feet
+close them back to ``spacing`` (never closer). A footstep whose sole would come
+within 2 cm of the other sole (the toe or heel of a tight turn) moves outward until
+it does not. The last step brings the feet
 side by side, the feet spacing beside the last footstep, as the straight
 planner does: ``N`` steps move the heading by ``N - 1`` increments (a side-stepping
 walk ends ``dy / 2`` further when its last increment opened the feet).
@@ -38,9 +40,13 @@ from numpy.typing import ArrayLike, NDArray
 from udewalk._validation import finite, finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side
+from udewalk.planning.gait import FOOTSTEP_OVERLAP_MARGIN
 
 #: Most commands in one schedule.
 MAX_SCHEDULE_COMMANDS = 1000
+#: Smallest distance between the soles of a double support [m]: PlaCo's footstep
+#: planners keep two soles grown by 1 cm each from overlapping.
+SOLE_GAP = 2.0 * FOOTSTEP_OVERLAP_MARGIN
 
 
 @dataclass(frozen=True)
@@ -299,6 +305,8 @@ def footsteps_from_command(
     limits: StepLimits,
     first_swing: Side | None = None,
     robot_name: str = "the robot",
+    sole: tuple[float, float] | None = None,
+    min_gap: float = SOLE_GAP,
 ) -> CommandFootsteps:
     """``steps`` footsteps following ``command`` (module docstring), clamped to ``limits``.
 
@@ -316,6 +324,11 @@ def footsteps_from_command(
         first_swing: Foot that swings first; None: the side the first step moves
             or turns to (left when it goes straight).
         robot_name: Name used in the warnings.
+        sole: ``(length, width)`` of the sole rectangles [m]: a footstep whose sole
+            would come closer than ``min_gap`` to the other one (the toe or heel of
+            a turn) moves outward, along its own lateral axis, until it does not.
+            None: no check.
+        min_gap: Smallest distance between the two soles of a double support [m].
 
     Raises:
         InvalidParameterError: Bad ``steps``, ``step_period``, or ``first_swing``.
@@ -369,11 +382,47 @@ def footsteps_from_command(
             H = H @ _se2(dx, dy, dtheta)
             # a sole on the side the walk moves to opens by dy; the other closes to spacing
             T = _sole(H, sign * (0.5 * spacing + max(0.0, sign * dy)), z)
+        if sole is not None:
+            T = _apart(T, footsteps[-1].T_world_sole, sign, sole, min_gap)
         headings.append(H)
         footsteps.append(Footstep(side, T))
         side = "right" if side == "left" else "left"
     plan = FootstepPlan(tuple(footsteps), float(increments[0, 0]))
     return CommandFootsteps(plan, increments, np.stack(headings), commands, tuple(warnings))
+
+
+def sole_gap(
+    T_a: NDArray[np.float64], T_b: NDArray[np.float64], sole: tuple[float, float]
+) -> float:
+    """Distance between two sole rectangles ``(length, width)`` at ``T_a``, ``T_b`` as far
+    as separating axes tell it (the largest gap along an edge normal; < 0: they overlap)."""
+    length, width = sole
+    local = 0.5 * np.array([[length, width], [-length, width], [-length, -width], [length, -width]])
+    a = local @ T_a[:2, :2].T + T_a[:2, 3]
+    b = local @ T_b[:2, :2].T + T_b[:2, 3]
+    best = -math.inf
+    for T in (T_a, T_b):
+        for axis in (T[:2, 0], T[:2, 1]):
+            pa, pb = a @ axis, b @ axis
+            best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
+    return float(best)
+
+
+def _apart(
+    T: NDArray[np.float64],
+    T_other: NDArray[np.float64],
+    sign: float,
+    sole: tuple[float, float],
+    min_gap: float,
+) -> NDArray[np.float64]:
+    """``T`` moved outward (``sign``: +1 left) in steps of 5 mm until its sole keeps
+    ``min_gap`` from the other one (at most 10 cm)."""
+    out = T.copy()
+    for _ in range(20):
+        if sole_gap(out, T_other, sole) >= min_gap - 1e-9:
+            break
+        out[:3, 3] += out[:3, 1] * sign * 0.005
+    return out
 
 
 def _clamp_warning(

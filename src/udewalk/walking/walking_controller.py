@@ -188,6 +188,7 @@ class WalkingController:
             limits=StepLimits(gait.max_step_length, gait.max_lateral_step, gait.max_step_turn),
             first_swing=first_swing,  # type: ignore[arg-type]
             robot_name=self.robot.name,
+            sole=(gait.foot_length, gait.foot_width),
         )
 
     def _make_inverse_dynamics(self) -> InverseDynamicsController:
