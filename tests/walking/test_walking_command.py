@@ -78,3 +78,37 @@ def test_set_command_replans_without_a_jump(small) -> None:
     with pytest.raises(InvalidParameterError, match="command"):
         controller.set_command((0.1, 0.0, 0.0))  # type: ignore[arg-type]
     assert controller.set_command(VelocityCommand(), t=new.t_end - 0.01) is None
+
+
+def test_set_command_mid_run_keeps_tracking(small) -> None:
+    """The kinematic walk through the run loop, the command changed from the loop at
+    t = 1.5 s (forward, then a left turn): the walk completes, the CoM keeps tracking
+    its reference to a fraction of a millimetre, and the later steps turn."""
+    from udewalk.metrics.balance import BalanceCriteria
+    from udewalk.plants.kinematic_plant import KinematicPlant
+    from udewalk.runner import Scenario, run
+
+    robot, gait = small
+    controller = WalkingController(
+        robot,
+        WalkingConfig(mode="kinematic", steps=7, command=VelocityCommand(vx=0.05), gait=gait),
+    )
+    plant = KinematicPlant(robot, controller.initial_q, dt=controller.dt)
+    t_end = controller.reference.t_end
+    changed: list[float | None] = []
+
+    def on_tick(t: float, q: object, truth: object) -> None:
+        if not changed and t >= 1.5:
+            changed.append(controller.set_command(VelocityCommand(yaw_rate=0.3), t=t))
+
+    scenario = Scenario(duration=t_end, balance_from=t_end, criteria=BalanceCriteria())
+    result = run(controller, plant, scenario, on_tick=on_tick)
+    assert result.outcome == "recovered", result.failure
+    (t_replan,) = changed
+    assert t_replan is not None and t_replan > 1.5
+    data = result.recorder.arrays()
+    plan = data["t"] <= t_end
+    error = np.linalg.norm(data["com"][plan, :2] - data["com_ref"][plan, :2], axis=1)
+    assert error.max() < 5e-4
+    footsteps = controller.reference.footstep_plan.footsteps
+    assert _yaw(footsteps[-1].T_world_sole) > 0.3  # turned left after the change
