@@ -158,14 +158,15 @@ def test_check_says_how_much_an_offset_or_a_second_foot_shrinks_the_walking_rect
     assert "the walking rectangle is 0.2000 x 0.1000 m, 83 % of the left foot's area" in (
         warning.what
     )
-    assert "an offset shrinks it" in warning.what and "the feet differ" in warning.what
+    assert "an offset shrinks it" in warning.what
+    assert "the feet differ" not in warning.what  # mirror images of each other
     # Feet of different sizes, no offset: 100 % of the smaller.
     sizes = FootSpec.of_sides(
         FootRectangle(0.2, 0.1), FootRectangle(0.2, 0.125), BoxCollision((0.2, 0.1, 0.02))
     )
     (_, warning) = foot_findings(sizes)
     assert "100 % of the left foot's area and 80 % of the right's" in warning.what
-    assert "offset" not in warning.what.split("(")[1].split(")")[0]
+    assert "(the feet differ: it is inside both)" in warning.what
     # One centred rectangle for both: nothing lost, nothing to warn of.
     (only,) = foot_findings(load_spec("small_humanoid").foot)
     assert only.level == "ok" and "both feet" in only.what

@@ -313,7 +313,7 @@ def foot_findings(foot: FootSpec) -> list[Finding]:
         causes = []
         if any(any(r.offset) for r in (left, right)):
             causes.append("an offset shrinks it by twice the offset along each axis")
-        if foot.per_foot and (left != right):
+        if foot.per_foot and left != right and left != _mirrored(right):
             causes.append("the feet differ: it is inside both")
         findings.append(
             Finding(
@@ -330,6 +330,11 @@ def foot_findings(foot: FootSpec) -> list[Finding]:
             )
         )
     return findings
+
+
+def _mirrored(rect: Any) -> Any:
+    """The rectangle mirrored about its sole frame's x-z plane (the other foot's twin)."""
+    return type(rect)(rect.length, rect.width, (rect.offset[0], -rect.offset[1]))
 
 
 def velocity_limit_findings(names: Any, velocity_limit: Any) -> list[Finding]:
