@@ -92,10 +92,10 @@ class CommandSchedule:
     commands: tuple[VelocityCommand, ...]
 
     def __post_init__(self) -> None:
-        times = tuple(self.times) if isinstance(self.times, Sequence) else self.times
-        commands = tuple(self.commands) if isinstance(self.commands, Sequence) else self.commands
-        if not isinstance(times, tuple) or not isinstance(commands, tuple):
-            raise InvalidParameterError("times", self.times, "must be sequences")
+        for name in ("times", "commands"):
+            if not isinstance(getattr(self, name), Sequence):
+                raise InvalidParameterError(name, getattr(self, name), "must be a sequence")
+        times, commands = tuple(self.times), tuple(self.commands)
         if not commands:
             raise InvalidParameterError("commands", commands, "needs at least one command")
         if len(commands) > MAX_SCHEDULE_COMMANDS:
@@ -143,10 +143,11 @@ class CommandSchedule:
             InvalidParameterError: A missing or unknown key or a bad value, named
                 ``command[i].key``.
         """
-        if not isinstance(data, dict) or set(data) - {"command"}:
-            unknown = sorted(set(data) - {"command"}) if isinstance(data, dict) else [data]
+        if not isinstance(data, dict):
+            raise InvalidParameterError(where, data, "must hold [[command]] tables")
+        for key in sorted(set(data) - {"command"}):
             raise InvalidParameterError(
-                str(unknown[0]), data, "a command file holds only [[command]] tables"
+                key, data[key], "unknown key: a command file holds only [[command]] tables"
             )
         rows = data.get("command")
         if not isinstance(rows, list) or not rows:
