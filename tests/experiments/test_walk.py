@@ -91,7 +91,7 @@ def test_ude_estimate_follows_the_push(comparison):
     settled = (t > PUSH.start + 10 * 0.005) & (t < PUSH.end)
     np.testing.assert_allclose(d[settled, 1], d_push)
     np.testing.assert_allclose(d_hat[settled, 1], d_push, rtol=1e-3)
-    ratio = result.summary["d_hat_rms_error"] / comparison[("sfc", True)].summary["d_hat_rms_error"]
+    ratio = result.summary["d_hat_rms_error"] / comparison[("sfc", True)].summary["d_rms"]
     assert ratio == pytest.approx(math.sqrt((2 * 1e-3 + 0.005) / PUSH.duration), rel=0.15)
 
 

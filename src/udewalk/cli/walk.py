@@ -176,6 +176,8 @@ _REPORT = (
 )
 #: Keys added by the MuJoCo plant.
 _REPORT_MUJOCO = (
+    ("id_com_error_max_m", "{:.3e} m"),
+    ("id_ms_median", "{:.3f} ms"),
     ("fell", "{}"),
     ("fall_time_s", "{:.3f} s"),
     ("torque_limit_violations", "{}"),

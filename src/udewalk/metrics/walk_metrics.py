@@ -274,6 +274,27 @@ def rms(x: NDArray[np.float64]) -> float:
     return float(np.sqrt(np.mean(np.sum(x * x, axis=1))))
 
 
+#: The keys :func:`dynamics_summary` adds; null in the summary of a walk on a plant
+#: without forces and torques (the LIPM), so every walk summary has the same keys.
+DYNAMICS_SUMMARY_KEYS = (
+    "torque_limit_violations",
+    "torque_limit_tolerance_rel",
+    "max_torque_ratio",
+    "max_torque_ratio_joint",
+    "friction_cone_violations",
+    "friction_cone_violations_per_foot",
+    "friction_cone_mu",
+    "friction_cone_tolerance",
+    "max_friction_ratio",
+    "cop_outside_sole_ticks",
+    "cop_min_margin_m",
+    "push_force_rms_error_n",
+    "ctrl_ms_median",
+    "plant_ms_median",
+    "real_time_factor",
+)
+
+
 def dynamics_summary(
     arrays: dict[str, NDArray[Any]],
     *,
@@ -389,11 +410,14 @@ def walk_summary(
     summary["com_tracking_max_m"] = (
         float(np.max(np.linalg.norm(error, axis=1))) if len(error) else math.nan
     )
-    ik_errors = data["wholebody_com_error"]
-    has_ik = joints and rigid_body is None and n > 0 and bool(np.any(np.isfinite(ik_errors)))
-    summary["ik_com_error_max_m"] = float(np.nanmax(ik_errors)) if has_ik else None
-    if rigid_body is not None and n > 0:
-        summary["ik_com_error_max_m"] = float(np.nanmax(ik_errors))
+    # The whole-body layer: the IK on a kinematic plant, the inverse dynamics on a
+    # rigid-body one; the other's keys are null (docs/summary.md).
+    wholebody_errors = data["wholebody_com_error"]
+    solved = n > 0 and bool(np.any(np.isfinite(wholebody_errors)))
+    com_error = float(np.nanmax(wholebody_errors)) if solved else None
+    layer = "id" if rigid_body is not None else "ik"
+    summary["ik_com_error_max_m"] = com_error if layer == "ik" and joints else None
+    summary["id_com_error_max_m"] = com_error if layer == "id" else None
     margins = zmp_margins(reference, t[plan], data["zmp"][plan])
     summary["zmp_outside_support_s"] = float(np.count_nonzero(margins < -ZMP_TOLERANCE)) * dt
     summary["zmp_min_margin_m"] = float(margins.min()) if len(margins) else math.nan
@@ -409,13 +433,18 @@ def walk_summary(
     else:
         summary["joint_position_violations"] = None
         summary["joint_velocity_violations"] = None
+        summary["max_joint_velocity_ratio"] = None
+        summary["max_joint_velocity_joint"] = None
     d_hat, d = data["d_hat"][plan], data["d"][plan]
-    summary["d_hat_rms_error"] = rms(d_hat - d)
+    # An SFC run has no estimate (d_hat = 0): its "error" would be d_rms itself.
+    summary["d_hat_rms_error"] = rms(d_hat - d) if estimates_disturbance else None
     summary["d_rms"] = rms(d)
     summary["wall_s"] = loop_wall
     solve_times = data["wholebody_solve_time"]
     finite = np.isfinite(solve_times)
-    summary["ik_ms_median"] = float(np.median(solve_times[finite]) * 1e3) if finite.any() else None
+    solve_ms = float(np.median(solve_times[finite]) * 1e3) if finite.any() else None
+    summary["ik_ms_median"] = solve_ms if layer == "ik" else None
+    summary["id_ms_median"] = solve_ms if layer == "id" else None
     contact = np.asarray(data["feet_in_contact"], dtype=bool)
     summary["single_support_measured_s"] = float(np.count_nonzero(contact.sum(axis=1) == 1)) * dt
     if rigid_body is not None:
@@ -436,6 +465,8 @@ def walk_summary(
                 dt=dt,
             )
         )
+    else:
+        summary.update(dict.fromkeys(DYNAMICS_SUMMARY_KEYS))
     return summary
 
 
