@@ -20,7 +20,8 @@ _WALK = ("walk", "--robot", "small_humanoid", "--steps", "1")
 def test_a_rerun_without_plots_leaves_no_old_plots_or_replay(tmp_path: Path) -> None:
     out = tmp_path / "run"
     out.mkdir()
-    for name in ("com.png", "zmp.png", "torques.png", "replay.html", "trajectory.npz"):
+    old = ("com.png", "zmp.png", "capture_point.png", "joints.png", "stepping.png", "torques.png")
+    for name in (*old, "replay.html", "trajectory.npz"):
         (out / name).write_text("from the previous run")
     (out / "extra_plot.png").write_text("listed by the previous summary")
     (out / "notes.txt").write_text("the user's own file")

@@ -45,6 +45,7 @@ from udewalk._validation import (
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.saved_run import push_records
+from udewalk.experiments.walk_plots import PLOT_FILES
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
@@ -73,18 +74,7 @@ WALK_PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 
 #: The files a walk writes into its folder (older ones a run does not rewrite are
 #: removed when it starts: :class:`~udewalk.io.RunFolder`'s "remove-stale" policy).
-WALK_OUTPUTS = (
-    "summary.json",
-    "trajectory.npz",
-    "com.png",
-    "zmp.png",
-    "zmp_top.png",
-    "disturbance.png",
-    "contact_forces.png",
-    "cop.png",
-    "torques.png",
-    "replay.html",
-)
+WALK_OUTPUTS = ("summary.json", "trajectory.npz", *PLOT_FILES, "replay.html")
 
 #: Default step length as a fraction of the robot's step-length limit.
 DEFAULT_STEP_FRACTION = 2.0 / 3.0
