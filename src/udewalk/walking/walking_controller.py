@@ -283,13 +283,21 @@ class WalkingController:
             ``t_r``, or None when no step is left to steer (the walk is ending).
 
         Raises:
-            InvalidParameterError: A standing controller, or not a command.
+            InvalidParameterError: A standing controller, not a command, or a
+                walk that a reactive recovery step (:attr:`stepping`) replanned.
             PlanningError: The replanned ZMP leaves the support polygon.
         """
         if not isinstance(command, VelocityCommand):
             raise InvalidParameterError("command", command, "must be a VelocityCommand")
         if self._planner is None:
             raise InvalidParameterError("command", command, "a standing controller has no walk")
+        if self._reference is not self._nominal_reference:
+            raise InvalidParameterError(
+                "command",
+                command,
+                "the walk follows a reactive recovery step's plan (stepping): a command "
+                "replans the nominal walk only",
+            )
         now = t if t is not None else (self._status.t if self._status is not None else 0.0)
         reference = self.nominal_reference
         phases = reference.phases
