@@ -503,7 +503,7 @@ def _finish(
             data["t"],
             data["T_world_soles"],
             reference,
-            prepared.controller.schedule(),
+            prepared.controller.schedule() if config.command is not None else None,
         )
     )
     # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
