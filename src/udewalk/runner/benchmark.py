@@ -14,7 +14,9 @@
   tick), the memory a 60 s walk's recorder takes, and the peak resident size
   of the process;
 - what MuJoCo's settings cost: ``mj_step`` replayed from states of the walk
-  with the no-slip solver off, an elliptic friction cone, the CG solver.
+  with the no-slip solver off, an elliptic friction cone, the CG solver,
+  without self-collisions (robot geoms that touch the floor only); and what
+  the whole-body QP costs under other settings (:class:`QpVariants`).
 
 :func:`bench_ratios` derives the ratios from those figures only; the load of
 the machine is recorded with them (``os.getloadavg``), since a timing without
@@ -409,6 +411,12 @@ def _settings_costs(mujoco: Any, plant: Any, snapshots: list[Any]) -> dict[str, 
     m.opt.noslip_iterations = 0
     m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     variants["noslip_off_elliptic"] = m
+    # Robot geoms that touch the floor only (MujocoPlantOptions.self_collisions=False).
+    m = copy.copy(base)
+    robot = np.arange(m.ngeom) != plant._floor_geom
+    m.geom_contype[robot] = 0
+    m.geom_conaffinity[robot] = 1  # the floor's bit
+    variants["no_self_collisions"] = m
     out: dict[str, float] = {}
     for name, model in variants.items():
         d = mujoco.MjData(model)
