@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: demo test lint install system-deps bench figures push-figures clean
+.PHONY: demo test lint install system-deps bench figures push-figures steer-figures clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -43,6 +43,11 @@ figures: install system-deps
 # The README's standing-push table (force grids, resumable; ~1 h on 2 cores).
 push-figures: install
 	$(PY) scripts/push_figures.py --stepping off --jobs 2 --out $(OUT)/push_figures
+
+# Issue 14's MuJoCo walks (UDE+SFC): each robot forward at its speed table's pace, Talos
+# turning, on a circle, side-stepping and on a command schedule (~10 min on 2 cores).
+steer-figures: install
+	$(PY) scripts/steer_figures.py --jobs 2 --out $(OUT)/steer_figures
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache
