@@ -64,6 +64,14 @@ def test_a_command_file_walk_reports_each_segment(capsys, tmp_path) -> None:
     assert summary["planned_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6)
     assert summary["mean_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0], abs=2e-3)
     assert summary["mean_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6, abs=2e-3)
+    forward, turn = summary["command_segments"]
+    assert (forward["t"], forward["vx"], forward["steps"]) == (0.0, 0.05, 2)
+    assert forward["mean_velocity_m_s"] == pytest.approx([0.05, 0.0], abs=2e-3)
+    assert forward["mean_yaw_rate_rad_s"] == pytest.approx(0.0, abs=2e-3)
+    assert (turn["yaw_rate"], turn["steps"]) == (0.3, 4)
+    assert turn["planned_yaw_rate_rad_s"] == pytest.approx(0.3)
+    assert turn["mean_yaw_rate_rad_s"] == pytest.approx(0.3, abs=2e-3)
+    assert turn["mean_velocity_m_s"] == pytest.approx([0.0, 0.0], abs=2e-3)
 
 
 def test_a_command_beyond_the_limits_is_clamped_and_walked(tmp_path) -> None:

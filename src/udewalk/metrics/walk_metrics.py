@@ -472,6 +472,7 @@ def walk_summary(
 
 #: Keys of :func:`walk_velocity`.
 WALK_VELOCITY_KEYS = (
+    "command_segments",
     "steady_steps",
     "mean_velocity_m_s",
     "mean_yaw_rate_rad_s",
@@ -495,19 +496,24 @@ def _heading(T_stance: NDArray[np.float64], side: int, spacing: float) -> NDArra
 
 def _step_velocities(
     times: NDArray[np.float64], headings: NDArray[np.float64]
-) -> tuple[list[float], float]:
-    """Mean of ``R(yaw_k)^T (h_{k+1} - h_k) / T_k`` [m/s] and of the yaw rate [rad/s]
-    over the intervals between successive headings ``(x, y, yaw)``."""
-    com, yaws = headings[:, :2], headings[:, 2]
-    v, w = [], []
-    for k in range(len(times) - 1):
-        h = times[k + 1] - times[k]
-        c, s = math.cos(yaws[k]), math.sin(yaws[k])
-        d = com[k + 1] - com[k]
-        v.append([(c * d[0] + s * d[1]) / h, (-s * d[0] + c * d[1]) / h])
-        w.append(math.remainder(float(yaws[k + 1] - yaws[k]), 2.0 * math.pi) / h)
-    mean = np.mean(np.asarray(v), axis=0)
-    return [float(mean[0]), float(mean[1])], float(np.mean(w))
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``R(yaw_k)^T (h_{k+1} - h_k) / T_k`` [m/s], shape (n - 1, 2), and the yaw rates
+    [rad/s], shape (n - 1,), between successive headings ``(x, y, yaw)``."""
+    p, yaws = headings[:, :2], headings[:, 2]
+    h = np.diff(times)
+    c, s = np.cos(yaws[:-1]), np.sin(yaws[:-1])
+    d = np.diff(p, axis=0)
+    v = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1) / h[:, None]
+    turn = np.remainder(np.diff(yaws) + math.pi, 2.0 * math.pi) - math.pi
+    return v, turn / h
+
+
+def _mean(v: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[list[float], float]:
+    """Mean velocity and yaw rate over an even number of steps (one dropped from an odd
+    count: a side step opens the feet on every other step)."""
+    n = len(w) - len(w) % 2 if len(w) > 1 else len(w)
+    mean = np.mean(v[:n], axis=0)
+    return [float(mean[0]), float(mean[1])], float(np.mean(w[:n]))
 
 
 def walk_velocity(
@@ -541,7 +547,11 @@ def walk_velocity(
         schedule: The commands the plan follows (None: no commanded keys).
 
     Returns:
-        :data:`WALK_VELOCITY_KEYS`: ``steady_steps``; ``mean_velocity_m_s``,
+        :data:`WALK_VELOCITY_KEYS`: ``steady_steps`` (those averaged);
+        ``command_segments``: per command of ``schedule``, its ``t``, ``vx``, ``vy``,
+        ``yaw_rate``, the steady ``steps`` that lift off while it holds, and their
+        measured and planned ``mean_...``/``planned_...`` velocity and yaw rate (an
+        even count of them; null without steps); ``mean_velocity_m_s``,
         ``planned_velocity_m_s``, ``commanded_velocity_m_s`` as ``[vx, vy]`` in the
         heading frame; the ``..._yaw_rate_rad_s`` ones. None where fewer than three
         steps (or the run ended before the second one's end).
@@ -553,8 +563,6 @@ def walk_velocity(
     steady = [p for p in steady if len(t) and p.t_start <= t[-1] + 1e-9]
     if len(steady) < 2:
         return out
-    if (len(steady) - 1) % 2 == 1 and len(steady) > 2:
-        steady = steady[:-1]
     times = np.array([p.t_start for p in steady])
     stance = [0 if p.stance == "left" else 1 for p in steady]
     index = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
@@ -566,9 +574,10 @@ def walk_velocity(
             for i, j in zip(index, stance, strict=True)
         ]
     )
-    out["steady_steps"] = len(times) - 1
-    velocity, yaw_rate = _step_velocities(t[index], measured)
-    out["mean_velocity_m_s"], out["mean_yaw_rate_rad_s"] = velocity, yaw_rate
+    n = len(times) - 1
+    out["steady_steps"] = n - n % 2 if n > 1 else n
+    v_measured, w_measured = _step_velocities(t[index], measured)
+    out["mean_velocity_m_s"], out["mean_yaw_rate_rad_s"] = _mean(v_measured, w_measured)
     samples = [reference.sample(float(b)) for b in times]
     planned = np.array(
         [
@@ -576,13 +585,29 @@ def walk_velocity(
             for s, j in zip(samples, stance, strict=True)
         ]
     )
-    velocity, yaw_rate = _step_velocities(times, planned)
-    out["planned_velocity_m_s"], out["planned_yaw_rate_rad_s"] = velocity, yaw_rate
-    if schedule is not None:
-        commands = [schedule.at(float(b)) for b in times[:-1]]
-        out["commanded_velocity_m_s"] = [
-            float(np.mean([c.vx for c in commands])),
-            float(np.mean([c.vy for c in commands])),
-        ]
-        out["commanded_yaw_rate_rad_s"] = float(np.mean([c.yaw_rate for c in commands]))
+    v_planned, w_planned = _step_velocities(times, planned)
+    out["planned_velocity_m_s"], out["planned_yaw_rate_rad_s"] = _mean(v_planned, w_planned)
+    if schedule is None:
+        return out
+    commands = [schedule.at(float(b)) for b in times[:-1]]
+    used = out["steady_steps"]
+    out["commanded_velocity_m_s"] = [
+        float(np.mean([c.vx for c in commands[:used]])),
+        float(np.mean([c.vy for c in commands[:used]])),
+    ]
+    out["commanded_yaw_rate_rad_s"] = float(np.mean([c.yaw_rate for c in commands[:used]]))
+    segments = []
+    for j, (start, command) in enumerate(zip(schedule.times, schedule.commands, strict=True)):
+        end = schedule.times[j + 1] if j + 1 < len(schedule.times) else math.inf
+        steps = np.flatnonzero((times[:-1] >= start - 1e-9) & (times[:-1] < end - 1e-9))
+        segment: dict[str, Any] = {"t": start, **command.as_dict(), "steps": len(steps)}
+        for name, (v, w) in (
+            ("mean", (v_measured, w_measured)),
+            ("planned", (v_planned, w_planned)),
+        ):
+            velocity, yaw_rate = _mean(v[steps], w[steps]) if len(steps) else (None, None)
+            segment[f"{name}_velocity_m_s"] = velocity
+            segment[f"{name}_yaw_rate_rad_s"] = yaw_rate
+        segments.append(segment)
+    out["command_segments"] = segments
     return out
