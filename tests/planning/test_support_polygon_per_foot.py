@@ -160,3 +160,49 @@ def test_cop_check_per_foot():
     assert per_foot["cop_outside_sole_ticks"] == 0
     assert per_foot["cop_min_margin_m"] == pytest.approx(0.005, abs=1e-12)
     assert math.isfinite(per_foot["cop_min_margin_m"])
+
+
+class _SampledReference(_Reference):
+    """:class:`_Reference` at rest: the CoM 0.8 m over the ZMP."""
+
+    def sample(self, t):
+        from udewalk.planning import ReferenceSample
+
+        zmp = self.zmp(t)
+        return ReferenceSample(
+            t=t,
+            p_world_com=np.array([*zmp, 0.8]),
+            v_world_com=np.zeros(3),
+            a_world_com=np.zeros(3),
+            p_world_zmp=zmp,
+            T_world_left=T_LEFT,
+            T_world_right=T_RIGHT,
+            R_world_trunk=np.eye(3),
+            phase=self.phase_at(t),
+        )
+
+
+@pytest.mark.parametrize(
+    ("direction", "d_planner", "d_own"),
+    [(-90.0, 0.05, 0.07), (0.0, 0.09, 0.15), (180.0, 0.09, 0.09)],  # right, forward, back
+)
+def test_walking_push_bound_from_the_stance_foots_own_edge(direction, d_planner, d_own):
+    from udewalk.metrics.capture_bounds import walking_push_bounds
+
+    # Right stance, the planned ZMP at the right sole frame: the planner's 0.18 x 0.1
+    # rectangle has its edges 9 cm ahead and behind, 5 cm to the right; the right
+    # foot's own (0.24 x 0.12, 3 cm ahead, 1 cm outside) 15 cm ahead, 9 cm behind,
+    # 7 cm to the right.
+    ref = _SampledReference(lambda t: (0.0, -Y_SOLE))
+    mass, T = 30.0, 0.1
+    planner = walking_push_bounds(ref, mass, 1.5, direction, T)
+    own = walking_push_bounds(
+        ref, mass, 1.5, direction, T, rectangles={"left": LEFT_RECT, "right": RIGHT_RECT}
+    )
+    assert planner.support == own.support == "single"
+    assert planner.edge_distance == pytest.approx(d_planner, abs=1e-12)
+    assert own.edge_distance == pytest.approx(d_own, abs=1e-12)
+    w = math.sqrt(9.81 / 0.8)
+    assert own.omega == pytest.approx(w, rel=1e-3)
+    expected = mass * own.omega**2 * d_own / (1.0 - math.exp(-own.omega * T))
+    assert own.exact_at_com == pytest.approx(expected, rel=1e-12)

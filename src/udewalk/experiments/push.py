@@ -312,8 +312,9 @@ class PushRecording:
 
     Attributes:
         arrays: The recorded arrays with the plant's constants (``tau_limit``,
-            ``friction``, ``sole_bounds``, ``feet``, ``joint_position_limits``,
-            ``joint_names``): the keys of :mod:`udewalk.experiments.saved_run`.
+            ``friction``, ``sole_bounds``, ``sole_bounds_per_foot``, ``feet``,
+            ``joint_position_limits``, ``joint_names``): the keys of
+            :mod:`udewalk.experiments.saved_run`.
         reference: The plan followed (standing: zero steps), a ``WalkReference``.
         followed: The reference at the end (a recovery step's), or None.
     """
@@ -657,6 +658,9 @@ def _plant_constants(robot: Any, plant: MujocoPlant) -> dict[str, Any]:
         "tau_limit": np.asarray(plant.tau_limit),
         "friction": np.array(float(plant.options.friction)),
         "sole_bounds": SoleGeometry(foot.length, foot.width, tuple(foot.offset)).bounds(),
+        "sole_bounds_per_foot": np.stack(  # (foot, axis, (min, max)): each foot's own
+            [SoleGeometry(r.length, r.width, tuple(r.offset)).bounds() for r in foot.rectangles]
+        ),
         "feet": np.array(FEET),
         "joint_position_limits": np.stack(  # [rad], (2, nu): lower, upper
             [robot.model.lowerPositionLimit[7:], robot.model.upperPositionLimit[7:]]
@@ -800,7 +804,11 @@ def _run_walking_push(
     walk_reference = walk.reference
     sample = walk_reference.sample(setup.push_start)
     u = direction_vector(setup.direction_deg)
-    d = ray_to_polygon_edge(sample.phase.polygon.vertices, sample.p_world_com[:2], u)
+    stance = sample.phase.footsteps  # each with its foot's own rectangle
+    polygon = SupportPolygon.of_soles(
+        [f.T_world_sole for f in stance], [robot.spec.foot.rectangle(f.side) for f in stance]
+    )
+    d = ray_to_polygon_edge(polygon.vertices, sample.p_world_com[:2], u)
     omega = walk_reference.omega
     bound = CapturePointBound(
         direction_deg=setup.direction_deg,

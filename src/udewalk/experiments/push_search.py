@@ -72,7 +72,10 @@ def push_bounds_of(setup: Any) -> PushBounds:
     # The restructured PreparedWalk holds its reference; the older one, in its setup.
     holder = prepared if hasattr(prepared, "reference") else getattr(prepared, "setup")  # noqa: B009
     reference = holder.reference
-    return walking_push_bounds(reference, robot.mass, start, setup.direction_deg, setup.duration)
+    feet = dict(zip(("left", "right"), robot.spec.foot.rectangles, strict=True))
+    return walking_push_bounds(
+        reference, robot.mass, start, setup.direction_deg, setup.duration, rectangles=feet
+    )
 
 
 @dataclass(frozen=True)

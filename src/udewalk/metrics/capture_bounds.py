@@ -251,6 +251,7 @@ def walking_push_bounds(
     direction_deg: float,
     duration: float,
     push_height: float | None = None,
+    rectangles: Any = None,
 ) -> PushBounds:
     """Bounds of a push at ``t_push`` [s] of a planned walk, on the support of that instant.
 
@@ -265,6 +266,9 @@ def walking_push_bounds(
         direction_deg: Push direction [deg].
         duration: Push duration [s].
         push_height: Height of the push above the soles [m]; None: the CoM's.
+        rectangles: Each foot's own rectangle by side (``{"left": ..., "right": ...}``,
+            a spec's ``foot.rectangle(side)``); None: the plan's polygons (the
+            planner's one rectangle, inside both feet).
     """
     sample = reference.sample(t_push)
     phase = sample.phase
@@ -277,11 +281,16 @@ def walking_push_bounds(
     if not phase.is_double:
         origin = np.array([*sample.p_world_zmp[:2], sample.p_world_com[2]])
         velocity = np.zeros(3)
+    polygon = phase.polygon
+    if rectangles is not None:
+        polygon = SupportPolygon.of_soles(
+            [f.T_world_sole for f in phase.footsteps], [rectangles[f.side] for f in phase.footsteps]
+        )
     return push_bounds(
         mass=mass,
         p_world_com=origin,
         v_world_com=velocity,
-        polygon=phase.polygon,
+        polygon=polygon,
         direction_deg=direction_deg,
         duration=duration,
         push_height=push_height,
