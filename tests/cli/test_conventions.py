@@ -72,7 +72,7 @@ def test_every_option_of_every_command_says_what_it_is_and_its_default() -> None
             if not action.option_strings or action.dest == "help":
                 continue
             text = formatter._get_help_string(action) % {"default": action.default}
-            if not text.strip():
+            if not (action.help or "").strip():  # not only the "(default: X)" appended
                 missing.append(f"{name} {action.option_strings[0]}: no help")
             has_default = action.default not in (None, False, []) and not isinstance(
                 action, argparse._StoreTrueAction

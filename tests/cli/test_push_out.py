@@ -149,3 +149,17 @@ def test_bad_push_specs_give_one_line_and_exit_2(
     assert "Traceback" not in result.stderr
     assert says in result.stderr.strip().splitlines()[-1]
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_an_interrupted_push_without_a_folder_exits_130() -> None:
+    proc = start_cli("push", *PUSH[:-1], "30", "--hold-time", "20")
+    try:
+        time.sleep(8.0)  # robot loaded, the loop under way (it lasts > 20 s simulated)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert stderr.rstrip().endswith("udewalk push: interrupted")
+    assert "Traceback" not in stderr

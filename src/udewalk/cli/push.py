@@ -30,7 +30,13 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--robot", default="talos", help="robot name or a spec file's path (default: talos)"
     )
-    p.add_argument("--controller", choices=CONTROLLER_KINDS, default="ude-sfc")
+    p.add_argument(
+        "--controller",
+        choices=CONTROLLER_KINDS,
+        default="ude-sfc",
+        help="CoM controller: sfc (state feedback), ude-sfc (SFC plus the UDE's "
+        "disturbance estimate), dcm-pi",
+    )
     p.add_argument(
         "--push",
         action="append",
@@ -52,7 +58,12 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--duration", type=float, default=None, help="push duration [s] (default: 0.1)")
     p.add_argument("--body", default=None, help="body pushed (default: the trunk frame)")
-    p.add_argument("--phase", choices=("standing", "walking"), default="standing")
+    p.add_argument(
+        "--phase",
+        choices=("standing", "walking"),
+        default="standing",
+        help="push the robot standing still, or during a walk of --steps steps in MuJoCo",
+    )
     p.add_argument(
         "--start",
         type=float,
@@ -256,6 +267,8 @@ def run(args: argparse.Namespace) -> int:
         )
     finally:
         progress.close()
+    if result.outcome == "interrupted":  # Ctrl-C / SIGTERM in the loop: exit 130, as walk
+        raise KeyboardInterrupt
     summary = result.to_dict()
     strict_failed = _strict.apply(summary, args.strict)
     if args.out is not None:  # the folder's summary again, with the strict verdict
