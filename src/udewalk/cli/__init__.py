@@ -54,7 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available subcommand."""
     parser = _Parser(prog="udewalk", description=_DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"udewalk {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    # dest "subcommand", not "command": a subcommand's own --command (walk's) would
+    # overwrite it and every message would name "udewalk None"
+    sub = parser.add_subparsers(dest="subcommand", required=True, parser_class=_Parser)
     for name in _SUBCOMMANDS:
         try:
             module = importlib.import_module(f"udewalk.cli.{name}")
@@ -74,14 +76,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_out(args)
         status: int = args.func(args)
     except UdewalkError as exc:
-        sys.stderr.write(f"udewalk {args.command}: error: {exc}\n")
+        sys.stderr.write(f"udewalk {args.subcommand}: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
         # A second Ctrl-C must not turn the orderly exit into a traceback.
         with contextlib.suppress(ValueError):  # ValueError: not the main thread
             for name in ("SIGINT", "SIGTERM"):
                 signal.signal(getattr(signal, name), signal.SIG_IGN)
-        sys.stderr.write(f"udewalk {args.command}: interrupted\n")
+        sys.stderr.write(f"udewalk {args.subcommand}: interrupted\n")
         return 130
     except BrokenPipeError:
         # The reader of stdout went away (``| head``): nothing more to say, no
