@@ -58,9 +58,7 @@ def test_a_command_file_walk_reports_each_segment(capsys, tmp_path) -> None:
     assert summary["steady_steps"] == 6
     assert summary["commanded_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0])
     assert summary["commanded_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6)
-    # (turning in place moves each new sole outward to keep 2 cm from the other one,
-    # which the heading read from the stance sole sees as a little lateral motion)
-    assert summary["planned_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0], abs=1e-3)
+    assert summary["planned_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0], abs=1e-9)
     assert summary["planned_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6)
     assert summary["mean_velocity_m_s"] == pytest.approx([0.05 * 2 / 6, 0.0], abs=2e-3)
     assert summary["mean_yaw_rate_rad_s"] == pytest.approx(0.3 * 4 / 6, abs=2e-3)

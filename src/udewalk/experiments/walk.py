@@ -498,12 +498,14 @@ def _finish(
             )
         )
     summary["stepping"] = stepping_summary(prepared.controller.stepping, data)
+    footsteps = prepared.controller.command_footsteps
     summary.update(
         walk_velocity(
             data["t"],
             data["T_world_soles"],
             reference,
             prepared.controller.schedule() if config.command is not None else None,
+            None if footsteps is None else footsteps.headings,
         )
     )
     # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).

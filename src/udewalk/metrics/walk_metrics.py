@@ -487,11 +487,18 @@ def _yaw(T: NDArray[np.float64]) -> float:
     return math.atan2(float(T[1, 0]), float(T[0, 0]))
 
 
-def _heading(T_stance: NDArray[np.float64], side: int, spacing: float) -> NDArray[np.float64]:
-    """``(x, y, yaw)`` of the heading frame of a stance sole (half the spacing inward)."""
-    inward = -0.5 * spacing if side == 0 else 0.5 * spacing
-    p = T_stance[:2, 3] + T_stance[:2, 1] * inward
-    return np.array([p[0], p[1], _yaw(T_stance)])
+def _se2(T: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The planar part (3, 3) of a frame (4, 4)."""
+    out = np.eye(3)
+    out[:2, :2], out[:2, 2] = T[:2, :2], T[:2, 3]
+    return out
+
+
+def _heading(T_stance: NDArray[np.float64], offset: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(x, y, yaw)`` of the heading frame of a stance sole whose planned pose in that
+    frame is ``offset`` (3, 3)."""
+    H = _se2(T_stance) @ np.linalg.inv(offset)
+    return np.array([H[0, 2], H[1, 2], math.atan2(H[1, 0], H[0, 0])])
 
 
 def _step_velocities(
@@ -521,22 +528,22 @@ def walk_velocity(
     T_world_soles: NDArray[np.float64],
     reference: WalkReference,
     schedule: CommandSchedule | None = None,
+    headings: NDArray[np.float64] | None = None,
 ) -> dict[str, Any]:
     """Mean velocity and yaw rate over the steady steps, measured, planned and commanded.
 
     The steps are the single supports of ``reference``; the steady ones exclude the
     first and the last. Each step runs from its lift-off to the next one's. The
     heading frame at a lift-off is the stance sole (the footstep that landed
-    last) moved half the initial feet spacing inward: the frame a velocity
+    last) moved back by its planned pose in the heading frame (``headings``; half
+    the initial feet spacing inward without them): the frame a velocity
     command moves by ``(vx, vy, yaw_rate) x period`` per step
     (:mod:`udewalk.planning.steering`). A step's velocity is the heading's
     displacement in the heading frame at its lift-off over its duration, its yaw
     rate the heading's turn over its duration. A side step opens the feet on
     every other step, so an even number of steps is averaged (one dropped from
     an odd count). Measured: the true soles; planned: the reference's soles;
-    commanded: the ``schedule``'s command at each step's lift-off. (A tight
-    turn's footsteps move outward to keep the soles apart, which this heading
-    sees as a little extra motion: 0.5 mm/s on a small-humanoid turn. The CoM
+    commanded: the ``schedule``'s command at each step's lift-off. (The CoM
     travels the same path on average; on a turn its point is off the heading
     origin, so its displacement turns with it.)
 
@@ -545,6 +552,11 @@ def walk_velocity(
         T_world_soles: True sole frames (left, right), shape (n, 2, 4, 4).
         reference: The plan.
         schedule: The commands the plan follows (None: no commanded keys).
+        headings: The plan's heading frames before the first step and after each
+            (:attr:`~udewalk.planning.steering.CommandFootsteps.headings`, shape
+            (steps + 1, 3, 3)): each stance sole's planned pose in its heading frame
+            then comes from the plan (a side step's opening, a tight turn's widening);
+            None: half the initial feet spacing inward.
 
     Returns:
         :data:`WALK_VELOCITY_KEYS`: ``steady_steps`` (those averaged);
@@ -566,12 +578,20 @@ def walk_velocity(
     times = np.array([p.t_start for p in steady])
     stance = [0 if p.stance == "left" else 1 for p in steady]
     index = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
-    first = reference.footstep_plan.footsteps
-    spacing = float(np.linalg.norm(first[0].p_world_sole[:2] - first[1].p_world_sole[:2]))
+    footsteps = reference.footstep_plan.footsteps
+    spacing = float(np.linalg.norm(footsteps[0].p_world_sole[:2] - footsteps[1].p_world_sole[:2]))
+    offsets = []
+    for k, j in enumerate(stance, start=2):  # step k's stance sole: footsteps[k]
+        if headings is not None and k < len(footsteps) and k - 1 < len(headings):
+            offsets.append(np.linalg.inv(headings[k - 1]) @ _se2(footsteps[k].T_world_sole))
+        else:
+            offsets.append(
+                np.array([[1, 0, 0], [0, 1, (0.5 if j == 0 else -0.5) * spacing], [0, 0, 1.0]])
+            )
     measured = np.array(
         [
-            _heading(np.asarray(T_world_soles[i, j]), j, spacing)
-            for i, j in zip(index, stance, strict=True)
+            _heading(np.asarray(T_world_soles[i, j]), offset)
+            for i, j, offset in zip(index, stance, offsets, strict=True)
         ]
     )
     n = len(times) - 1
@@ -581,8 +601,8 @@ def walk_velocity(
     samples = [reference.sample(float(b)) for b in times]
     planned = np.array(
         [
-            _heading(s.T_world_left if j == 0 else s.T_world_right, j, spacing)
-            for s, j in zip(samples, stance, strict=True)
+            _heading(s.T_world_left if j == 0 else s.T_world_right, offset)
+            for s, j, offset in zip(samples, stance, offsets, strict=True)
         ]
     )
     v_planned, w_planned = _step_velocities(times, planned)
