@@ -256,3 +256,32 @@ def test_check_and_init_warn_of_a_100_rad_s_velocity_limit(
     printed = capsys.readouterr().out
     assert "warning: 4 joints have velocity limits above 50 rad/s" in printed
     assert "l_hip 100, l_ankle 100, r_hip 100, r_ankle 100 rad/s" in printed
+
+
+def test_kinematic_plant_clamps_the_zmp_to_each_foots_own_rectangle() -> None:
+    from udewalk.plants import KinematicPlant
+    from udewalk.walking import JointCommand
+
+    # The right foot 4 cm longer, its rectangle 2 cm ahead: its front edge 10.5 cm
+    # ahead of its sole frame, the left's 6.5 cm.
+    robot = load_robot(
+        _small_with_foot(
+            {
+                "left": {"length": 0.13, "width": 0.07},
+                "right": {"length": 0.17, "width": 0.07, "offset": [0.02, 0.0]},
+                "collision": BOX,
+            }
+        )
+    )
+    q0 = np.array(robot.q0)
+    plant = KinematicPlant(robot, q0)
+    _, T_right = plant.truth().T_world_soles
+    # Far ahead of the right sole: the nearest point of the hull of both feet is on
+    # the right foot's own front edge (one rectangle for both, the left's, would put
+    # it 4 cm further back).
+    target = np.array([5.0, T_right[1, 3]])
+    plant.apply(
+        JointCommand(ok=True, tau=None, q=q0, v=np.zeros(robot.nv), a=None, p_world_zmp=target)
+    )
+    zmp = plant.truth().p_world_zmp
+    np.testing.assert_allclose(zmp[:2], [T_right[0, 3] + 0.105, T_right[1, 3]], atol=1e-9)

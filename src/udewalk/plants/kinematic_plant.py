@@ -86,8 +86,8 @@ class KinematicPlant(Plant):
         self.model = model
         self.data = model.createData()
         self._sole_ids = [model.getFrameId(f) for f in SOLE_FRAMES]
-        foot = robot.spec.foot
-        self._foot = (float(foot.length), float(foot.width), tuple(foot.offset))
+        # Each sole's own rectangle, in the order of SOLE_FRAMES (left, right).
+        self._foot = tuple(robot.spec.foot.rectangles)
         self.contact_height = positive("contact_height", contact_height)
         q = finite_array("q0", q0, (model.nq,)).copy()
         v = np.zeros(model.nv)
@@ -101,7 +101,7 @@ class KinematicPlant(Plant):
         self.lipm = LipmPlant(params, c[:2], (0.0, 0.0), dt=dt, pushes=self.pushes)
         self._q, self._v = q, v
         self._polygon: SupportPolygon | None = None
-        self._polygon_key: list[tuple[float, float, float, float]] = []
+        self._polygon_key: list[tuple[float, ...]] = []
         self._truth: PlantTruth | None = self._make_truth(c, np.zeros(3), soles, c[:2], np.zeros(3))
         self._last: tuple[Any, ...] = ()
 
@@ -127,18 +127,23 @@ class KinematicPlant(Plant):
 
     def _support(self, soles: list[NDArray[np.float64]]) -> SupportPolygon | None:
         """Polygon of the soles on the floor (rebuilt only when they move by 1 um or more)."""
-        in_contact = [T for T in soles if T[2, 3] - self.floor_height <= self.contact_height]
-        if not in_contact:
+        contact = [
+            k for k, T in enumerate(soles) if T[2, 3] - self.floor_height <= self.contact_height
+        ]
+        if not contact:
             return None
-        key = [(T[0, 3], T[1, 3], T[0, 0], T[1, 0]) for T in in_contact]
+        in_contact = [soles[k] for k in contact]
+        key: list[tuple[float, ...]] = [
+            (float(k), T[0, 3], T[1, 3], T[0, 0], T[1, 0])
+            for k, T in zip(contact, in_contact, strict=True)
+        ]
         old = self._polygon_key
         if len(old) != len(key) or any(
             abs(a - b) >= 1e-6
             for k, o in zip(key, old, strict=True)
             for a, b in zip(k, o, strict=True)
         ):
-            length, width, offset = self._foot
-            self._polygon = SupportPolygon.of_feet(in_contact, length, width, offset)
+            self._polygon = SupportPolygon.of_soles(in_contact, [self._foot[k] for k in contact])
             self._polygon_key = key
         return self._polygon
 
