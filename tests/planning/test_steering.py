@@ -232,3 +232,11 @@ def test_tight_turns_keep_the_soles_apart() -> None:
     )  # parallel soles 3.6 cm apart: untouched
     for f in straight.plan.footsteps[2:]:
         assert abs(f.p_world_sole[1]) == pytest.approx(0.085)
+
+
+def test_a_command_after_the_walk_is_reported() -> None:
+    """6 steps lift off at 1.0, 1.5, ..., 3.5 s; the fifth (3.0 s) is the last that moves
+    the heading: a command from 3.2 s is never walked and the warning says so."""
+    schedule = CommandSchedule((0.0, 3.0, 3.2), (VelocityCommand(vx=0.2),) * 3)
+    warnings = _plan(schedule, steps=6).warnings
+    assert len(warnings) == 1 and "t=3.2 s" in warnings[0] and "more steps" in warnings[0]

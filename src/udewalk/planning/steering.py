@@ -358,6 +358,13 @@ def footsteps_from_command(
         if got != asked and c not in reported:
             reported.add(c)
             warnings.append(_clamp_warning(c, asked, got, period, limits, robot_name))
+    last_lift_off = t0 + (steps - 2) * period  # the last step that moves the heading
+    for start in schedule.times:
+        if start > last_lift_off + 1e-9:
+            warnings.append(
+                f"the command from t={start:g} s comes after the last step that moves "
+                f"(lift-off at t={max(last_lift_off, t0):g} s): not walked; more steps would"
+            )
     if first_swing is None:
         dx, dy, dtheta = increments[0] if steps > 1 else (0.0, 0.0, 0.0)
         first_swing = "right" if (dy < 0.0 or (dy == 0.0 and dtheta < 0.0)) else "left"
