@@ -112,3 +112,24 @@ def test_set_command_mid_run_keeps_tracking(small) -> None:
     assert error.max() < 5e-4
     footsteps = controller.reference.footstep_plan.footsteps
     assert _yaw(footsteps[-1].T_world_sole) > 0.3  # turned left after the change
+
+
+def test_a_walk_that_starts_on_the_right_foot_completes() -> None:
+    """Side steps to the right swing the right foot first, so the first stance is the
+    left one, the side PlaCo's robot reports after the start pose, with its support frame
+    still at the origin: the IK put the left sole there (0.085 m off on Talos) and
+    diverged at the first lift-off."""
+    from udewalk.experiments.walk import WalkConfig, run_walk
+
+    result = run_walk(
+        WalkConfig(
+            robot="talos",
+            steps=3,
+            command=VelocityCommand(vy=-0.03),
+            write_plots=False,
+            write_replay=False,
+        )
+    )
+    assert result.reference.footstep_plan.footsteps[2].side == "right"
+    assert result.outcome == "completed", result.summary["failure"]
+    assert result.summary["ik_com_error_max_m"] < 1e-4

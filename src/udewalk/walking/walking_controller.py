@@ -122,6 +122,12 @@ class WalkingController:
             self._ik.reach_initial_pose(
                 T_world_left, gait.feet_spacing, gait.com_height, gait.trunk_pitch
             )
+            # PlaCo keeps the support frame it had at load (the origin) through the IK; a
+            # walk whose first stance is that side (a right-first command walk) would have
+            # the stance sole put back there, 0.085 m off on Talos, and the IK diverge.
+            left = placo_robot.support_side.name == "left"
+            T_support = placo_robot.get_T_world_left() if left else placo_robot.get_T_world_right()
+            placo_robot.set_T_world_support(placo.flatten_on_floor(T_support))
             planner = PlacoWalkPlanner(
                 placo_robot, gait, config.footstep_planner, check_dt=config.dt
             )
