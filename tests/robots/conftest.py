@@ -22,10 +22,13 @@ def small_humanoid_spec_data() -> dict[str, Any]:
 
 
 def dump_toml(data: dict[str, Any]) -> str:
-    """Enough of a TOML writer for spec files (tables of scalars and lists)."""
+    """Enough of a TOML writer for spec files (tables of scalars and lists; a list of
+    tables, e.g. ``[[walking.gait_by_speed]]``, as a list of inline tables)."""
     lines: list[str] = []
 
     def value(v: Any) -> str:
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + "}"
         if isinstance(v, str):
             return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
         if isinstance(v, bool):
