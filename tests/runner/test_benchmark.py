@@ -66,6 +66,12 @@ def test_bench_schema_and_self_consistency():
     # are the bench's own figures divided.
     assert mj["floor_ms"] == pytest.approx(mj["sim_step_ms_mean"] + mj["qp_solve_ms_mean"])
     assert mj["floor_ms"] < mj["tick_ms_mean"]  # the tick contains both calls
+    assert mj["floor_ms_median"] == pytest.approx(
+        mj["sim_step_ms_median"] + mj["qp_solve_ms_median"]
+    )
+    assert back["ratios"]["mujoco_tick_median_over_floor_median"] == pytest.approx(
+        mj["tick_ms_median"] / mj["floor_ms_median"]
+    )
     assert mj["controller_tick_ms_max"] >= mj["controller_tick_ms_p99"]
     assert mj["tick_ms_max"] >= mj["tick_ms_p99"] >= mj["tick_ms_median"]
     assert mj["real_time_factor"] == pytest.approx(mj["dt_ms"] / mj["tick_ms_mean"])

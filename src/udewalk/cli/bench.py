@@ -65,6 +65,9 @@ def format_bench(f: dict[str, Any]) -> str:
         f"  native floor {mj['floor_ms']:.3f} ms = mj_step {mj['sim_step_ms_mean']:.3f} + "
         f"QP solve {mj['qp_solve_ms_mean']:.3f} (median {mj['qp_solve_ms_median']:.3f}, "
         f"p99 {mj['qp_solve_ms_p99']:.3f}); tick / floor {r['mujoco_tick_over_floor']:.2f}",
+        f"  medians: tick {mj['tick_ms_median']:.3f} ms, floor {mj['floor_ms_median']:.3f} = "
+        f"mj_step {mj['sim_step_ms_median']:.3f} + QP {mj['qp_solve_ms_median']:.3f}; "
+        f"tick / floor {r['mujoco_tick_median_over_floor_median']:.2f}",
         "  mj_step median [ms] replayed: "
         + ", ".join(
             f"{k.removesuffix('_mj_step_ms_median')} {v:.3f}"

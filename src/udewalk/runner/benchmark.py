@@ -238,7 +238,9 @@ def bench_ratios(figures: dict[str, Any]) -> dict[str, float]:
 
     - ``mujoco_tick_over_floor``: MuJoCo walk mean tick / native floor (goal <= 1.3);
     - ``kinematic_tick_over_placo_loop``: kinematic walk tick / PlaCo's loop (goal <= 2);
-    - ``mujoco_real_time_factor``: simulated time per wall time (goal >= 2.5 idle).
+    - ``mujoco_real_time_factor``: simulated time per wall time (goal >= 2.5 idle);
+    - ``mujoco_tick_median_over_floor_median``: median tick / (median ``mj_step`` +
+      median QP solve), the comparison that holds on a loaded machine.
     """
 
     def ratio(a: Any, b: Any) -> float:
@@ -251,6 +253,9 @@ def bench_ratios(figures: dict[str, Any]) -> dict[str, float]:
         "mujoco_tick_over_floor": ratio(mj["tick_ms_mean"], mj["floor_ms"]),
         "kinematic_tick_over_placo_loop": ratio(kin["tick_ms_mean"], kin["placo_loop_tick_ms"]),
         "mujoco_real_time_factor": ratio(mj["dt_ms"], mj["tick_ms_mean"]),
+        "mujoco_tick_median_over_floor_median": ratio(
+            mj.get("tick_ms_median"), mj.get("floor_ms_median")
+        ),
     }
 
 
@@ -383,6 +388,10 @@ def bench_mujoco_walk(robot: str, steps: int, step_length: float | None) -> dict
             "floor_ms": 1e3 * (sim + qp) / n,
         }
     )
+    # Medians: robust to a loaded machine (the means carry every preemption).
+    steps_ms = [_ms(timer.durations[name])["median"] for name in step_names]
+    out["sim_step_ms_median"] = next((m for m in steps_ms if math.isfinite(m)), math.nan)
+    out["floor_ms_median"] = out["sim_step_ms_median"] + out["qp_solve_ms_median"]
     out["mujoco_settings"] = _settings_costs(mujoco, plant, snapshots)
     capacity = int(RECORD_SECONDS / plant.dt) + 1
     out["recorder_mb_60s"] = _recorder_mb(capacity, plant.pin_model.nq, plant.nu)
