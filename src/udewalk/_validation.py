@@ -56,9 +56,10 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> NDArray[np.fl
 # --- bounds on sizes, checked before anything is allocated ----------------------
 
 #: Most steps of one walk. The plan is made window by window (PlaCo's generator
-#: over 12 steps, keeping 8: ``udewalk.planning.placo_planner.WindowedTrajectory``),
-#: so its time and memory grow linearly: a 200-step Talos walk plans in 16 s and
-#: 0.23 GB (before windows, one QP: 100 steps took 112 s and 2.5 GB, 400 failed).
+#: over 8 steps, keeping 4: ``udewalk.planning.placo_planner.WindowedTrajectory``),
+#: so its time and memory grow linearly: a 200-step Talos walk plans in a few
+#: seconds and 0.15 GB (before windows, one QP: 100 steps took 112 s and 2.5 GB,
+#: 400 failed).
 #: The run's duration bound (:data:`MAX_RUN_DURATION`) usually binds first: 1000
 #: steps take 470 s (small humanoid) to 1130 s (Talos).
 MAX_STEPS = 1000

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from udewalk.errors import InvalidParameterError
+from udewalk.errors import InvalidParameterError, ShapeError
 from udewalk.planning import (
     CorrectedWalkReference,
     DynamicsFilterSettings,
@@ -186,3 +186,60 @@ def test_filter_corrects_around_a_few_unusable_samples() -> None:
     keep = np.ones(len(t), bool)
     keep[[300, 1500]] = False
     assert margins[keep].min() > 0.0
+
+
+SCREEN_DT = 0.02
+
+
+def constant_screen(p: tuple[float, float]):
+    """A coarse pass whose multibody ZMP stands at ``p``."""
+    n = int(round(2.0 / SCREEN_DT)) + 1
+    return lambda reference: np.tile(np.array(p, dtype=float), (n, 1))
+
+
+def no_fine_pass(reference: WalkReference) -> np.ndarray:
+    raise AssertionError("the pass at pass_dt ran")
+
+
+def test_screen_inside_by_margin_and_tolerance_skips_the_fine_pass() -> None:
+    toy = StandingToy()  # hull: x in [-0.05, 0.05], y in [-0.08, 0.08]
+    settings = DynamicsFilterSettings(margin=0.005, screen_dt=SCREEN_DT, screen_tolerance=0.01)
+    result = dynamics_filter(
+        toy, no_fine_pass, DT, settings=settings, screen=constant_screen((0.03, 0.0))
+    )
+    assert result.screened and result.reference is toy
+    assert result.max_violation == (0.0,)
+    assert result.screen_margin == pytest.approx(0.02, abs=1e-12)
+    # without a screen period the screen is not run: the fine pass decides
+    n = int(round(2.0 / DT)) + 1
+    unscreened = DynamicsFilterSettings(screen_dt=None)
+    result = dynamics_filter(
+        toy, biased_zmp(np.zeros((n, 2))), DT, settings=unscreened, screen=no_fine_pass
+    )
+    assert not result.screened and result.screen_margin is None
+
+
+def test_screen_near_an_edge_leaves_the_decision_to_the_fine_pass() -> None:
+    toy = StandingToy()
+    settings = DynamicsFilterSettings(margin=0.005, screen_dt=SCREEN_DT, screen_tolerance=0.01)
+    t = np.arange(0.0, 2.0 + DT / 2, DT)
+    bias = np.stack([0.07 * bump(t, 1.0, 0.2), np.zeros_like(t)], axis=1)
+    plain = dynamics_filter(toy, biased_zmp(bias), DT, settings=settings)
+    assert isinstance(plain.reference, CorrectedWalkReference)
+    # 12 mm from the edge (< 5 + 10 mm), or a sample without a ZMP: the fine pass
+    # runs and corrects exactly as without a screen
+    nan_screen = constant_screen((0.0, 0.0))
+    for screen, margin in (
+        (constant_screen((0.038, 0.0)), 0.012),
+        (lambda r: np.where(np.arange(101)[:, None] == 50, np.nan, nan_screen(r)), -math.inf),
+    ):
+        result = dynamics_filter(toy, biased_zmp(bias), DT, settings=settings, screen=screen)
+        assert not result.screened
+        assert result.screen_margin == pytest.approx(margin, abs=1e-12)
+        assert isinstance(result.reference, CorrectedWalkReference)
+        np.testing.assert_array_equal(result.reference.correction.p, plain.reference.correction.p)
+        assert result.max_violation == plain.max_violation
+    with pytest.raises(ShapeError, match="screening"):
+        dynamics_filter(toy, no_fine_pass, DT, settings=settings, screen=lambda r: np.zeros((7, 2)))
+    with pytest.raises(InvalidParameterError, match="screen_dt"):
+        DynamicsFilterSettings(screen_dt=0.0)

@@ -168,8 +168,8 @@ def test_bad_command_values() -> None:
 
 
 def test_a_long_walk_is_planned_in_windows_of_bounded_size(small_start, monkeypatch) -> None:
-    """30 steps: windows of 8 + 4 steps, each segment spanning at most one window's
-    time; its CoM matches the single QP over the whole walk (5 um apart)."""
+    """30 steps: windows of 4 + 4 steps, each segment spanning at most one window's
+    time; its CoM matches the single QP over the whole walk (7 um apart)."""
     _, gait, placo_robot = small_start
     planner = PlacoWalkPlanner(placo_robot, gait, dynamics_filter=None)
     windowed = planner.plan(30, 0.05)
@@ -185,7 +185,7 @@ def test_a_long_walk_is_planned_in_windows_of_bounded_size(small_start, monkeypa
     assert not isinstance(single.trajectory, WindowedTrajectory)
     t = np.arange(0.0, single.t_end, 0.01)
     error = max(np.linalg.norm(windowed.com(s) - single.com(s)) for s in t)
-    assert error < 2e-5  # 5 um measured
+    assert error < 2e-5  # 7 um measured
     assert [p.stance for p in windowed.phases] == [p.stance for p in single.phases]
 
 

@@ -15,6 +15,7 @@ from udewalk.planning.dynamics_filter import (
     dynamics_filter,
     placo_multibody_zmp_of,
     shrink,
+    support_margins,
     support_violation,
     zmp_error_correction,
 )
@@ -86,6 +87,7 @@ __all__ = [
     "plan_footsteps",
     "require_zmp_in_support",
     "shrink",
+    "support_margins",
     "support_violation",
     "zmp_error_correction",
 ]

@@ -167,3 +167,14 @@ class WalkReference(ABC):
     @abstractmethod
     def sample(self, t: float) -> ReferenceSample:
         """Everything the reference prescribes at ``t`` [s]."""
+
+    def zmps(self, t: ArrayLike) -> NDArray[np.float64]:
+        """ZMP [m] at each time of ``t`` [s], shape (n, 2).
+
+        One :meth:`zmp` per time here; a subclass may evaluate them all at once.
+        """
+        times = np.asarray(t, dtype=float).reshape(-1)
+        out = np.empty((len(times), 2))
+        for k, time in enumerate(times):
+            out[k] = self.zmp(float(time))
+        return out

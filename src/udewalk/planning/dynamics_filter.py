@@ -38,7 +38,7 @@ timing, arm posture) instead of guessing a margin for the worst one.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
-from udewalk.planning.base import ReferenceSample, WalkReference
+from udewalk.planning.base import ReferenceSample, SupportPhase, WalkReference
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.planning.zmp_check import ZmpSupportCheck
 
@@ -64,6 +64,11 @@ DEFAULT_PASS_DT = 0.004
 DEFAULT_MAX_VIOLATION = 0.05
 #: Default distance the multibody ZMP is to keep from the polygon edges [m].
 DEFAULT_FILTER_MARGIN = 0.005
+#: Default period of the coarse screening pass [s].
+DEFAULT_SCREEN_DT = 0.02
+#: Default allowance for the screening pass finding the ZMP further inside than the
+#: pass at ``pass_dt`` [m] (measured: 0.2-5.6 mm at 20 ms; see the settings).
+DEFAULT_SCREEN_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,18 @@ class DynamicsFilterSettings:
         max_unusable_fraction: Above this fraction of such samples the whole-body
             motion is no small perturbation of the LIPM's and the plan is left as it
             is (the walk then shows its own failure).
+        screen_dt: Period of a first, coarse whole-body pass [s] (None: none).
+            Where its multibody ZMP keeps ``margin + screen_tolerance`` from every
+            polygon edge, the plan needs no correction and the pass at
+            ``pass_dt`` is not run (Talos' walks: 5-6 times fewer IK steps);
+            otherwise the filter runs as without it.
+        screen_tolerance: How much further inside [m] the coarse pass may find
+            the multibody ZMP than the pass at ``pass_dt`` does. Measured at
+            20 ms, the smallest margin of ten-step walks came out larger than at
+            4 ms (1 ms) by 1.1 (1.7) mm on Talos' default walk, 5.6 (6.6) mm at
+            0.3 m/s, 3.6 (4.5) mm at 0.15 m/s turning 0.3 rad/s, 0.2 (0.6) mm on
+            the small humanoid and 3.4 (3.2) mm on G1: the coarse pass smooths
+            the peaks.
     """
 
     margin: float = DEFAULT_FILTER_MARGIN
@@ -97,6 +114,8 @@ class DynamicsFilterSettings:
     pass_dt: float = DEFAULT_PASS_DT
     max_violation: float = DEFAULT_MAX_VIOLATION
     max_unusable_fraction: float = 0.01
+    screen_dt: float | None = DEFAULT_SCREEN_DT
+    screen_tolerance: float = DEFAULT_SCREEN_TOLERANCE
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin", non_negative("margin", self.margin))
@@ -110,6 +129,10 @@ class DynamicsFilterSettings:
         object.__setattr__(self, "max_violation", positive("max_violation", self.max_violation))
         fraction = non_negative("max_unusable_fraction", self.max_unusable_fraction)
         object.__setattr__(self, "max_unusable_fraction", fraction)
+        if self.screen_dt is not None:
+            object.__setattr__(self, "screen_dt", positive("screen_dt", self.screen_dt))
+        tolerance = non_negative("screen_tolerance", self.screen_tolerance)
+        object.__setattr__(self, "screen_tolerance", tolerance)
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,6 +186,20 @@ class ComCorrection:
         x = (t - self.t0) / self.dt
         i = int(min(max(math.floor(x), 0), len(self.p) - 2))
         w = min(max(x - i, 0.0), 1.0)
+        p, v, a = self.p, self.v, self.a
+        return (
+            (1.0 - w) * p[i] + w * p[i + 1],
+            (1.0 - w) * v[i] + w * v[i + 1],
+            (1.0 - w) * a[i] + w * a[i + 1],
+        )
+
+    def at_times(
+        self, t: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`at` at each time of ``t`` [s]: ``(dp, dv, da)``, each of shape (n, 2)."""
+        x = (np.asarray(t, dtype=float).reshape(-1) - self.t0) / self.dt
+        i = np.clip(np.floor(x), 0, len(self.p) - 2).astype(int)
+        w = np.clip(x - i, 0.0, 1.0)[:, None]
         p, v, a = self.p, self.v, self.a
         return (
             (1.0 - w) * p[i] + w * p[i + 1],
@@ -259,6 +296,11 @@ class CorrectedWalkReference(WalkReference):
         dp, _, da = self.correction.at(t)
         return np.asarray(self.base.zmp(t) + dp - da / self.omega**2)
 
+    def zmps(self, t: ArrayLike) -> NDArray[np.float64]:
+        """LIPM ZMP of the corrected CoM at each time of ``t`` [s], shape (n, 2)."""
+        dp, _, da = self.correction.at_times(t)
+        return np.asarray(self.base.zmps(t) + dp - da / self.omega**2)
+
     def sample(self, t: float) -> ReferenceSample:
         """The base sample with the corrected CoM and its ZMP."""
         s = self.base.sample(t)
@@ -306,6 +348,31 @@ def shrink(polygon: SupportPolygon, margin: float) -> SupportPolygon:
         ) from None
 
 
+def support_margins(reference: WalkReference, t: ArrayLike, zmp: ArrayLike) -> NDArray[np.float64]:
+    """Signed distance [m] of each ZMP sample to its phase's polygon edges (> 0
+    inside; NaN for a sample without a ZMP), shape (n,)."""
+    p = np.asarray(zmp, dtype=float)
+    out = np.full(len(p), np.nan)
+    for phase, rows in _rows_by_phase(reference, t, p):
+        out[rows] = phase.polygon.margins(p[rows])
+    return out
+
+
+def _rows_by_phase(
+    reference: WalkReference, t: ArrayLike, p: NDArray[np.float64]
+) -> Iterator[tuple[SupportPhase, NDArray[np.intp]]]:
+    """Each phase with the indices of the samples at ``t`` in it whose ``p`` is finite."""
+    index = reference.phase_indices(np.asarray(t, dtype=float))
+    order = np.argsort(index, kind="stable")
+    bounds = np.searchsorted(index[order], np.arange(len(reference.phases) + 1))
+    finite = np.all(np.isfinite(p), axis=1)
+    for i, phase in enumerate(reference.phases):
+        rows = order[bounds[i] : bounds[i + 1]]
+        rows = rows[finite[rows]]
+        if len(rows):
+            yield phase, rows
+
+
 def support_violation(
     reference: WalkReference, t: ArrayLike, zmp: ArrayLike, margin: float = 0.0
 ) -> NDArray[np.float64]:
@@ -314,15 +381,12 @@ def support_violation(
     Returns ``p - nearest point of the shrunk polygon`` [m], shape (n, 2): zero
     inside, pointing outward outside (NaN samples give zero).
     """
-    times = np.asarray(t, dtype=float)
     p = np.asarray(zmp, dtype=float)
     out = np.zeros_like(p)
-    index = reference.phase_indices(times)
-    for i, phase in enumerate(reference.phases):
+    for phase, rows in _rows_by_phase(reference, t, p):
         polygon = shrink(phase.polygon, margin)
-        for k in np.flatnonzero(index == i):
-            if np.all(np.isfinite(p[k])) and polygon.margin(p[k]) < 0.0:
-                out[k] = p[k] - polygon.clamp(p[k])
+        for k in rows[polygon.margins(p[rows]) < 0.0]:
+            out[k] = p[k] - polygon.clamp(p[k])
     return out
 
 
@@ -343,11 +407,19 @@ class DynamicsFilterResult:
         note: Why the reference was left uncorrected although it violates (too
             many samples without a ZMP or too deep for a first-order
             correction); empty otherwise.
+        screen_margin: Smallest distance [m] of the screening pass's multibody
+            ZMP to the polygon edges (-inf where it has no ZMP; None without a
+            screen).
+        screened: The screen found the plan inside (``screen_margin`` at least
+            the margin plus the screen's tolerance): the reference is the
+            planned one, no pass at ``pass_dt`` ran, ``max_violation`` is ``(0.0,)``.
     """
 
     reference: WalkReference
     max_violation: tuple[float, ...]
     note: str = ""
+    screen_margin: float | None = None
+    screened: bool = False
 
 
 def dynamics_filter(
@@ -357,6 +429,7 @@ def dynamics_filter(
     *,
     settings: DynamicsFilterSettings | None = None,
     verify: bool = False,
+    screen: MultibodyZmpOf | None = None,
 ) -> DynamicsFilterResult:
     """Correct ``reference``'s CoM until its whole-body ZMP stays ``margin`` inside.
 
@@ -373,8 +446,22 @@ def dynamics_filter(
         settings: Margin, passes, gain and smoothing (a gain > 1 over-relaxes: the
             low-pass spreads a short violation and lowers its peak).
         verify: Measure the violation of the final reference too (one more run).
+        screen: ``multibody_zmp_of`` sampled every ``settings.screen_dt`` (a
+            coarse pass, :attr:`DynamicsFilterSettings.screen_dt`), run first;
+            None runs none.
     """
     cfg = settings if settings is not None else DynamicsFilterSettings()
+    screen_margin = None
+    if screen is not None and cfg.screen_dt is not None:
+        hs = cfg.screen_dt
+        ns = int(round((reference.t_end - reference.t_start) / hs)) + 1
+        zmp = np.asarray(screen(reference), dtype=float)
+        if zmp.shape != (ns, 2):
+            raise ShapeError("screening multibody ZMP", (ns, 2), zmp.shape)
+        margins = support_margins(reference, reference.t_start + hs * np.arange(ns), zmp)
+        screen_margin = -math.inf if np.isnan(margins).any() else float(np.min(margins))
+        if screen_margin >= cfg.margin + cfg.screen_tolerance:
+            return DynamicsFilterResult(reference, (0.0,), "", screen_margin, screened=True)
     h = positive("dt", dt)
     n = int(round((reference.t_end - reference.t_start) / h)) + 1
     times = reference.t_start + h * np.arange(n)
@@ -422,7 +509,7 @@ def dynamics_filter(
     else:
         if verify:
             violation_of(current)
-    return DynamicsFilterResult(current, tuple(violations), note)
+    return DynamicsFilterResult(current, tuple(violations), note, screen_margin)
 
 
 def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZmpOf:

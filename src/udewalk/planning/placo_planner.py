@@ -34,10 +34,12 @@ DEFAULT_DYNAMICS_FILTER = DynamicsFilterSettings()
 #: Time over which a replanned walk fades out the old plan's dynamics-filter
 #: correction [s] (a few pendulum time constants: its ZMP change stays small).
 CORRECTION_FADE = 1.0
-#: Steps each window of a long walk keeps from its generator's plan.
-WINDOW_STEPS = 8
+#: Steps each window of a walk keeps from its generator's plan.
+WINDOW_STEPS = 4
 #: Steps each window plans beyond the ones it keeps (the ZMP preview; it ends in a
 #: double support without a terminal condition, replanned by the next window).
+#: Four steps are many pendulum time constants: a preview of 3 moved the CoM
+#: 1.3 um (Talos) to 11 um (G1) from the single QP's, 4 moves it 0.3-0.5 um.
 PREVIEW_STEPS = 4
 
 
@@ -46,13 +48,16 @@ class WindowedTrajectory:
 
     PlaCo's generator solves one jerk QP over the supports it is given, whose
     cost grows faster than their number (Talos: 20 steps in 1.0 s, 40 in 3.6-6.4 s,
-    100 in 47 s and 2.6 GB). A long walk is planned in windows instead: each plans
+    100 in 47 s and 2.6 GB; G1's finer samples: 10 steps in 8-19 s). A walk of
+    more steps than one window is planned in windows instead: each plans
     :data:`WINDOW_STEPS` + :data:`PREVIEW_STEPS` steps and keeps the first
     :data:`WINDOW_STEPS`; the next one is replanned (``WalkPatternGenerator.replan``)
     from the CoM position, velocity and acceleration of the previous one at the
     start of a double support, where no foot swings. The cost is linear in the
-    number of steps; on a 20-step Talos walk the CoM differs from the single QP's
-    by less than 1 um (small humanoid, 30 steps: 5 um).
+    number of steps (windows of 4 + 4 plan G1's ten steps in half the time of 8
+    + 4, and twice as fast as one QP); the CoM differs from the single QP's by
+    0.3 um on Talos' 10 and 50 steps, 0.5 um on G1's 10, 7 um on the small
+    humanoid's 30.
 
     Args:
         starts: Start time of each segment [s], increasing (the first is the walk's).
@@ -134,6 +139,48 @@ class PlacoWalkReference(WalkReference):
         tc = self._clamp(t)
         return np.asarray(self._at(tc).get_p_world_ZMP(tc, self.omega))
 
+    def zmps(self, t: ArrayLike) -> NDArray[np.float64]:
+        """ZMP [m] at each time of ``t`` [s] (held at the ends), shape (n, 2).
+
+        The generator's CoM jerk is constant over each of its samples (``sample_dt``
+        from the start of each PlaCo trajectory), so the ZMP ``c - c'' / omega^2`` is
+        a cubic there: it is evaluated from the CoM position, velocity,
+        acceleration and jerk in the middle of each sample interval holding a
+        time, four PlaCo calls per interval instead of one per time.
+        """
+        times = np.minimum(
+            np.maximum(np.asarray(t, dtype=float).reshape(-1), self.t_start), self.t_end - 1e-9
+        )
+        out = np.empty((len(times), 2))
+        trajectory = self.trajectory
+        starts, segments = (
+            (trajectory.starts, trajectory.trajectories)
+            if isinstance(trajectory, WindowedTrajectory)
+            else ([self.t_start], [trajectory])
+        )
+        segment = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(segments) - 1)
+        h = self.sample_dt
+        for i in np.unique(segment):
+            rows = np.flatnonzero(segment == i)
+            traj = segments[i]
+            t0, t1 = float(traj.t_start), float(traj.t_end)
+            interval, where = np.unique(np.floor((times[rows] - t0) / h), return_inverse=True)
+            middles = np.minimum(t0 + (interval + 0.5) * h, 0.5 * (t0 + interval * h + t1))
+            p, v, a, j = (
+                np.array([get(float(m))[:2] for m in middles])
+                for get in (
+                    traj.get_p_world_CoM,
+                    traj.get_v_world_CoM,
+                    traj.get_a_world_CoM,
+                    traj.get_j_world_CoM,
+                )
+            )
+            tau = (times[rows] - middles[where])[:, None]
+            p, v, a, j = p[where], v[where], a[where], j[where]
+            com = p + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
+            out[rows] = com - (a + tau * j) / self.omega**2
+        return out
+
     def sample(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)
@@ -183,8 +230,9 @@ class PlacoWalkPlanner:
     grows linearly with the steps); its ZMP is then checked densely against the support
     polygons (:func:`~udewalk.planning.zmp_check.require_zmp_in_support`).
     Then the dynamics filter (:mod:`udewalk.planning.dynamics_filter`) runs the
-    plan through the walk's IK from the robot's pose, and where the whole body's
-    ZMP would leave the soles it corrects the CoM (a
+    plan through the walk's IK from the robot's pose (first a coarse screening
+    pass: a plan whose whole-body ZMP stays well inside needs no other, as on
+    Talos), and where the whole body's ZMP would leave the soles it corrects the CoM (a
     :class:`~udewalk.planning.dynamics_filter.CorrectedWalkReference`, checked
     densely again); a plan whose whole-body ZMP stays inside is returned as is.
 
@@ -393,11 +441,15 @@ class PlacoWalkPlanner:
         reference.zmp_check = require_zmp_in_support(reference, self.check_dt)
         if self.dynamics_filter is None:
             return reference
+        settings = self.dynamics_filter
         result = dynamics_filter(
             reference,
-            placo_multibody_zmp_of(self.robot, self.dynamics_filter.pass_dt),
-            self.dynamics_filter.pass_dt,
-            settings=self.dynamics_filter,
+            placo_multibody_zmp_of(self.robot, settings.pass_dt),
+            settings.pass_dt,
+            settings=settings,
+            screen=None
+            if settings.screen_dt is None
+            else placo_multibody_zmp_of(self.robot, settings.screen_dt),
         )
         reference.filter_result = result
         corrected = result.reference

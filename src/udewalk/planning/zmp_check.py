@@ -77,24 +77,28 @@ def check_zmp_in_support(
     """
     dt = positive("check_dt", check_dt)
     tol = non_negative("tolerance", tolerance)
-    min_margin = math.inf
-    t_worst = reference.t_start
-    p_worst = np.zeros(2)
-    time_outside = 0.0
-    samples = 0
+    phase_times: list[NDArray[np.float64]] = []
     for phase in reference.phases:
         n = max(1, math.ceil(phase.duration / dt - 1e-9))
         times = np.linspace(phase.t_start, phase.t_end, n + 1)
         # Evaluate the end just inside the phase: PlaCo's part lookup is ambiguous there.
         times[-1] -= 1e-9
-        zmps = np.array([reference.zmp(float(t)) for t in times])
+        phase_times.append(times)
+    all_zmps = reference.zmps(np.concatenate(phase_times))  # all at once (PlaCo's: per interval)
+    min_margin = math.inf
+    t_worst = reference.t_start
+    p_worst = np.zeros(2)
+    time_outside = 0.0
+    samples = 0
+    for phase, times in zip(reference.phases, phase_times, strict=True):
+        zmps = all_zmps[samples : samples + len(times)]
         margins = _polygon(phase, rectangles).margins(zmps)
         i = int(np.argmin(margins))
         if margins[i] < min_margin:
             min_margin = float(margins[i])
             t_worst = float(times[i])
             p_worst = zmps[i]
-        time_outside += float(np.count_nonzero(margins < -tol)) * phase.duration / n
+        time_outside += float(np.count_nonzero(margins < -tol)) * phase.duration / (len(times) - 1)
         samples += len(times)
     return ZmpSupportCheck(min_margin, t_worst, p_worst, time_outside, dt, samples, tol)
 
