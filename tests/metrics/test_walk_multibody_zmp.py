@@ -9,8 +9,9 @@ import pytest
 from udewalk.experiments.walk import WalkConfig, run_walk
 from udewalk.experiments.walk_tuning import default_tuning
 from udewalk.metrics import kinematic_walk_zmp_metrics, zmp_margins_to_support
-from udewalk.planning import PlacoWalkPlanner, placo_multibody_zmp_of
+from udewalk.planning import PlacoWalkPlanner
 from udewalk.robots import load_robot
+from udewalk.walking.whole_body_pass import placo_multibody_zmp_of
 from udewalk.wholebody.ik import WalkIk
 
 pytestmark = pytest.mark.slow

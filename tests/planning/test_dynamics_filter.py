@@ -23,6 +23,7 @@ from udewalk.planning import (
     support_violation,
     zmp_error_correction,
 )
+from udewalk.walking.whole_body_pass import whole_body_pass
 
 OMEGA = math.sqrt(9.81 / 0.8)
 DT = 1e-3
@@ -147,7 +148,9 @@ def test_planner_filter_pass_restores_the_robot_and_plans_the_same(small_start) 
     q0 = np.array(placo_robot.state.q)
     side = placo_robot.support_side.name
     plain = PlacoWalkPlanner(placo_robot, gait, dynamics_filter=None).plan(2, 0.06)
-    filtered = PlacoWalkPlanner(placo_robot, gait).plan(2, 0.06)
+    filtered = PlacoWalkPlanner(
+        placo_robot, gait, whole_body_pass=whole_body_pass(placo_robot)
+    ).plan(2, 0.06)
     np.testing.assert_array_equal(np.array(placo_robot.state.q), q0)
     assert placo_robot.support_side.name == side
     # The small humanoid's short steps keep its whole-body ZMP inside: no correction.

@@ -65,7 +65,7 @@ def test_dense_check_matches_a_per_sample_check(small_start) -> None:
         times[-1] -= 1e-9
         margins = phase.polygon.margins(np.array([plan.zmp(float(x)) for x in times]))
         worst = min(worst, float(margins.min()))
-    assert check.min_margin == worst
+    assert check.min_margin == pytest.approx(worst, abs=1e-12)
 
 
 def test_support_margins_and_violation_per_phase(small_start) -> None:

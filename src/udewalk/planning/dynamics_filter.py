@@ -40,7 +40,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,9 +49,6 @@ from udewalk.errors import InvalidParameterError, ShapeError
 from udewalk.planning.base import ReferenceSample, SupportPhase, WalkReference
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.planning.zmp_check import ZmpSupportCheck
-
-if TYPE_CHECKING:
-    import placo
 
 #: Default smoothing time constant of the ZMP error [s] (the finite differences of
 #: the IK's 1 ms samples are noisy; the LIPM correction only needs the error's
@@ -393,6 +389,10 @@ def support_violation(
 #: Maps a reference to the multibody ZMP of its whole-body motion, sampled every
 #: ``dt`` from ``reference.t_start`` to ``reference.t_end``: shape (n, 2).
 MultibodyZmpOf = Callable[[WalkReference], NDArray[np.float64]]
+#: Makes the :data:`MultibodyZmpOf` of a whole-body pass sampled every ``dt`` [s]
+#: (the walking layer's: :func:`udewalk.walking.whole_body_pass.placo_multibody_zmp_of`
+#: bound to the robot; planning does not run the whole body itself).
+WholeBodyPass = Callable[[float], MultibodyZmpOf]
 
 
 @dataclass(frozen=True, eq=False)
@@ -510,75 +510,3 @@ def dynamics_filter(
         if verify:
             violation_of(current)
     return DynamicsFilterResult(current, tuple(violations), note, screen_margin)
-
-
-def placo_multibody_zmp_of(robot: placo.HumanoidRobot, dt: float) -> MultibodyZmpOf:
-    """The multibody ZMP of a reference's kinematic walk on PlaCo's ``robot``.
-
-    Each call runs the walk's IK (:class:`~udewalk.wholebody.ik.WalkIk`) open loop
-    along the reference (its CoM, soles and trunk every ``dt``) from the robot's
-    current pose, the walk's start pose, differentiates the configurations
-    (:func:`~udewalk.metrics.multibody_zmp.finite_difference_motion`) and takes
-    their ZMP on the ground of each phase; then puts the robot back in its start
-    state (configuration, velocities, support), so a walk planned afterwards
-    starts exactly where it would have. On the LIPM plant without pushes the
-    closed loop tracks the reference to a fraction of a millimetre, so this is
-    the kinematic walk's motion.
-
-    Where the IK diverges (its divergence threshold) the ZMP is NaN from there on.
-
-    Raises:
-        SolverError: The IK's QP fails.
-    """
-    from udewalk.metrics.multibody_zmp import (
-        finite_difference_motion,
-        ground_heights,
-        multibody_zmp,
-    )
-    from udewalk.wholebody.base import WholeBodyTargets
-    from udewalk.wholebody.ik import IkSettings, WalkIk
-
-    h = positive("dt", dt)
-
-    def zmp_of(reference: WalkReference) -> NDArray[np.float64]:
-        state = robot.state
-        saved = (np.array(state.q), np.array(state.qd), np.array(state.qdd))
-        side, both = robot.support_side, robot.support_is_both
-        T_support = np.array(robot.get_T_world_support())
-        try:
-            ik = WalkIk(robot, IkSettings(dt=h))
-            n = int(round((reference.t_end - reference.t_start) / h)) + 1
-            q = np.empty((n, robot.model.nq))
-            for k in range(n):
-                t = reference.t_start + k * h
-                s = reference.sample(t)
-                solution = ik.step(
-                    WholeBodyTargets(
-                        p_world_com=s.p_world_com,
-                        T_world_left=s.T_world_left,
-                        T_world_right=s.T_world_right,
-                        R_world_trunk=s.R_world_trunk,
-                        stance=s.phase.stance,
-                    )
-                )
-                if ik.diverged(solution):  # no motion to differentiate from here on
-                    q[k:] = np.nan
-                    break
-                q[k] = solution.q
-        finally:
-            state.q, state.qd, state.qdd = saved
-            robot.update_support_side(side.name)
-            robot.support_is_both = both
-            robot.set_T_world_support(T_support)
-            robot.update_kinematics()
-        zmp = np.full((n, 2), np.nan)
-        good = int(np.argmin(np.all(np.isfinite(q), axis=1))) if np.isnan(q).any() else n
-        if good >= 3:
-            motion = finite_difference_motion(robot.model, q[:good], h)
-            times = reference.t_start + h * np.arange(good)
-            zmp[:good] = multibody_zmp(
-                robot.model, motion.q, motion.v, motion.a, ground_heights(reference, times)
-            )
-        return zmp
-
-    return zmp_of

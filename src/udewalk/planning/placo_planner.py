@@ -16,8 +16,8 @@ from udewalk.planning.dynamics_filter import (
     CorrectedWalkReference,
     DynamicsFilterResult,
     DynamicsFilterSettings,
+    WholeBodyPass,
     dynamics_filter,
-    placo_multibody_zmp_of,
 )
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side, plan_footsteps, to_footsteps
 from udewalk.planning.gait import GaitParameters
@@ -242,6 +242,10 @@ class PlacoWalkPlanner:
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         check_dt: Period of the dense ZMP check [s].
         dynamics_filter: Settings of the dynamics filter; None plans the LIPM only.
+        whole_body_pass: The filter's whole-body pass at a given period (the
+            walking layer's
+            :func:`~udewalk.walking.whole_body_pass.whole_body_pass` of ``robot``);
+            None plans the LIPM only.
     """
 
     def __init__(
@@ -251,12 +255,14 @@ class PlacoWalkPlanner:
         footstep_planner: str = "repetitive",
         check_dt: float = DEFAULT_CHECK_DT,
         dynamics_filter: DynamicsFilterSettings | None = DEFAULT_DYNAMICS_FILTER,
+        whole_body_pass: WholeBodyPass | None = None,
     ) -> None:
         self.robot = robot
         self.gait = gait
         self.footstep_planner = footstep_planner
         self.check_dt = positive("check_dt", check_dt)
         self.dynamics_filter = dynamics_filter
+        self.whole_body_pass = whole_body_pass
 
     def plan(
         self,
@@ -439,17 +445,15 @@ class PlacoWalkPlanner:
                 f"PlaCo planned {reference.t_end:.3f} s of walk, expected {expected:.3f} s"
             )
         reference.zmp_check = require_zmp_in_support(reference, self.check_dt)
-        if self.dynamics_filter is None:
+        settings, whole_body = self.dynamics_filter, self.whole_body_pass
+        if settings is None or whole_body is None:
             return reference
-        settings = self.dynamics_filter
         result = dynamics_filter(
             reference,
-            placo_multibody_zmp_of(self.robot, settings.pass_dt),
+            whole_body(settings.pass_dt),
             settings.pass_dt,
             settings=settings,
-            screen=None
-            if settings.screen_dt is None
-            else placo_multibody_zmp_of(self.robot, settings.screen_dt),
+            screen=None if settings.screen_dt is None else whole_body(settings.screen_dt),
         )
         reference.filter_result = result
         corrected = result.reference

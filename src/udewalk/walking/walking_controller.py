@@ -62,6 +62,7 @@ from udewalk.walking.standing_reference import StandingReference
 from udewalk.walking.stepping import Stepping
 from udewalk.walking.walking_config import WalkingConfig
 from udewalk.walking.walking_status import WalkingStatus
+from udewalk.walking.whole_body_pass import whole_body_pass
 from udewalk.wholebody.base import WholeBodyTargets
 from udewalk.wholebody.configuration_map import ConfigurationMap
 from udewalk.wholebody.id import InverseDynamicsController, SoleRectangle, WholeBodyReference
@@ -129,7 +130,11 @@ class WalkingController:
             T_support = placo_robot.get_T_world_left() if left else placo_robot.get_T_world_right()
             placo_robot.set_T_world_support(placo.flatten_on_floor(T_support))
             planner = PlacoWalkPlanner(
-                placo_robot, gait, config.footstep_planner, check_dt=config.dt
+                placo_robot,
+                gait,
+                config.footstep_planner,
+                check_dt=config.dt,
+                whole_body_pass=whole_body_pass(placo_robot),
             )
             self._planner = planner
             if reference is None and config.command is not None:
