@@ -57,6 +57,7 @@ SUMMARY_KEYS = (
     "mean_yaw_rate_rad_s",
     "commanded_yaw_rate_rad_s",
     "warnings",
+    "command_segments",
 )
 
 #: Counts that must be zero for a feasible walk.
@@ -141,22 +142,34 @@ def sole_contact_points(foot: Any) -> Any:
     return signs * half + np.asarray(foot.offset, dtype=float)
 
 
+#: Foot tilt [rad] up to which a sphere foot's contact point counts as its centre.
+SPHERE_TILT = 0.01
+
+
 def cop_contact_metrics(foot: Any, cop_in_sole: Any) -> dict[str, Any]:
     """The measured CoP of each loaded foot against its :func:`sole_contact_points`
     hull (the summary's ``cop_*`` use the spec rectangle, which G1's toe spheres
-    reach 5 mm past): ticks outside (by more than 1e-9 m) and the smallest margin."""
+    reach 5 mm past): ticks outside and the smallest margin [m].
+
+    Outside means by more than the summary's 1e-6 m, plus for sphere feet
+    ``radius * SPHERE_TILT`` (a sphere tilted by ``theta`` touches the floor
+    ``radius * sin(theta)`` from below its centre: G1's 5 mm spheres at 0.01 rad,
+    0.05 mm).
+    """
     import numpy as np
 
+    from udewalk.metrics.walk_metrics import COP_TOLERANCE
     from udewalk.planning.support_polygon import SupportPolygon, convex_hull
 
     hull = SupportPolygon(convex_hull(sole_contact_points(foot)))
+    tolerance = COP_TOLERANCE + getattr(foot.collision, "radius", 0.0) * SPHERE_TILT
     cop = np.asarray(cop_in_sole, dtype=float).reshape(-1, 2)
     loaded = np.all(np.isfinite(cop), axis=1)
     if not np.any(loaded):
         return {"cop_contact_outside_ticks": 0, "cop_contact_min_margin_m": None}
     margins = hull.margins(cop[loaded])
     return {
-        "cop_contact_outside_ticks": int(np.count_nonzero(margins < -1e-9)),
+        "cop_contact_outside_ticks": int(np.count_nonzero(margins < -tolerance)),
         "cop_contact_min_margin_m": float(np.min(margins)),
     }
 
@@ -370,8 +383,11 @@ def _run_one(figure: WalkFigure, out: Path | None = None) -> dict[str, Any]:
 #: ``[[walking.gait_by_speed]]`` row for it (measured with :func:`measure`).
 STRAIGHT_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-forward", "talos", 12, command={"vx": 0.3}),
-    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.2}),
-    WalkFigure("small_humanoid-forward", "small_humanoid", 12, command={"vx": 0.12}),
+    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.24}),
+    # G1 with its CoM 54 mm lower (a gait override, not a speed-table row): 0.25 m steps
+    # stay inside the joint-position limits
+    WalkFigure("g1-forward-low-com", "g1", 12, gait={"com_height": 0.62}, command={"vx": 0.3}),
+    WalkFigure("small_humanoid-forward", "small_humanoid", 12, command={"vx": 0.13}),
 )
 
 #: Talos steered: turning in place, a circle, side steps, and a schedule of
@@ -379,7 +395,16 @@ STRAIGHT_FIGURES: tuple[WalkFigure, ...] = (
 STEERED_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-turn-in-place", "talos", 12, command={"yaw_rate": 0.3}),
     WalkFigure("talos-circle", "talos", 12, command={"vx": 0.2, "yaw_rate": 0.2}),
+    # 0.1 m/s asks for 0.1 m lateral steps: clamped to the default 0.05 m (a warning) ...
     WalkFigure("talos-side-step", "talos", 12, command={"vy": 0.1}),
+    # ... walked with the lateral step limit raised to 0.1 m (a gait override)
+    WalkFigure(
+        "talos-side-step-0.1",
+        "talos",
+        12,
+        gait={"max_lateral_step": 0.1},
+        command={"vy": 0.1},
+    ),
     WalkFigure(
         "talos-schedule",
         "talos",
@@ -405,16 +430,19 @@ def line(r: dict[str, Any]) -> str:
         value = r.get(key)
         return "null" if value is None else format(value, fmt)
 
-    v = r.get("steady_velocity_m_s")
-    cmd = r.get("commanded_velocity_m_s")
+    def vec(key: str) -> str:
+        value = r.get(key)
+        return "null" if value is None else str([round(x, 3) for x in value])
+
     counts = "/".join(str(r.get(k)) for k in COUNTS)
     margin = r.get("zmp_multibody_min_margin_m")
     contact = r.get("zmp_contact_min_margin_m")
-    return (
+    text = (
         f"{r['name']}: {r['outcome']}, feasible {r['feasible']}; "
-        f"v_steady {'null' if v is None else [round(x, 3) for x in v]} m/s"
-        + (f" (cmd {cmd})" if cmd is not None else "")
-        + f"; com_rms {1e3 * (r.get('com_tracking_rms_m') or math.nan):.2f} mm; "
+        f"mean velocity {vec('mean_velocity_m_s')} m/s (command "
+        f"{vec('commanded_velocity_m_s')}), yaw rate {num('mean_yaw_rate_rad_s')} rad/s "
+        f"(command {num('commanded_yaw_rate_rad_s')}); "
+        f"CoM RMS {1e3 * (r.get('com_tracking_rms_m') or math.nan):.3f} mm; "
         f"pos/vel/torque/friction/cop counts {counts} "
         f"(cop past the spec rectangle {r.get('cop_outside_sole_ticks')}); "
         f"zmp_mb planned: outside {num('zmp_multibody_outside_s')} s, "
@@ -423,8 +451,23 @@ def line(r: dict[str, Any]) -> str:
         f"margin {'null' if contact is None else f'{1e3 * contact:.1f}'} mm; "
         f"torque {num('max_torque_ratio', '.2f')} ({r.get('max_torque_ratio_joint')}), "
         f"velocity {num('max_joint_velocity_ratio', '.2f')} ({r.get('max_joint_velocity_joint')}); "
-        f"stepping {r.get('stepping_steps')}/{r.get('stepping_adjustments')}"
+        f"reactive steps/adjustments {r.get('stepping_steps')}/{r.get('stepping_adjustments')}"
+        + "".join(f"; warning: {w}" for w in r.get("warnings") or [])
     )
+    for segment in r.get("segments") or []:
+        command = segment["command"]
+        v = segment.get("mean_velocity_m_s")
+        text += (
+            f"\n    segment t {segment['t'][0]:g}-{segment['t'][1]:g} s, command "
+            f"vx {command['vx']:g} vy {command['vy']:g} yaw_rate {command['yaw_rate']:g}: "
+            + (
+                "too short to measure"
+                if v is None
+                else f"mean velocity [{v[0]:.3f}, {v[1]:.3f}] m/s, "
+                f"yaw rate {segment['mean_yaw_rate_rad_s']:.3f} rad/s"
+            )
+        )
+    return text
 
 
 def run_figures(

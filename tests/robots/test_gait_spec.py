@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -18,8 +19,11 @@ ROBOTS = ("g1", "small_humanoid", "talos")
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_shipped_specs_leave_the_gait_to_the_defaults(name: str) -> None:
-    assert load_spec(name).gait == GaitSpec()
-    assert load_spec(name).gait.given() == {}
+    # but their speed tables (velocity-command walks only)
+    gait = load_spec(name).gait
+    assert gait.gait_by_speed
+    assert dataclasses.replace(gait, gait_by_speed=()) == GaitSpec()
+    assert gait.given() == {}
 
 
 def test_walking_table_gait_fields_are_read(write_spec: Callable[..., Path]) -> None:
