@@ -125,19 +125,21 @@ class PlacoWalkReference(WalkReference):
     def _clamp(self, t: float) -> float:
         return min(max(t, self.t_start), self.t_end - 1e-9)
 
-    def _at(self, t: float) -> placo.WPGTrajectory:
+    def trajectory_at(self, t: float) -> placo.WPGTrajectory:
+        """PlaCo's trajectory holding ``t`` [s] (its window's, for a walk planned in
+        windows), e.g. for PlaCo's ``WalkTasks.update_tasks_from_trajectory``."""
         trajectory = self.trajectory
         return trajectory.at(t) if isinstance(trajectory, WindowedTrajectory) else trajectory
 
     def com(self, t: float) -> NDArray[np.float64]:
         """CoM position [m], shape (3,)."""
         tc = self._clamp(t)
-        return np.asarray(self._at(tc).get_p_world_CoM(tc))
+        return np.asarray(self.trajectory_at(tc).get_p_world_CoM(tc))
 
     def zmp(self, t: float) -> NDArray[np.float64]:
         """ZMP [m], shape (2,)."""
         tc = self._clamp(t)
-        return np.asarray(self._at(tc).get_p_world_ZMP(tc, self.omega))
+        return np.asarray(self.trajectory_at(tc).get_p_world_ZMP(tc, self.omega))
 
     def zmps(self, t: ArrayLike) -> NDArray[np.float64]:
         """ZMP [m] at each time of ``t`` [s] (held at the ends), shape (n, 2).
@@ -184,7 +186,7 @@ class PlacoWalkReference(WalkReference):
     def sample(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)
-        traj = self._at(tc)
+        traj = self.trajectory_at(tc)
         return ReferenceSample(
             t=t,
             p_world_com=np.asarray(traj.get_p_world_CoM(tc)),
@@ -391,7 +393,7 @@ class PlacoWalkPlanner:
                 previous=(
                     [starts[i] for i in keep],
                     [trajectories[i] for i in keep],
-                    base._at(t_replan),
+                    base.trajectory_at(t_replan),
                     t_replan,
                 ),
             )

@@ -464,7 +464,6 @@ def placo_walk_loop_ms(robot: Any, controller: Any) -> float:
     import placo
 
     reference = controller.reference
-    trajectory = reference.trajectory
     placo_robot = robot.make_placo_robot()
     placo_robot.state.q = controller.configuration_map.q_to_placo(controller.initial_q)
     placo_robot.update_kinematics()
@@ -475,12 +474,12 @@ def placo_walk_loop_ms(robot: Any, controller: Any) -> float:
     tasks = placo.WalkTasks()
     tasks.initialize_tasks(solver, placo_robot)
     dt = controller.dt
-    t_start, t_end = float(trajectory.t_start), float(trajectory.t_end)
+    t_start, t_end = float(reference.t_start), float(reference.t_end)
     n = int((t_end - t_start) / dt)
     start = time.perf_counter()
     for k in range(n):
         t = t_start + k * dt
-        tasks.update_tasks_from_trajectory(trajectory, t)
+        tasks.update_tasks_from_trajectory(reference.trajectory_at(t), t)  # its window's
         solver.solve(True)
         placo_robot.update_kinematics()
     return 1e3 * (time.perf_counter() - start) / max(n, 1)
