@@ -246,3 +246,26 @@ def test_screen_near_an_edge_leaves_the_decision_to_the_fine_pass() -> None:
         dynamics_filter(toy, no_fine_pass, DT, settings=settings, screen=lambda r: np.zeros((7, 2)))
     with pytest.raises(InvalidParameterError, match="screen_dt"):
         DynamicsFilterSettings(screen_dt=0.0)
+
+
+@pytest.mark.slow
+def test_talos_default_walk_is_screened_and_the_fine_pass_agrees() -> None:
+    """Talos' default ten steps: the 20 ms screen finds the whole-body ZMP more than
+    margin + tolerance inside, so the 4 ms pass is skipped; run anyway, the 4 ms
+    pass finds no violation of the 5 mm-shrunk polygons either (the skip hides none)."""
+    from udewalk.experiments.walk import WalkConfig, prepare_walk
+
+    prepared = prepare_walk(WalkConfig(robot="talos", steps=10))
+    reference = prepared.reference
+    result = reference.filter_result
+    assert result is not None and result.screened
+    assert result.screen_margin is not None and result.screen_margin >= 0.015
+    planner = prepared.controller._planner
+    assert planner is not None and planner.whole_body_pass is not None
+    fine = dynamics_filter(
+        reference,
+        planner.whole_body_pass(0.004),
+        0.004,
+        settings=DynamicsFilterSettings(screen_dt=None),
+    )
+    assert fine.reference is reference and fine.max_violation == (0.0,) and not fine.screened
