@@ -305,3 +305,74 @@ def test_overlay_markers_and_phases_follow_the_inputs(toy: Any, tmp_path: Path) 
         if c["type"] == "set_object" and c["path"].startswith("/meshcat/footsteps/")
     }
     assert colors == {"/meshcat/footsteps/0": 0x1F77B4, "/meshcat/footsteps/1": 0xD62728}
+
+
+def _yaw_pose(x: float, y: float, yaw: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
+    T[:2, 3] = [x, y]
+    return T
+
+
+def test_an_adjusted_footstep_shows_from_its_adjustment_and_the_plan_step_it_left_outlined(
+    toy: Any, tmp_path: Path
+) -> None:
+    from udewalk.viewers import ReplayStep
+    from udewalk.viewers._offline import overlay_from_html
+
+    times, qs = _trajectory(toy, duration=1.0)
+    feet = [_yaw_pose(0.0, 0.1, 0.0), _yaw_pose(0.0, -0.1, 0.0), _yaw_pose(0.3, 0.12, 0.5)]
+    adjusted = _yaw_pose(0.35, 0.25, 0.7)
+    result = write_replay_html(
+        tmp_path / "r.html",
+        toy.model,
+        toy.visual_model,
+        times,
+        qs,
+        footsteps=feet,
+        footstep_sides=["left", "right", "left"],
+        foot_length=0.2,
+        foot_width=0.1,
+        adjusted_footsteps=[ReplayStep(0.4, "left", adjusted, "recovery step 1")],
+        footsteps_left={2: 0.4},
+        fps=20.0,
+    )
+    text = result.path.read_text(encoding="utf-8")
+    commands = commands_from_html(text)
+    matrices = {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in commands
+        if c["type"] == "set_transform"
+    }
+    # Each box has its own footstep's yaw; its top face 1 mm above the sole.
+    for path, T in (
+        ("/meshcat/footsteps/2", feet[2]),
+        ("/meshcat/adjusted_footsteps/0/sole", adjusted),
+    ):
+        np.testing.assert_allclose(matrices[path][:3, :3], T[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(matrices[path][:2, 3], T[:2, 3], atol=1e-12)
+    fps, tracks = _tracks(commands)
+    shown = tracks["/meshcat/adjusted_footsteps/0"][".visible"]
+    np.testing.assert_allclose(_floats(shown["times"]) / fps, [0.0, 0.4, 1.0], atol=1e-6)
+    assert shown["values"] == [False, True, True]
+    planned = tracks["/meshcat/footsteps/2"][".visible"]
+    np.testing.assert_allclose(_floats(planned["times"]) / fps, [0.0, 0.4, 1.0], atol=1e-6)
+    assert planned["values"] == [True, False, False]
+    outline = tracks["/meshcat/footsteps_left/2"][".visible"]
+    assert outline["values"] == [False, True, True]
+    assert "/meshcat/footsteps/0" not in tracks  # the soles walked stay
+    # The outline is the left plan step's rectangle, rotated by its yaw.
+    (line,) = [
+        c
+        for c in commands
+        if c["type"] == "set_object" and c["path"] == "/meshcat/footsteps_left/2"
+    ]
+    points = _floats(line["object"]["geometries"][0]["data"]["attributes"]["position"]["array"])
+    corners = points.reshape(-1, 3)[:4, :2]
+    in_sole = (corners - feet[2][:2, 3]) @ feet[2][:2, :2]
+    np.testing.assert_allclose(np.abs(in_sole), [[0.1, 0.05]] * 4, atol=1e-6)
+    overlay = overlay_from_html(text)
+    assert overlay["steps"] == [[pytest.approx(0.4), pytest.approx(2.0), "recovery step 1"]]
+    labels = [label for label, _ in overlay["legend"]]
+    assert "adjusted footsteps (recovery)" in labels
+    assert "planned footsteps not walked (outlines)" in labels

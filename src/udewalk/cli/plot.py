@@ -26,7 +26,12 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the plots; print one line per file."""
-    from udewalk.experiments.saved_run import WalkGeometry, load_run, pushes_from_summary
+    from udewalk.experiments.saved_run import (
+        WalkGeometry,
+        adjusted_footsteps,
+        load_run,
+        pushes_from_summary,
+    )
     from udewalk.experiments.walk_plots import write_run_figures
 
     saved = load_run(args.run)
@@ -39,7 +44,16 @@ def run(args: argparse.Namespace) -> int:
     robot, controller = summary.get("robot", "?"), summary.get("controller", "?")
     title = f"{robot} {controller} ({summary.get('plant', '?')})"
     names = [str(n) for n in data.get("joint_names", ())]
-    paths = write_run_figures(out, data, WalkGeometry.from_arrays(data), pushes, title, names)
+    geometry = WalkGeometry.from_arrays(data)
+    paths = write_run_figures(
+        out,
+        data,
+        geometry,
+        pushes,
+        title,
+        names,
+        adjusted=adjusted_footsteps(summary.get("stepping"), geometry),
+    )
     for path in paths.values():
         print(path)
     return 0

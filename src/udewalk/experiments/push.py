@@ -845,7 +845,7 @@ def _run_walking_push(
         balance=balance,
         stepping=walk.summary.get("stepping", {}),
         balance_figures={**result.balance_figures, **limits},
-        recording=PushRecording(walk.data, walk.reference) if record else None,
+        recording=PushRecording(walk.data, walk.reference, walk.followed) if record else None,
     )
 
 

@@ -283,6 +283,126 @@ class WalkGeometry:
         return cls(tuple(phases), footsteps)
 
 
+#: A step's nominal footstep is the plan's footstep of its side within this of it [m].
+NOMINAL_MATCH_DISTANCE = 0.02
+
+
+@dataclass(frozen=True)
+class AdjustedFootstep:
+    """A recovery step as the plots and the replay draw it: the footstep it replaced
+    and the footstep it was moved to.
+
+    Attributes:
+        t: When the step was adjusted [s].
+        side: ``"left"`` or ``"right"``.
+        kind: The step's kind in the summary (``"walking"``, ``"standing"``, ...).
+        T_world_nominal: The footstep it replaced (the plan's, or where the foot
+            stood), (4, 4).
+        T_world_adjusted: The landing last planned, (4, 4).
+        corners_nominal: The nominal sole rectangle (x, y) [m], (4, 2).
+        corners_adjusted: The adjusted sole rectangle (x, y) [m], (4, 2).
+        replaced: Index of the nominal footstep in the plan's footsteps, or None.
+        landed: Measured landing (x, y) [m], or None (it did not touch down).
+    """
+
+    t: float
+    side: str
+    kind: str
+    T_world_nominal: NDArray[np.float64]
+    T_world_adjusted: NDArray[np.float64]
+    corners_nominal: NDArray[np.float64]
+    corners_adjusted: NDArray[np.float64]
+    replaced: int | None
+    landed: NDArray[np.float64] | None
+
+    @property
+    def shift_m(self) -> float:
+        """Distance from the nominal to the adjusted sole centre [m]."""
+        return float(np.linalg.norm(self.T_world_adjusted[:2, 3] - self.T_world_nominal[:2, 3]))
+
+
+def _yaw_transform(xy: Any, yaw: float, z: float) -> NDArray[np.float64]:
+    T = np.eye(4)
+    c, s = np.cos(yaw), np.sin(yaw)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = np.asarray(xy, dtype=float)[:2]
+    T[2, 3] = z
+    return T
+
+
+def adjusted_footsteps(
+    stepping: dict[str, Any] | None, geometry: WalkGeometry
+) -> tuple[AdjustedFootstep, ...]:
+    """The recovery steps of a summary's ``stepping`` block, drawable: each with the
+    plan's footstep it replaced (its side's within ``NOMINAL_MATCH_DISTANCE`` of the
+    step's ``nominal``) and its adjusted sole, the nominal rectangle carried to the
+    adjusted pose (yaw: the step's ``yaw``, else the nominal footstep's).
+    """
+    from udewalk.planning.support_polygon import foot_rectangle
+
+    steps = (stepping or {}).get("steps") or []
+    out = []
+    for step in steps:
+        side = str(step["swing"])
+        nominal_xy = np.asarray(step["nominal"], dtype=float)
+        replaced, best = None, NOMINAL_MATCH_DISTANCE
+        for k, footstep in enumerate(geometry.footsteps):
+            distance = float(np.linalg.norm(footstep.p_world_sole[:2] - nominal_xy))
+            if footstep.side == side and distance <= best:
+                replaced, best = k, distance
+        if replaced is not None:
+            match = geometry.footsteps[replaced]
+            T_nominal, corners = np.array(match.T_world_sole), np.array(match.corners)
+        else:
+            length, width = _sole_size(geometry)
+            T_nominal = _yaw_transform(nominal_xy, float(step.get("yaw") or 0.0), 0.0)
+            corners = foot_rectangle(T_nominal, length, width)
+        yaw = step.get("yaw")
+        if yaw is None:
+            yaw = float(np.arctan2(T_nominal[1, 0], T_nominal[0, 0]))
+        T_adjusted = _yaw_transform(step["planned"], float(yaw), float(T_nominal[2, 3]))
+        in_sole = (corners - T_nominal[:2, 3]) @ T_nominal[:2, :2]  # rows: R^T (c - p)
+        adjusted = in_sole @ T_adjusted[:2, :2].T + T_adjusted[:2, 3]
+        landed = step.get("landed")
+        out.append(
+            AdjustedFootstep(
+                t=float(step["t"]),
+                side=side,
+                kind=str(step.get("kind", "")),
+                T_world_nominal=T_nominal,
+                T_world_adjusted=T_adjusted,
+                corners_nominal=corners,
+                corners_adjusted=adjusted,
+                replaced=replaced,
+                landed=None if landed is None else np.asarray(landed, dtype=float),
+            )
+        )
+    return tuple(out)
+
+
+def abandoned_footsteps(adjusted: Sequence[AdjustedFootstep], n_footsteps: int) -> dict[int, float]:
+    """Plan footsteps the walk left after a recovery step, and when [s]: the one a
+    step replaced and every later step of the plan (the walk stands after a recovery;
+    the two initial soles, indices 0 and 1, are left only when replaced)."""
+    out: dict[int, float] = {}
+    for step in adjusted:
+        if step.replaced is None:
+            continue
+        for k in [step.replaced, *range(max(step.replaced + 1, 2), n_footsteps)]:
+            out[k] = min(out.get(k, step.t), step.t)
+    return out
+
+
+def _sole_size(geometry: WalkGeometry) -> tuple[float, float]:
+    """Length and width [m] of the plan's first sole rectangle (Talos' without one)."""
+    if not geometry.footsteps:
+        return 0.22, 0.13
+    first = geometry.footsteps[0]
+    in_sole = (first.corners - first.T_world_sole[:2, 3]) @ first.T_world_sole[:2, :2]
+    length, width = (float(x) for x in np.ptp(in_sole, axis=0))
+    return length, width
+
+
 def trajectory_arrays(
     data: dict[str, Any], reference: Any, joint_names: Sequence[str]
 ) -> dict[str, Any]:
@@ -341,6 +461,8 @@ def write_run_replay(
     geometry: WalkGeometry,
     pushes: Any,
     title: str,
+    *,
+    adjusted: Sequence[AdjustedFootstep] = (),
 ) -> Path:
     """Write ``replay.html`` of a walk from its recorded arrays.
 
@@ -351,16 +473,14 @@ def write_run_replay(
         geometry: The walk's supports and footsteps.
         pushes: Plant pushes, drawn as arrows.
         title: Page title.
+        adjusted: Recovery steps (:func:`adjusted_footsteps`): each drawn from its
+            adjustment on, the plan's footsteps it left then an outline.
     """
-    from udewalk.viewers import PushMarker, ReplayPhase, write_replay_html
+    from udewalk.viewers import PushMarker, ReplayPhase, ReplayStep, write_replay_html
 
     t = data["t"]
     com = data["com_wholebody"] if np.all(np.isfinite(data["com_wholebody"])) else data["com"]
-    length, width = 0.22, 0.13  # [m] drawn when the plan has no footsteps
-    if geometry.footsteps:
-        first = geometry.footsteps[0]
-        in_sole = (first.corners - first.T_world_sole[:2, 3]) @ first.T_world_sole[:2, :2]
-        length, width = (float(x) for x in np.ptp(in_sole, axis=0))
+    length, width = _sole_size(geometry)
     labels = {
         "double": "double support",
         "left": "single support: left",
@@ -384,11 +504,58 @@ def write_run_replay(
         phases=[  # a standing plan's last phase has no end: it ends with the run
             ReplayPhase(p.t_start, min(p.t_end, float(t[-1])), labels[p.stance], p.vertices)
             for p in geometry.phases
-            if p.t_start <= t[-1]
-        ],
+            if p.t_start <= t[-1] and (not adjusted or p.t_start < adjusted[0].t)
+        ]
+        + (followed_phases(robot, data, adjusted[0].t) if adjusted else []),
         title=title,
+        adjusted_footsteps=[
+            ReplayStep(
+                step.t,
+                step.side,
+                step.T_world_adjusted,
+                f"recovery step {i + 1} ({step.kind}, {step.side} foot): "
+                f"{100 * step.shift_m:.1f} cm from the plan",
+            )
+            for i, step in enumerate(adjusted)
+        ],
+        footsteps_left=abandoned_footsteps(adjusted, len(geometry.footsteps)),
     )
     return replay.path
+
+
+def followed_phases(robot: Any, data: dict[str, NDArray[Any]], t_from: float) -> list[Any]:
+    """The support phases a run followed from ``t_from`` [s] on (after a recovery
+    step: the plan's phases no longer hold), from its per-tick ``support`` codes,
+    each polygon the hull of the soles in support at the phase's middle tick
+    (``T_world_soles``, the robot's own rectangles); the first is cut at ``t_from``.
+
+    Returns:
+        :class:`~udewalk.viewers.ReplayPhase` objects, labelled ``"... (recovery)"``.
+    """
+    from udewalk.planning.support_polygon import SupportPolygon
+    from udewalk.viewers import ReplayPhase
+
+    t, codes = np.asarray(data["t"], dtype=float), np.asarray(data["support"])
+    start = int(np.searchsorted(t, t_from))
+    if start >= len(t):
+        return []
+    changes = np.flatnonzero(codes[start + 1 :] != codes[start:-1]) + start + 1
+    bounds = [start, *changes.tolist(), len(t)]
+    rectangles = robot.spec.foot.rectangles  # (left, right), T_world_soles' order
+    phases = []
+    for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+        stance = _CODE_STANCES.get(int(codes[i0]), "double")
+        feet = {"double": (0, 1), "left": (0,), "right": (1,)}[stance]
+        mid = (i0 + i1 - 1) // 2
+        polygon = SupportPolygon.of_soles(
+            [data["T_world_soles"][mid, k] for k in feet], [rectangles[k] for k in feet]
+        )
+        label = "double support" if stance == "double" else f"single support: {stance}"
+        t_end = float(t[i1]) if i1 < len(t) else float(t[-1])
+        phases.append(
+            ReplayPhase(float(t[i0]), t_end, f"{label} (recovery)", np.asarray(polygon.vertices))
+        )
+    return phases
 
 
 def write_run_views(
@@ -422,18 +589,26 @@ def write_run_views(
     files: dict[str, Path] = {}
     if len(data["t"]) < 2:
         return files
+    geometry = WalkGeometry.from_reference(reference)
+    adjusted = adjusted_footsteps(None if stepping is None else stepping.summary, geometry)
     if plots:
         from udewalk.experiments.walk_plots import write_run_figures
 
         files.update(
             write_run_figures(
-                out, data, reference, pushes, title, robot.joint_names, stepping=stepping
+                out,
+                data,
+                reference,
+                pushes,
+                title,
+                robot.joint_names,
+                stepping=stepping,
+                adjusted=adjusted,
             )
         )
     if replay:
-        geometry = WalkGeometry.from_reference(reference)
         files["replay"] = write_run_replay(
-            out / "replay.html", robot, data, geometry, pushes, replay_title
+            out / "replay.html", robot, data, geometry, pushes, replay_title, adjusted=adjusted
         )
     return files
 

@@ -191,12 +191,15 @@ class WalkResult:
         data: The recorded arrays, as written to ``trajectory.npz``.
         reference: The planned walk.
         files: Files written, by role.
+        followed: The reference followed at the end: a recovery step's when the
+            walk stepped (``stepping.png`` draws its final support), else the plan.
     """
 
     summary: dict[str, Any]
     data: dict[str, Any]
     reference: WalkReference
     files: dict[str, Path] = field(default_factory=dict)
+    followed: WalkReference | None = None
 
     @property
     def outcome(self) -> str:
@@ -544,7 +547,13 @@ def _finish(
             trajectory_arrays(data, reference, names),
             lambda: _write_figures(prepared, data, folder, replay=outcome != "interrupted"),
         )
-    return WalkResult(summary=summary, data=data, reference=reference, files=files)
+    return WalkResult(
+        summary=summary,
+        data=data,
+        reference=reference,
+        files=files,
+        followed=prepared.controller.reference,
+    )
 
 
 def _write_figures(

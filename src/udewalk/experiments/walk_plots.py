@@ -16,7 +16,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from udewalk.experiments.saved_run import WalkGeometry, capture_point
+from udewalk.experiments.saved_run import (
+    AdjustedFootstep,
+    WalkGeometry,
+    abandoned_footsteps,
+    capture_point,
+)
 from udewalk.io import atomic_path
 from udewalk.planning.base import WalkReference
 from udewalk.plants.push import Push
@@ -97,14 +102,16 @@ def write_run_figures(
     joint_names: Sequence[str],
     *,
     stepping: SteppingFigure | None = None,
+    adjusted: Sequence[AdjustedFootstep] = (),
 ) -> dict[str, Path]:
     """Every plot of a run (a walk's or a push's), by name (the file's stem).
 
-    :func:`write_walk_plots`; on a rigid-body plant (``tau`` recorded) also
+    :func:`write_walk_plots` (``adjusted``: the recovery steps its top view shows
+    against the plan); on a rigid-body plant (``tau`` recorded) also
     :func:`write_dynamics_plots`; ``stepping.png`` when ``stepping`` is given
     and ``reference`` is the plan itself.
     """
-    paths = write_walk_plots(out_dir, data, reference, pushes, title)
+    paths = write_walk_plots(out_dir, data, reference, pushes, title, adjusted=adjusted)
     if "tau" in data:
         paths += write_dynamics_plots(out_dir, data, joint_names, pushes, title)
     if stepping is not None and not isinstance(reference, WalkGeometry):
@@ -129,6 +136,8 @@ def write_walk_plots(
     reference: WalkReference | WalkGeometry,
     pushes: Sequence[Push],
     title: str,
+    *,
+    adjusted: Sequence[AdjustedFootstep] = (),
 ) -> list[Path]:
     """Write ``com.png``, ``zmp.png``, ``zmp_top.png``, ``disturbance.png``,
     ``capture_point.png``, ``com_height.png``, ``base_orientation.png`` (when the run
@@ -141,6 +150,9 @@ def write_walk_plots(
         reference: The planned walk, or its supports and footsteps read back.
         pushes: The pushes of the run (shaded in time plots).
         title: Figure title prefix.
+        adjusted: Recovery steps (:func:`~udewalk.experiments.saved_run.adjusted_footsteps`):
+            the top view draws each filled with an orange edge, the plan's footsteps
+            it left dashed.
 
     Returns:
         The files written.
@@ -190,14 +202,8 @@ def write_walk_plots(
     fig.suptitle(f"{title}: ZMP against the support polygon (extent per axis)")
     paths.append(_save(fig, out_dir / "zmp.png", plt))
 
-    fig, ax = plt.subplots(figsize=(10, 5))
-    for k, footstep in enumerate(geometry.footsteps):
-        corners = footstep.corners
-        closed = np.vstack([corners, corners[:1]])
-        color = "tab:blue" if footstep.side == "left" else "tab:red"
-        ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15)
-        ax.plot(closed[:, 0], closed[:, 1], color=color, lw=0.8)
-        ax.text(*footstep.p_world_sole[:2], str(k), fontsize=7, ha="center", va="center")
+    fig, ax = plt.subplots(figsize=_top_view_size(geometry, data["com"]))
+    _draw_footsteps(ax, geometry, adjusted)
     ax.plot(data["zmp_ref"][:, 0], data["zmp_ref"][:, 1], "k--", lw=0.8, label="planned ZMP")
     ax.plot(data["zmp"][:, 0], data["zmp"][:, 1], "tab:orange", lw=1.0, label="applied ZMP")
     ax.plot(data["com_ref"][:, 0], data["com_ref"][:, 1], "k:", lw=1.0, label="CoM reference")
@@ -207,7 +213,10 @@ def write_walk_plots(
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"{title}: top view (footsteps: blue left, red right)")
+    ax.set_title(
+        f"{title}: top view (footsteps: blue left, red right"
+        + (f"; {len(adjusted)} recovery step(s))" if adjusted else ")")
+    )
     paths.append(_save(fig, out_dir / "zmp_top.png", plt))
 
     switches = _contact_switches(data)
@@ -279,6 +288,71 @@ def write_walk_plots(
         if "joint_position_limits" in data:
             paths.append(_joints_plot(out_dir, data, pushes, title, plt))
     return paths
+
+
+_SIDE_COLORS = {"left": "tab:blue", "right": "tab:red"}
+
+
+def _top_view_size(geometry: WalkGeometry, com: NDArray[np.float64]) -> tuple[float, float]:
+    """Figure size [in] of the top view: the footsteps' and CoM's extent, equal axes."""
+    points = [com[:, :2]] + [f.corners for f in geometry.footsteps]
+    xy = np.vstack([p for p in points if len(p)])
+    finite = xy[np.all(np.isfinite(xy), axis=1)]
+    if len(finite) == 0:
+        return 10.0, 5.0
+    width, height = np.ptp(finite, axis=0) + 0.2
+    ratio = float(width / height)
+    if ratio >= 1.6:
+        return 10.0, max(3.5, 10.0 / ratio + 1.2)
+    return max(5.5, 7.0 * ratio + 2.5), 7.5
+
+
+def _draw_footsteps(ax: Any, geometry: WalkGeometry, adjusted: Sequence[AdjustedFootstep]) -> None:
+    """The plan's footsteps, each with its own yaw, numbered; those the walk left
+    after a recovery step dashed; each recovery step filled with an orange edge,
+    an arrow from the footstep it replaced."""
+    left = abandoned_footsteps(adjusted, len(geometry.footsteps))
+    labelled: set[str] = set()
+    for k, footstep in enumerate(geometry.footsteps):
+        closed = np.vstack([footstep.corners, footstep.corners[:1]])
+        color = _SIDE_COLORS.get(footstep.side, "tab:green")
+        if k in left:
+            label = None if "not walked" in labelled else "planned, not walked (recovery)"
+            labelled.add("not walked")
+            ax.plot(
+                closed[:, 0], closed[:, 1], color=color, lw=0.9, ls="--", alpha=0.7, label=label
+            )
+        else:
+            label = None if footstep.side in labelled else f"{footstep.side} footstep"
+            labelled.add(footstep.side)
+            ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15, label=label)
+            ax.plot(closed[:, 0], closed[:, 1], color=color, lw=0.8)
+        ax.text(*footstep.p_world_sole[:2], str(k), fontsize=7, ha="center", va="center")
+    for i, step in enumerate(adjusted):
+        closed = np.vstack([step.corners_adjusted, step.corners_adjusted[:1]])
+        ax.fill(
+            closed[:, 0],
+            closed[:, 1],
+            facecolor=_SIDE_COLORS.get(step.side, "tab:green"),
+            alpha=0.45,
+            edgecolor="none",
+        )
+        ax.plot(
+            closed[:, 0],
+            closed[:, 1],
+            color="tab:orange",
+            lw=1.8,
+            label="adjusted footstep (recovery step)" if i == 0 else None,
+        )
+        start, end = step.T_world_nominal[:2, 3], step.T_world_adjusted[:2, 3]
+        if step.shift_m > 1e-3:
+            ax.annotate(
+                "",
+                xy=tuple(end),
+                xytext=tuple(start),
+                arrowprops={"arrowstyle": "->", "color": "tab:orange", "lw": 1.0},
+            )
+        ax.text(*end, f"R{i + 1}", fontsize=7, ha="center", va="center", fontweight="bold")
 
 
 #: Number of joints shown against their position limits (those closest to them).

@@ -13,6 +13,7 @@ from udewalk.viewers.replay import (
     ReplayFile,
     ReplayPhase,
     ReplayRecorder,
+    ReplayStep,
     write_replay_html,
 )
 
@@ -24,6 +25,7 @@ __all__ = [
     "ReplayFile",
     "ReplayPhase",
     "ReplayRecorder",
+    "ReplayStep",
     "Viewer",
     "write_replay_html",
 ]

@@ -241,6 +241,7 @@ body {{ margin: 0; font: 13px/1.35 sans-serif; }}
   background: rgba(255, 255, 255, 0.82); border-radius: 4px; pointer-events: none; }}
 #udewalk-time {{ font-weight: bold; font-variant-numeric: tabular-nums; }}
 #udewalk-push {{ color: #dc143c; font-weight: bold; }}
+#udewalk-step {{ color: #c85a00; font-weight: bold; }}
 .udewalk-key {{ display: inline-block; width: 10px; height: 10px; margin-right: 5px;
   border-radius: 2px; vertical-align: -1px; }}
 #udewalk-controls {{ position: fixed; left: 0; right: 0; bottom: 0; display: flex;
@@ -254,6 +255,7 @@ body {{ margin: 0; font: 13px/1.35 sans-serif; }}
 <div id="udewalk-time">loading the meshes ...</div>
 <div id="udewalk-phase"></div>
 <div id="udewalk-push"></div>
+<div id="udewalk-step"></div>
 <div id="udewalk-legend"></div>
 </div>
 <div id="udewalk-controls">
@@ -349,6 +351,7 @@ var udewalk_player = (function () {{
     el("udewalk-time").textContent = "t = " + fmt(t) + " / " + fmt(P.duration) + " s";
     el("udewalk-phase").textContent = label_at(overlay.phases, t);
     el("udewalk-push").textContent = label_at(overlay.pushes, t);
+    el("udewalk-step").textContent = label_at(overlay.steps, t);
     slider.value = t;
   }}
   P.seek = function (t) {{

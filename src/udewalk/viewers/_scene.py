@@ -27,6 +27,8 @@ COM_REF_COLOR = 0x17BECF
 ZMP_COLOR = 0x2CA02C
 CAPTURE_POINT_COLOR = 0x9467BD
 SUPPORT_COLOR = 0x333333
+ADJUSTED_COLOR = 0xFF7F0E  # the edge of a footstep a recovery step moved (tab:orange)
+LEFT_OUTLINE_COLOR = 0xAAAAAA  # the legend's key of planned footsteps the walk left
 PUSH_COLOR = 0xDC143C
 
 
@@ -133,7 +135,6 @@ def add_footsteps(
         foot_width: Box width along the sole's y [m].
         sides: ``"left"`` or ``"right"`` per footstep (blue, red); empty: one colour.
     """
-    meshcat = import_meshcat()
     if sides and len(sides) != len(T_world_feet):
         raise InvalidParameterError(
             "footstep_sides", len(sides), f"needs one side per footstep ({len(T_world_feet)})"
@@ -141,20 +142,36 @@ def add_footsteps(
     for k, side in enumerate(sides):
         if side not in FOOTSTEP_COLORS:
             raise InvalidParameterError(f"footstep_sides[{k}]", side, "must be left or right")
-    box = meshcat.geometry.Box([foot_length, foot_width, FOOTSTEP_THICKNESS])
-    materials = {side: lambert(c, opacity=0.6) for side, c in FOOTSTEP_COLORS.items()}
-    neutral = lambert(FOOTSTEP_COLOR, opacity=0.6)
-    T_foot_box = np.eye(4)
-    T_foot_box[2, 3] = 0.001 - FOOTSTEP_THICKNESS / 2
     for k, T_world_foot in enumerate(T_world_feet):
         T = np.asarray(T_world_foot, dtype=float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise InvalidParameterError(
                 f"footsteps[{k}]", f"array of shape {T.shape}", "must be a finite (4, 4) transform"
             )
-        node = vis[f"footsteps/{k}"]
-        node.set_object(box, materials[sides[k]] if sides else neutral)
-        node.set_transform(T @ T_foot_box)
+        add_footstep_box(
+            vis, f"footsteps/{k}", T, foot_length, foot_width, sides[k] if sides else ""
+        )
+
+
+def add_footstep_box(
+    vis: Any,
+    path: str,
+    T_world_foot: NDArray[np.float64],
+    foot_length: float,
+    foot_width: float,
+    side: str = "",
+    opacity: float = 0.6,
+) -> None:
+    """One footstep box at ``path`` (its frame ``T_world_foot``, so its own yaw), top
+    face 1 mm above the sole; blue left, red right, green of unknown side."""
+    meshcat = import_meshcat()
+    box = meshcat.geometry.Box([foot_length, foot_width, FOOTSTEP_THICKNESS])
+    T_foot_box = np.eye(4)
+    T_foot_box[2, 3] = 0.001 - FOOTSTEP_THICKNESS / 2
+    color = FOOTSTEP_COLORS.get(side, FOOTSTEP_COLOR)
+    node = vis[path]
+    node.set_object(box, lambert(color, opacity=opacity))
+    node.set_transform(np.asarray(T_world_foot, dtype=float) @ T_foot_box)
 
 
 def add_polyline(vis: Any, path: str, points: NDArray[np.float64], color: int) -> None:

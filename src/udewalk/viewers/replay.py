@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +15,7 @@ from udewalk._validation import finite, finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
 from udewalk.io import write_text_atomic
 from udewalk.planning.base import SupportPhase
+from udewalk.planning.support_polygon import foot_rectangle
 from udewalk.plants.push import Push
 from udewalk.viewers._transforms import (
     check_times,
@@ -131,6 +132,32 @@ class ReplayPhase:
 
 
 @dataclass(frozen=True)
+class ReplayStep:
+    """A footstep moved by a recovery step, as the replay draws it: filled, with an
+    orange edge, from the time it was adjusted; the overlay prints ``label`` from then.
+
+    Attributes:
+        t: When the step was adjusted [s].
+        side: ``"left"`` or ``"right"``.
+        T_world_sole: The adjusted sole frame, (4, 4).
+        label: The overlay's line (e.g. how far from the plan it moved).
+    """
+
+    t: float
+    side: str
+    T_world_sole: NDArray[np.float64]
+    label: str = "recovery step"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "t", finite("t", self.t))
+        if self.side not in ("left", "right"):
+            raise InvalidParameterError("side", self.side, "must be left or right")
+        object.__setattr__(
+            self, "T_world_sole", finite_array("T_world_sole", self.T_world_sole, (4, 4))
+        )
+
+
+@dataclass(frozen=True)
 class ReplayFile:
     """What :func:`write_replay_html` wrote.
 
@@ -171,6 +198,8 @@ def write_replay_html(
     capture_point: NDArray[np.float64] | None = None,
     phases: Sequence[ReplayPhase | SupportPhase] = (),
     ground_height: float = 0.0,
+    adjusted_footsteps: Sequence[ReplayStep] = (),
+    footsteps_left: Mapping[int, float] | None = None,
 ) -> ReplayFile:
     """Write a walk as one self-contained meshcat animation (``replay.html``).
 
@@ -213,21 +242,29 @@ def write_replay_html(
             last); a planned ``SupportPhase`` is converted.
         ground_height: Height of the ground the ZMP, capture point and polygons are
             drawn on [m].
+        adjusted_footsteps: Footsteps moved by recovery steps, each shown (filled,
+            orange edge) from its adjustment time, its overlay line from then on.
+        footsteps_left: ``{index in footsteps: t [s]}``: a planned footstep the walk
+            left at ``t`` (a recovery step replaced it) becomes an outline then.
 
     Returns:
         The file written, its size and the number of frames.
     """
     from udewalk.viewers._offline import OfflineWindow, static_html
     from udewalk.viewers._scene import (
+        ADJUSTED_COLOR,
         CAPTURE_POINT_COLOR,
         COM_COLOR,
         COM_REF_COLOR,
+        FOOTSTEP_COLOR,
         FOOTSTEP_COLORS,
+        LEFT_OUTLINE_COLOR,
         PUSH_COLOR,
         SUPPORT_COLOR,
         ZMP_COLOR,
         RobotVisuals,
         add_arrow,
+        add_footstep_box,
         add_footsteps,
         add_loop,
         add_polyline,
@@ -313,6 +350,33 @@ def write_replay_html(
     if footstep_sides:
         legend.extend([("left footsteps", FOOTSTEP_COLORS["left"])])
         legend.extend([("right footsteps", FOOTSTEP_COLORS["right"])])
+    left = dict(footsteps_left or {})
+    for k, t_left in sorted(left.items()):
+        if not 0 <= k < len(footsteps):
+            raise InvalidParameterError("footsteps_left", k, f"needs 0 <= k < {len(footsteps)}")
+        start = finite(f"footsteps_left[{k}]", t_left) - t[0]
+        box, outline = vis[f"footsteps/{k}"].path.lower(), f"footsteps_left/{k}"
+        corners = foot_rectangle(footsteps[k], foot_length, foot_width)
+        color = FOOTSTEP_COLORS.get(_side(footstep_sides, k), FOOTSTEP_COLOR)
+        add_loop(vis, outline, corners, z_ground, color)
+        animation.add_visibility_track(box, visibility_keys(0.0, start, 0.0, t_last))
+        animation.add_visibility_track(
+            vis[outline].path.lower(), visibility_keys(start, t_last + 1.0 - start, 0.0, t_last)
+        )
+    if left:
+        legend.append(("planned footsteps not walked (outlines)", LEFT_OUTLINE_COLOR))
+    for k, step in enumerate(adjusted_footsteps):
+        node = f"adjusted_footsteps/{k}"
+        add_footstep_box(
+            vis, f"{node}/sole", step.T_world_sole, foot_length, foot_width, step.side, 0.9
+        )
+        corners = foot_rectangle(step.T_world_sole, foot_length, foot_width)
+        add_loop(vis, f"{node}/edge", corners, z_ground, ADJUSTED_COLOR)
+        start = step.t - t[0]
+        keys = visibility_keys(start, t_last + 1.0 - start, 0.0, t_last)
+        animation.add_visibility_track(vis[node].path.lower(), keys)
+    if adjusted_footsteps:
+        legend.append(("adjusted footsteps (recovery)", ADJUSTED_COLOR))
 
     data = model.createData()
     for k, marker in enumerate(markers):
@@ -336,6 +400,7 @@ def write_replay_html(
         legend.append(("push", PUSH_COLOR))
 
     window.record(animation.lower())
+    ends = [s.t - t[0] for s in adjusted_footsteps[1:]] + [t_last + 1.0]
     overlay = {
         "duration": t_last,
         "phases": [[p.start - t[0], p.end - t[0], p.label] for p in replay_phases],
@@ -345,6 +410,9 @@ def write_replay_html(
             if np.any(m.force_in_world)
         ],
         "legend": [[label, css_color(color)] for label, color in legend],
+        "steps": [  # each recovery step's line lasts until the next one's
+            [s.t - t[0], ends[k], s.label] for k, s in enumerate(adjusted_footsteps)
+        ],
     }
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -352,6 +420,10 @@ def write_replay_html(
     page = static_html(window.commands(), title=title, camera=camera, overlay=overlay)
     write_text_atomic(out, page)
     return ReplayFile(out, out.stat().st_size, int(idx.size), float(fps), float(t_frames[-1]))
+
+
+def _side(sides: Sequence[str], k: int) -> str:
+    return sides[k] if sides else ""
 
 
 def _push_label(marker: PushMarker) -> str:

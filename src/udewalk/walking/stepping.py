@@ -114,6 +114,7 @@ class Stepping:
             if entry["kind"] == "retarget" and out:
                 out[-1].update(
                     planned=entry["planned"],
+                    yaw=entry["yaw"],
                     t_touchdown=entry["t_touchdown"],
                     timing_change_s=entry["t_touchdown"] - out[-1]["t_touchdown_nominal"],
                     captured=entry["captured"],
@@ -501,6 +502,8 @@ class Stepping:
             p_world_zmp=p_zmp,
         )
         entry: dict[str, Any] = {"kind": kind, **adjustment.as_dict(), "landed": None}
+        # The landing keeps the swing sole's heading (RecoveryStepReference): its yaw [rad].
+        entry["yaw"] = float(math.atan2(T_swing[1, 0], T_swing[0, 0]))
         if p_zmp is not None:
             entry["zmp"] = [float(p_zmp[0]), float(p_zmp[1])]
         # A retarget moves the step under way (its entry is kept, its landing is the
