@@ -3,19 +3,19 @@
 Each figure is one MuJoCo walk of ten steps or more. For each the script prints
 the outcome, the mean velocity over the steady steps (the first and the last
 step excluded) beside the commanded one, the CoM tracking RMS, the joint
-position / velocity / torque limit and friction-cone violation counts, the
-multibody ZMP's margin to the planned support polygon (the ZMP of the recorded
-MuJoCo motion, from Pinocchio's centroidal dynamics, and the contact CoP's
-margin to the sole), the reactive-stepping adjustments and the largest torque
-and joint-velocity ratios (with their joints). A figure is *feasible* when it
-completes with every count zero, the multibody ZMP never outside, and no
-reactive step.
+position / velocity / torque limit, friction-cone and CoP-outside-the-foot
+counts, the multibody ZMP of the recorded MuJoCo motion (Pinocchio's centroidal
+dynamics) against the soles in contact and against the planned support polygon,
+the reactive-stepping steps and the largest torque and joint-velocity ratios
+(with their joints). A figure is *feasible* (:func:`feasible`) when it completes
+with every count zero, the multibody ZMP inside the soles in contact, and no
+reactive step; a scheduled walk also gets each command segment's tracking.
 
-The straight walks use the gait timing of the robot's speed table (measured
-with this script's ``measure``; see ``/tmp/team/README_steer.md``). The steered
-ones (turning in place, a circle, side steps, a schedule) need the velocity
-commands of ``udewalk.planning.VelocityCommand``; until they exist they are
-listed as pending.
+Every walk is a velocity command (``WalkConfig.command``), so its gait timing is
+the robot's ``[[walking.gait_by_speed]]`` row for the command's speed (the rows
+were measured with this script's :func:`measure`, on straight walks of given
+step lengths); a figure's ``gait`` overrides replace fields of that gait. Without
+``udewalk.planning.VelocityCommand`` the figures are listed as pending.
 
 Usage::
 
