@@ -8,8 +8,9 @@ monotonicity assumed; 0.1 s trunk pushes) and writes one JSON file per grid into
 Then it prints the Markdown table of ``max_recovered_all_below`` (on, off, their
 ratio, the exact capture-point bound) and writes ``table.md`` and two pictures:
 
-- ``stepping_<robot>.png``: per direction, ``max_recovered_all_below`` with
-  stepping on and off, UDE+SFC and SFC side by side, the exact bound marked;
+- ``stepping_<robot>.png``: per phase and direction, ``max_recovered_all_below``
+  with stepping on and off, UDE+SFC and SFC side by side, the exact bound marked
+  (every grid of the robot found in ``--out``, from this run or earlier ones);
 - ``stepping_capture_point.png`` (``--trace``): one recovered standing trial, the
   capture point against the support polygon of the soles in contact over time
   (per axis) and from above, with the footsteps planned and landed.
@@ -107,6 +108,22 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def collect_rows(folder: Path, robot: str) -> list[dict[str, Any]]:
+    """Every on/off pair of grids of ``robot`` found in ``folder`` (any run's)."""
+    pairs: dict[tuple[str, str, float], dict[str, Any]] = {}
+    for path in sorted(folder.glob(f"{robot}_*.json")):
+        grid = json.loads(path.read_text())
+        setup = grid.get("setup", {})
+        if setup.get("robot") != robot or "stepping" not in setup:
+            continue
+        key = (setup["phase"], setup["controller"], float(setup["direction_deg"]))
+        row = pairs.setdefault(
+            key, {"robot": robot, "phase": key[0], "controller": key[1], "direction": key[2]}
+        )
+        row["on" if setup["stepping"] else "off"] = grid
+    return [r for r in pairs.values() if "on" in r and "off" in r]
+
+
 def bar_figure(rows: list[dict[str, Any]], robot: str, path: Path) -> None:
     """Per phase and direction: stepping on / off for each controller, the bound marked."""
     import matplotlib
@@ -141,12 +158,12 @@ def bar_figure(rows: list[dict[str, Any]], robot: str, path: Path) -> None:
                     k += 1
                 bound = row["on"]["capture_point_bounds"]["exact"]
                 ax.hlines(bound, i - 0.4, i + 0.4, colors="k", linestyles="--", linewidth=1)
-            ax.text(i + 0.4, ax.get_ylim()[1] * 0.0, "", fontsize=6)
         ax.plot([], [], "k--", linewidth=1, label="exact ankle bound (stepping off)")
         ax.set_xticks(range(len(directions)), [f"{d:g} deg" for d in directions])
         ax.set_ylabel("max_recovered_all_below [N]")
         ax.set_title(f"{robot} {phase}, 0.1 s trunk push")
-        ax.legend(fontsize=7, loc="upper left")
+        ax.set_ylim(0.0, 1.35 * ax.get_ylim()[1])
+        ax.legend(fontsize=7, loc="upper center", ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -354,8 +371,9 @@ def main() -> int:
                             flush=True,
                         )
                     rows.append(row)
-        if any(r["robot"] == robot for r in rows):
-            bar_figure(rows, robot, img / f"stepping_{robot}.png")
+        found = collect_rows(args.out, robot)
+        if found:
+            bar_figure(found, robot, img / f"stepping_{robot}.png")
     text = table(rows)
     write_text_atomic(args.out / "table.md", text + "\n")
     print(text)
