@@ -33,3 +33,16 @@ def test_the_cop_of_an_almost_unloaded_foot_is_not_drawn() -> None:
     drawn = np.isfinite(shown[:, :, 0])
     np.testing.assert_array_equal(drawn, [[True, False], [False, True], [True, False]])
     np.testing.assert_array_equal(shown[drawn], cop[drawn])
+
+
+def test_the_top_view_frames_the_feet_and_the_com_not_a_fallen_robots_zmp() -> None:
+    from udewalk.experiments.saved_run import GeometryFootstep, WalkGeometry
+    from udewalk.experiments.walk_plots import TOP_VIEW_MARGIN, _top_view_extent
+
+    corners = np.array([[0.1, -0.05], [0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05]])
+    feet = (GeometryFootstep("left", np.eye(4), corners + [0.0, 0.1]),)
+    com = np.array([[0.0, 0.0, 0.8], [0.5, -0.3, 0.2], [np.nan, np.nan, np.nan]])
+    extent = _top_view_extent(WalkGeometry((), feet), com, ())
+    m = TOP_VIEW_MARGIN
+    np.testing.assert_allclose(extent, [[-0.1 - m, -0.3 - m], [0.5 + m, 0.15 + m]])
+    assert _top_view_extent(WalkGeometry((), ()), np.full((2, 3), np.nan), ()) is None

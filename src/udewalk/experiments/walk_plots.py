@@ -202,12 +202,16 @@ def write_walk_plots(
     fig.suptitle(f"{title}: ZMP against the support polygon (extent per axis)")
     paths.append(_save(fig, out_dir / "zmp.png", plt))
 
-    fig, ax = plt.subplots(figsize=_top_view_size(geometry, data["com"]))
+    extent = _top_view_extent(geometry, data["com"], adjusted)
+    fig, ax = plt.subplots(figsize=_top_view_size(extent))
     _draw_footsteps(ax, geometry, adjusted)
     ax.plot(data["zmp_ref"][:, 0], data["zmp_ref"][:, 1], "k--", lw=0.8, label="planned ZMP")
     ax.plot(data["zmp"][:, 0], data["zmp"][:, 1], "tab:orange", lw=1.0, label="applied ZMP")
     ax.plot(data["com_ref"][:, 0], data["com_ref"][:, 1], "k:", lw=1.0, label="CoM reference")
     ax.plot(data["com"][:, 0], data["com"][:, 1], "tab:green", lw=1.2, label="CoM")
+    if extent is not None:  # the feet and the CoM; a fallen robot's ZMP leaves the view
+        ax.set_xlim(*extent[:, 0])
+        ax.set_ylim(*extent[:, 1])
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -215,7 +219,7 @@ def write_walk_plots(
     ax.legend(loc="best", fontsize=8)
     ax.set_title(
         f"{title}: top view (footsteps: blue left, red right"
-        + (f"; {len(adjusted)} recovery step(s))" if adjusted else ")")
+        + (f"; {len(adjusted)} footstep(s) adjusted)" if adjusted else ")")
     )
     paths.append(_save(fig, out_dir / "zmp_top.png", plt))
 
@@ -293,14 +297,29 @@ def write_walk_plots(
 _SIDE_COLORS = {"left": "tab:blue", "right": "tab:red"}
 
 
-def _top_view_size(geometry: WalkGeometry, com: NDArray[np.float64]) -> tuple[float, float]:
-    """Figure size [in] of the top view: the footsteps' and CoM's extent, equal axes."""
+#: Margin of the top view around the footsteps and the CoM path [m].
+TOP_VIEW_MARGIN = 0.1
+
+
+def _top_view_extent(
+    geometry: WalkGeometry, com: NDArray[np.float64], adjusted: Sequence[AdjustedFootstep]
+) -> NDArray[np.float64] | None:
+    """``[[x_min, y_min], [x_max, y_max]]`` [m] of the footsteps (plan and adjusted) and
+    the CoM path, ``TOP_VIEW_MARGIN`` around; None without a finite point."""
     points = [com[:, :2]] + [f.corners for f in geometry.footsteps]
+    points += [s.corners_adjusted for s in adjusted]
     xy = np.vstack([p for p in points if len(p)])
     finite = xy[np.all(np.isfinite(xy), axis=1)]
     if len(finite) == 0:
+        return None
+    return np.array([finite.min(axis=0) - TOP_VIEW_MARGIN, finite.max(axis=0) + TOP_VIEW_MARGIN])
+
+
+def _top_view_size(extent: NDArray[np.float64] | None) -> tuple[float, float]:
+    """Figure size [in] of the top view of ``extent`` with equal axes."""
+    if extent is None:
         return 10.0, 5.0
-    width, height = np.ptp(finite, axis=0) + 0.2
+    width, height = extent[1] - extent[0]
     ratio = float(width / height)
     if ratio >= 1.6:
         return 10.0, max(3.5, 10.0 / ratio + 1.2)
