@@ -185,3 +185,36 @@ def test_a_walk_that_stepped_returns_the_recovery_reference_it_followed(
     last = result.summary["stepping"]["steps"][-1]
     np.testing.assert_allclose(result.followed.landed.p_world_sole[:2], last["planned"])
     assert "stepping" in result.summary["files"] or (folder / "stepping.png").is_file()
+
+
+def test_after_a_recovery_step_the_supports_are_the_runs_not_the_plans() -> None:
+    from udewalk.experiments.saved_run import AdjustedFootstep, GeometryPhase, followed_geometry
+
+    left, right = _footstep("left", _pose(0.0, 0.1, 0.0)), _footstep("right", _pose(0.0, -0.1, 0.0))
+    square = np.array([[-0.1, -0.15], [0.1, -0.15], [0.1, 0.15], [-0.1, 0.15]])
+    plan = WalkGeometry(
+        (GeometryPhase(0.0, 0.5, "double", square), GeometryPhase(0.5, 1.0, "right", square)),
+        (left, right),
+    )
+    t = np.round(np.arange(11) * 0.1, 10)
+    soles = np.repeat(np.stack([left.T_world_sole, right.T_world_sole])[None], 11, axis=0)
+    soles[:, 1] = _pose(0.05, -0.2, 0.3)  # the right foot measured elsewhere, turned
+    data = {"t": t, "support": np.array([0, 0, 0, 2, 2, 2, 0, 0, 0, 0, 0]), "T_world_soles": soles}
+    step = AdjustedFootstep(
+        0.25, "left", "standing", np.eye(4), np.eye(4), square, square, None, None
+    )
+    assert followed_geometry(plan, data, ()) is plan
+    phases = followed_geometry(plan, data, (step,)).phases
+    assert [(p.t_start, p.t_end, p.stance) for p in phases] == [
+        (0.0, 0.25, "double"),  # the plan's, cut at the recovery step
+        (pytest.approx(0.3), pytest.approx(0.6), "right"),
+        (pytest.approx(0.6), pytest.approx(1.0), "double"),
+    ]
+    # right stance: the plan's right rectangle (1 cm ahead of its frame) at the measured pose
+    in_sole = right.corners - right.T_world_sole[:2, 3]  # the plan's frame is not turned
+    expected = in_sole @ soles[4, 1][:2, :2].T + soles[4, 1][:2, 3]
+    got = phases[1].vertices
+    assert len(got) == 4
+    for corner in expected:
+        assert np.min(np.linalg.norm(got - corner, axis=1)) < 1e-12
+    assert len(phases[2].vertices) >= 6  # both soles' hull

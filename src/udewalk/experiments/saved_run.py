@@ -481,6 +481,7 @@ def write_run_replay(
     t = data["t"]
     com = data["com_wholebody"] if np.all(np.isfinite(data["com_wholebody"])) else data["com"]
     length, width = _sole_size(geometry)
+    t_from = adjusted[0].t if adjusted else float("inf")  # supports of the run from here
     labels = {
         "double": "double support",
         "left": "single support: left",
@@ -502,11 +503,15 @@ def write_run_replay(
         zmp=data["zmp"].T,
         capture_point=capture_point(t, data["com"]).T,
         phases=[  # a standing plan's last phase has no end: it ends with the run
-            ReplayPhase(p.t_start, min(p.t_end, float(t[-1])), labels[p.stance], p.vertices)
-            for p in geometry.phases
-            if p.t_start <= t[-1] and (not adjusted or p.t_start < adjusted[0].t)
-        ]
-        + (followed_phases(robot, data, adjusted[0].t) if adjusted else []),
+            ReplayPhase(
+                p.t_start,
+                min(p.t_end, float(t[-1])),
+                labels[p.stance] + (" (recovery)" if adjusted and p.t_start >= t_from else ""),
+                p.vertices,
+            )
+            for p in followed_geometry(geometry, data, adjusted).phases
+            if p.t_start <= t[-1]
+        ],
         title=title,
         adjusted_footsteps=[
             ReplayStep(
@@ -523,39 +528,57 @@ def write_run_replay(
     return replay.path
 
 
-def followed_phases(robot: Any, data: dict[str, NDArray[Any]], t_from: float) -> list[Any]:
-    """The support phases a run followed from ``t_from`` [s] on (after a recovery
-    step: the plan's phases no longer hold), from its per-tick ``support`` codes,
-    each polygon the hull of the soles in support at the phase's middle tick
-    (``T_world_soles``, the robot's own rectangles); the first is cut at ``t_from``.
-
-    Returns:
-        :class:`~udewalk.viewers.ReplayPhase` objects, labelled ``"... (recovery)"``.
+def followed_geometry(
+    geometry: WalkGeometry, data: dict[str, NDArray[Any]], adjusted: Sequence[AdjustedFootstep]
+) -> WalkGeometry:
+    """The supports a run followed: the plan's until its first recovery step, then
+    (the plan no longer holds) the phases of its per-tick ``support`` codes, each
+    polygon the hull of the soles in support at the phase's middle tick (measured
+    ``T_world_soles``, each side's rectangle as in the plan). Without recovery
+    steps: ``geometry``.
     """
-    from udewalk.planning.support_polygon import SupportPolygon
-    from udewalk.viewers import ReplayPhase
+    from udewalk.planning.support_polygon import convex_hull
 
-    t, codes = np.asarray(data["t"], dtype=float), np.asarray(data["support"])
+    t = np.asarray(data["t"], dtype=float)
+    if not adjusted or "support" not in data or len(t) == 0:
+        return geometry
+    t_from = adjusted[0].t
+    phases = [
+        GeometryPhase(p.t_start, min(p.t_end, t_from), p.stance, p.vertices)
+        for p in geometry.phases
+        if p.t_start < t_from
+    ]
+    codes = np.asarray(data["support"])
     start = int(np.searchsorted(t, t_from))
-    if start >= len(t):
-        return []
     changes = np.flatnonzero(codes[start + 1 :] != codes[start:-1]) + start + 1
     bounds = [start, *changes.tolist(), len(t)]
-    rectangles = robot.spec.foot.rectangles  # (left, right), T_world_soles' order
-    phases = []
+    in_sole = _sole_rectangles(geometry)
     for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+        if i0 >= i1:
+            continue
         stance = _CODE_STANCES.get(int(codes[i0]), "double")
         feet = {"double": (0, 1), "left": (0,), "right": (1,)}[stance]
-        mid = (i0 + i1 - 1) // 2
-        polygon = SupportPolygon.of_soles(
-            [data["T_world_soles"][mid, k] for k in feet], [rectangles[k] for k in feet]
-        )
-        label = "double support" if stance == "double" else f"single support: {stance}"
+        T = data["T_world_soles"][(i0 + i1 - 1) // 2]
+        corners = np.vstack([in_sole[k] @ T[k][:2, :2].T + T[k][:2, 3] for k in feet])
         t_end = float(t[i1]) if i1 < len(t) else float(t[-1])
-        phases.append(
-            ReplayPhase(float(t[i0]), t_end, f"{label} (recovery)", np.asarray(polygon.vertices))
-        )
-    return phases
+        phases.append(GeometryPhase(float(t[i0]), t_end, stance, convex_hull(corners)))
+    return WalkGeometry(tuple(phases), geometry.footsteps)
+
+
+def _sole_rectangles(geometry: WalkGeometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Left and right sole rectangles (4, 2) [m] in the sole frame: the plan's first
+    footstep of each side (a centred rectangle of the plan's size without one)."""
+    length, width = _sole_size(geometry)
+    centred = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1]]) * [length / 2, width / 2]
+    out = []
+    for side in ("left", "right"):
+        first = next((f for f in geometry.footsteps if f.side == side), None)
+        if first is None:
+            out.append(centred)
+        else:
+            T = first.T_world_sole
+            out.append((first.corners - T[:2, 3]) @ T[:2, :2])
+    return out[0], out[1]
 
 
 def write_run_views(

@@ -21,6 +21,7 @@ from udewalk.experiments.saved_run import (
     WalkGeometry,
     abandoned_footsteps,
     capture_point,
+    followed_geometry,
 )
 from udewalk.io import atomic_path
 from udewalk.planning.base import WalkReference
@@ -163,6 +164,7 @@ def write_walk_plots(
     geometry = (
         reference if isinstance(reference, WalkGeometry) else WalkGeometry.from_reference(reference)
     )
+    supports = followed_geometry(geometry, data, adjusted)  # after a recovery: the run's
     paths: list[Path] = []
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
@@ -190,7 +192,7 @@ def write_walk_plots(
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
-        _shade_supports(ax, geometry, i, float(t[-1]))
+        _shade_supports(ax, supports, i, float(t[-1]))
         ax.plot(t, data["zmp_ref"][:, i], "k--", lw=1.0, label="planned ZMP")
         ax.plot(t, data["zmp_cmd"][:, i], "tab:orange", lw=0.6, alpha=0.7, label="commanded ZMP")
         ax.plot(t, data["zmp"][:, i], "tab:blue", lw=1.0, label="applied ZMP")
@@ -251,7 +253,7 @@ def write_walk_plots(
     xi = capture_point(t, data["com"])
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i, ax in enumerate(axes):
-        _shade_supports(ax, geometry, i, float(t[-1]))
+        _shade_supports(ax, supports, i, float(t[-1]))
         ax.plot(t, data["com"][:, i], "tab:orange", lw=0.8, alpha=0.8, label="CoM")
         ax.plot(t, xi[:, i], "tab:purple", lw=1.0, label="capture point c + v / omega")
         _shade_pushes(ax, pushes)
@@ -259,7 +261,12 @@ def write_walk_plots(
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"{title}: capture point against the planned support (extent per axis)")
+    which = "the support followed (the plan's, the run's after a recovery step)"
+    fig.suptitle(
+        f"{title}: capture point against "
+        + (which if adjusted else "the planned support")
+        + " (extent per axis)"
+    )
     paths.append(_save(fig, out_dir / "capture_point.png", plt))
 
     fig, ax = plt.subplots(figsize=(9, 4))
