@@ -138,6 +138,29 @@ def test_unactuated_robot_falls_and_the_fall_is_recorded(small):
     assert plant.fall.t == t_fall
 
 
+def test_diverged_simulation_is_a_fall(small):
+    """MuJoCo's bad-acceleration warning, or a NaN/inf velocity, ends the run as a fall."""
+    plant = MujocoPlant(small)
+    plant._update_fall(0.001)
+    assert not plant.fall.fallen  # at rest: finite, no warning
+    plant.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 1
+    plant._update_fall(0.002)
+    assert plant.fall.fallen and "diverged" in plant.fall.reason and plant.fall.t == 0.002
+    for bad in (np.nan, np.inf):
+        plant = MujocoPlant(small)
+        plant.data.qvel[7] = bad
+        plant._update_fall(0.003)
+        assert plant.fall.fallen and "diverged" in plant.fall.reason
+    # A new MjData (``plant.data`` replaced) is the one whose warnings are read.
+    plant = MujocoPlant(small)
+    plant._update_fall(0.001)
+    plant.data = mujoco.MjData(plant.model)
+    plant.reset()
+    plant.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 2
+    plant._update_fall(0.004)
+    assert plant.fall.fallen and "diverged" in plant.fall.reason
+
+
 def test_ground_truth_at_rest_names_the_feet(small):
     plant = MujocoPlant(small)
     for _ in range(5):

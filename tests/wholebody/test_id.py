@@ -488,3 +488,47 @@ def test_predicted_com_acceleration_is_what_its_torques_produce(small):
     pushed = _rigid_com_acceleration(small.model, q, v, result.tau, J[:3].T @ force)
     effect = small.mass * (pushed - rigid)[1]
     assert abs(effect - force[1]) > 0.01 * force[1]
+
+
+def test_measured_state_is_checked_whatever_its_form(small):
+    """q, v as float vectors, lists or long doubles give one CoM; NaN, inf, shape refused."""
+    controller = _controller(small)
+    q0, v0 = np.asarray(small.q0, dtype=float), np.zeros(small.model.nv)
+    p_com, v_com = controller._load_state(q0, v0)
+    for q, v in ((q0.tolist(), v0.tolist()), (q0.astype(np.longdouble), v0[::-1][::-1])):
+        p, v_c = controller._load_state(q, v)
+        np.testing.assert_array_equal(p, p_com)
+        np.testing.assert_array_equal(v_c, v_com)
+    bad_q = q0.copy()
+    bad_q[9] = math.nan
+    with pytest.raises(InvalidParameterError, match="q.*finite"):
+        controller._load_state(bad_q, v0)
+    bad_v = v0.copy()
+    bad_v[3] = math.inf
+    with pytest.raises(InvalidParameterError, match="v.*finite"):
+        controller._load_state(q0, bad_v)
+    huge = np.full(small.model.nv, 1e308)  # finite entries whose sum overflows: accepted
+    with np.errstate(over="ignore"):
+        controller._load_state(q0, huge)
+    with pytest.raises(ShapeError, match="v"):
+        controller._load_state(q0, v0[:-1])
+
+
+def test_ground_height_and_support_polygon_follow_the_held_soles(small):
+    """lipm_omega2 and the support polygon are those of the soles held in the current support."""
+    controller = _controller(small)
+    controller._load_state(np.asarray(small.q0, dtype=float), np.zeros(small.model.nv))
+    p_com = np.array([0.0, 0.0, 0.4])
+    controller._set_support("double")
+    z_left = float(controller._stance_targets["left"][2, 3])
+    z_right = float(controller._stance_targets["right"][2, 3])
+    assert controller.lipm_omega2(p_com) == GRAVITY / (0.4 - (z_left + z_right) / 2.0)
+    both = controller._support_polygon(("left", "right"))
+    assert controller._support_polygon(("left", "right")) is both  # cached
+    controller._set_support("right")
+    assert controller.lipm_omega2(p_com) == GRAVITY / (0.4 - z_right)
+    right = controller._support_polygon(("right",))
+    assert right is not both
+    sole_y = float(controller._stance_targets["right"][1, 3])
+    np.testing.assert_allclose(right.vertices[:, 1].mean(), sole_y, atol=1e-12)
+    assert not controller._stance_targets["right"].flags.writeable

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -164,9 +165,22 @@ class ComController:
 
     def report_applied(self, acceleration: ArrayLike) -> None:
         """Report the CoM model acceleration [m/s^2] actually applied this tick, shape (2,)."""
-        acc = finite_array("acceleration", acceleration, (2,))
-        for axis, a in zip(self.axes, acc.tolist(), strict=True):
-            axis.report_applied(a)
+        # A float vector (the whole-body layer's) is checked in floats; anything
+        # else, and a non-finite value, goes through the full check, which names it.
+        if (
+            type(acceleration) is np.ndarray
+            and acceleration.dtype == np.float64
+            and acceleration.shape == (2,)
+        ):
+            acc: NDArray[np.float64] = acceleration
+        else:
+            acc = finite_array("acceleration", acceleration, (2,))
+        a_x, a_y = acc.tolist()
+        if not (math.isfinite(a_x) and math.isfinite(a_y)):
+            finite_array("acceleration", acc, (2,))
+            raise AssertionError("unreachable: the check raises")  # pragma: no cover
+        self.axes[0].report_applied(a_x)
+        self.axes[1].report_applied(a_y)
 
     def reset(self) -> None:
         """Reset both axes."""

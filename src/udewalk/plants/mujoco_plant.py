@@ -19,7 +19,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +45,9 @@ TRUNK_FRAME = "trunk"
 _FLOOR_BIT = 1
 _LEG_BITS = {"left": 2, "right": 4}
 _UPPER_LIMB_BIT = 8
+#: The CoPs of two unloaded feet (copied: ``np.full`` costs several times a copy).
+_NAN_2X3 = np.full((2, 3), np.nan)
+_NAN_2X3.flags.writeable = False
 
 
 class MujocoRobot(Protocol):
@@ -179,9 +182,11 @@ class GroundTruth:
     min_leg_distance_m: float = math.nan
 
 
-@dataclass(frozen=True, eq=False)
-class _ContactTruth:
-    """The last step's contacts as arrays (left, right)."""
+class _ContactTruth(NamedTuple):
+    """The last step's contacts as arrays (left, right).
+
+    A named tuple: built every step, it costs a fifth of a frozen dataclass.
+    """
 
     foot_force_in_world: NDArray[np.float64]  # (2, 3) [N]
     cop_in_world: NDArray[np.float64]  # (2, 3) [m], NaN when unloaded
@@ -693,6 +698,10 @@ class MujocoPlant(Plant):
             [pm.frames[pm.getFrameId(FOOT_FRAMES[s])].placement.homogeneous for s in FOOT_FRAMES]
         )
         self._contact_cache: tuple[int, _ContactTruth] | None = None
+        # MuJoCo's warning counters, a view of ``self.data`` (``d.warning.number``
+        # builds one per access): rebuilt when ``self.data`` is another object.
+        self._warnings_of: Any = None
+        self._warning_number = np.zeros(0, dtype=np.int32)
         self._wrench = np.zeros(6)  # mj_contactForce's output
         self._leg_distance = math.nan
         self._leg_distance_age = 0
@@ -736,7 +745,7 @@ class MujocoPlant(Plant):
         # frame's transpose applied.
         contact_force, m, d, wrench = self._mj.mj_contactForce, self.model, self.data, self._wrench
         frames, points = contact.frame[:n].tolist(), contact.pos[:n].tolist()
-        force, cop = np.zeros((2, 3)), np.full((2, 3), np.nan)
+        force, cop = np.zeros((2, 3)), _NAN_2X3.copy()
         for side in (0, 1):
             fx = fy = fz = mx = my = mz = 0.0
             for i, sign in zip(rows[side], signs[side], strict=True):
@@ -977,13 +986,18 @@ class MujocoPlant(Plant):
         if self._fall.fallen:
             return
         d = self.data
-        bad = d.warning.number[self._badqacc] > 0
-        if bad or not np.isfinite(d.qvel).all():
+        if d is not self._warnings_of:
+            self._warnings_of, self._warning_number = d, d.warning.number
+        bad = self._warning_number[self._badqacc] > 0
+        qvel = d.qvel
+        # A finite sum means every term is finite; only an inf/NaN sum (or an
+        # overflow) needs the element-wise check.
+        if bad or not (math.isfinite(qvel.sum()) or np.isfinite(qvel).all()):
             # MuJoCo resets the state (and its clock) when the accelerations blow up.
             self._fall = FallStatus(True, t, "simulation diverged (MuJoCo reset the state)")
             return
         criteria = self.options.fall
-        base_z = float(self.data.qpos[self._free_qadr + 2])
+        base_z = float(d.qpos[self._free_qadr + 2])
         threshold = criteria.base_height_ratio * self._initial_base_height
         if base_z < threshold:
             self._fall = FallStatus(True, t, f"base at {base_z:.3f} m, below {threshold:.3f} m")

@@ -90,6 +90,22 @@ BRAKING_FALLBACK: tuple[float, ...] = (0.25, 0.0625, 0.015625)
 _RELAXED_SOLE, _RELAXED_MU = 1e3, 1e6
 
 
+def _checked_vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``finite_array(name, value, (n,))``, cheaper for a float vector (a tick's ``q``, ``v``).
+
+    A finite sum means every entry is finite; anything else (another type,
+    shape or dtype, a NaN, an inf or an overflowing sum) takes the full check.
+    """
+    if (
+        type(value) is np.ndarray
+        and value.dtype == np.float64
+        and value.shape == (n,)
+        and math.isfinite(value.sum())
+    ):
+        return value
+    return finite_array(name, value, (n,))
+
+
 def _stance_sides(support: str) -> tuple[str, ...]:
     return _SIDES if support == "double" else (support,)
 
@@ -597,9 +613,15 @@ class InverseDynamicsController:
             self.foot_tasks[side] = task
             self.contacts[side] = contact
         self._support: str | None = None
+        # The held stance soles (read-only: replaced, never changed in place) and
+        # their version, which keys what is derived from them: the support
+        # polygon and the ground height.
         self._stance_targets: dict[str, NDArray[np.float64]] = {}
+        self._stance_version = 0
         self._polygon: SupportPolygon | None = None
         self._polygon_key: tuple[Any, ...] | None = None
+        self._ground_z_key = -1
+        self._ground_z = math.nan
         self._J_com = np.zeros((3, model.nv))
 
     def _map_joints(self) -> None:
@@ -638,7 +660,9 @@ class InverseDynamicsController:
             task = self.foot_tasks[side]
             if in_stance and side not in previous:
                 # Hold a stance sole where it touched down, not where the plan put it.
-                self._stance_targets[side] = np.array(self.robot.get_T_world_frame(f"{side}_foot"))
+                held = np.array(self.robot.get_T_world_frame(f"{side}_foot"))
+                held.setflags(write=False)
+                self._stance_targets[side] = held
             elif not in_stance:
                 self._stance_targets.pop(side, None)
             if in_stance:
@@ -652,10 +676,11 @@ class InverseDynamicsController:
                 sub.kp = kp
                 sub.kd = -1.0
         self._support = support
+        self._stance_version += 1
 
     def _support_polygon(self, sides: tuple[str, ...]) -> SupportPolygon:
         """Scaled hull of the stance soles where they are held (cached per support)."""
-        key = tuple(self._stance_targets[s].tobytes() for s in sides)
+        key = (sides, self._stance_version)
         if self._polygon is None or self._polygon_key != key:
             scale = self.gains.cop_scale
             self._polygon = SupportPolygon.of_feet(
@@ -668,9 +693,12 @@ class InverseDynamicsController:
 
     def lipm_omega2(self, p_world_com: ArrayLike) -> float:
         """``omega^2 = g / h`` [1/s^2], ``h`` the CoM height above the held stance soles."""
-        heights = [float(T[2, 3]) for T in self._stance_targets.values()]
-        ground_z = heights[0] if len(heights) == 1 else sum(heights) / len(heights)  # np.mean's
-        height = float(np.asarray(p_world_com, dtype=float)[2]) - ground_z
+        if self._ground_z_key != self._stance_version:
+            heights = [float(T[2, 3]) for T in self._stance_targets.values()]
+            # np.mean's value
+            self._ground_z = heights[0] if len(heights) == 1 else sum(heights) / len(heights)
+            self._ground_z_key = self._stance_version
+        height = float(np.asarray(p_world_com, dtype=float)[2]) - self._ground_z
         return GRAVITY / max(height, 1e-3)
 
     def _clip_to_support(
@@ -688,8 +716,8 @@ class InverseDynamicsController:
         self, q_in: ArrayLike, v_in: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Set PlaCo's state from ``(q, v)``; return the CoM and its velocity."""
-        q = finite_array("q", q_in, (self.model.nq,))
-        v = finite_array("v", v_in, (self.model.nv,))
+        q = _checked_vector("q", q_in, self.model.nq)
+        v = _checked_vector("v", v_in, self.model.nv)
         rq = np.empty(self._placo_nq)
         rv = np.empty(self._placo_nv)
         rq[:7] = q[:7]
