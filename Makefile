@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: demo test lint install system-deps bench figures push-figures steer-figures clean
+.PHONY: demo test lint install system-deps bench figures push-figures steer-figures stepping-figures clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -48,6 +48,11 @@ push-figures: install
 # turning, on a circle, side-stepping and on a command schedule (~10 min on 2 cores).
 steer-figures: install
 	$(PY) scripts/steer_figures.py --jobs 2 --out $(OUT)/steer_figures
+
+# The README's reactive-stepping grids and pictures (force grids with stepping on and off,
+# standing and walking, Talos; the capture-point trace; ~1.5 h on 2 cores).
+stepping-figures: install
+	$(PY) scripts/stepping_figures.py --robots talos --phases standing walking --out $(OUT)/stepping --img docs/img --trace
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache
