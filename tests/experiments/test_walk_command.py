@@ -3,13 +3,15 @@ summary's velocities against the command, clamping, and a MuJoCo turning walk.""
 
 import json
 
+import numpy as np
 import pytest
 
 from udewalk.cli import main
-from udewalk.experiments.walk import WalkConfig, run_walk
+from udewalk.experiments.walk import WalkConfig, prepare_walk, run_walk
 from udewalk.experiments.walk_tuning import default_tuning
 from udewalk.planning import CommandSchedule, VelocityCommand
 from udewalk.robots import load_robot
+from udewalk.robots.spec import GaitOverrides
 
 
 def _walk(capsys, *args):
@@ -73,8 +75,9 @@ def test_a_command_file_walk_reports_each_segment(capsys, tmp_path) -> None:
 
 
 def test_a_command_beyond_the_limits_is_clamped_and_walked(tmp_path) -> None:
-    """vx = 1 m/s asks for steps far beyond the small humanoid's 0.1 m: each is 0.1 m,
-    the walk completes at 0.1 m per period, and the summary says so."""
+    """vx = 1 m/s is beyond the small humanoid's fastest gait measured feasible (its last
+    walking.gait_by_speed row, 0.13 m/s): it is clamped to 0.13 m/s, the walk completes
+    at 0.13 m/s on that row's timing, and the summary says so."""
     result = run_walk(
         WalkConfig(
             robot="small_humanoid",
@@ -87,16 +90,48 @@ def test_a_command_beyond_the_limits_is_clamped_and_walked(tmp_path) -> None:
     )
     summary = result.summary
     assert result.outcome == "completed"
-    (warning,) = summary["warnings"]
-    assert "vx=1 m/s" in warning and "walking.max_step_length" in warning
+    fastest = load_robot("small_humanoid").spec.gait.gait_by_speed[-1]
+    assert fastest.speed == 0.13
+    assert summary["warnings"] == [
+        "command clamped: |v|=1 m/s is beyond small_humanoid's fastest gait measured "
+        "feasible, 0.13 m/s (walking.gait_by_speed): clamped to 0.13 m/s"
+    ]
     period = summary["single_support_s"] + summary["double_support_s"]
+    assert summary["single_support_s"] == fastest.single_support_duration
+    assert summary["double_support_s"] == fastest.double_support_duration
     assert summary["commanded_velocity_m_s"] == [1.0, 0.0]
-    assert summary["planned_velocity_m_s"] == pytest.approx([0.1 / period, 0.0])
-    assert summary["mean_velocity_m_s"] == pytest.approx([0.1 / period, 0.0], abs=2e-3)
-    assert summary["step_length_m"] == pytest.approx(0.1)
-    assert summary["planned_distance_m"] == pytest.approx(4 * 0.1)
+    assert summary["planned_velocity_m_s"] == pytest.approx([0.13, 0.0])
+    assert summary["mean_velocity_m_s"] == pytest.approx([0.13, 0.0], abs=2e-3)
+    assert summary["step_length_m"] == pytest.approx(0.13 * period)
+    assert summary["planned_distance_m"] == pytest.approx(4 * 0.13 * period)
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert saved["warnings"] == summary["warnings"]
+
+
+def test_a_command_beyond_the_fastest_gait_with_a_timing_override_is_walked_and_warned() -> None:
+    """With the gait timing overridden (here the single support), the speed table's
+    bound is only a warning: vx = 0.2 m/s is walked up to the 0.1 m step-length limit
+    (0.2 m/s x 0.65 s = 0.13 m asked); without the override it is clamped to 0.13 m/s."""
+    command = VelocityCommand(vx=0.2)
+    overridden = prepare_walk(
+        WalkConfig(
+            robot="small_humanoid",
+            steps=4,
+            command=command,
+            gait=GaitOverrides(single_support_duration=0.45),
+        )
+    ).controller.command_footsteps
+    assert overridden is not None
+    np.testing.assert_allclose(overridden.increments[:3, 0], 0.1)
+    (warning,) = overridden.warnings
+    assert "|v|=0.2 m/s is beyond small_humanoid's fastest gait measured feasible" in warning
+    assert "(walking.gait_by_speed)" in warning and "not clamped" in warning
+    assert "walking.max_step_length" in warning
+    clamped = prepare_walk(
+        WalkConfig(robot="small_humanoid", steps=4, command=command)
+    ).controller.command_footsteps
+    assert clamped is not None
+    np.testing.assert_allclose(clamped.increments[:3, 0], 0.13 * (0.45 + 0.2))
 
 
 @pytest.mark.slow

@@ -126,6 +126,48 @@ def test_a_command_beyond_the_limits_is_clamped_and_reported() -> None:
     assert not _plan(VelocityCommand(vx=0.5), steps=4).warnings
 
 
+def test_a_command_faster_than_the_fastest_gait_is_clamped_to_its_speed() -> None:
+    """|(vx, vy)| = 0.5 m/s beyond a 0.25 m/s fastest gait: each increment is 0.25 m/s x
+    the period along the command's direction (0.6, 0.8), the yaw rate kept, and one
+    warning names the command, the limit and its spec field."""
+    wide = StepLimits(max_step_length=1.0, max_lateral_step=1.0, max_step_turn=1.0)
+    limited = StepLimits(1.0, 1.0, 1.0, max_speed=0.25)
+    result = _plan(VelocityCommand(vx=0.3, vy=0.4), steps=5, limits=limited, robot_name="r")
+    step = 0.25 * PERIOD * np.array([0.6, 0.8])
+    np.testing.assert_allclose(result.increments[:4], np.tile([*step, 0.0], (4, 1)), atol=1e-15)
+    for k in range(5):  # straight: heading k at k increments
+        np.testing.assert_allclose(result.headings[k][:2, 2], k * step, atol=1e-15)
+    assert result.warnings == (
+        "command clamped: |v|=0.5 m/s is beyond r's fastest gait measured feasible, "
+        "0.25 m/s (walking.gait_by_speed): clamped to 0.25 m/s",
+    )
+    turning = _plan(VelocityCommand(vx=-0.5, yaw_rate=0.2), steps=3, limits=limited)
+    np.testing.assert_allclose(turning.increments[0], [-0.25 * PERIOD, 0.0, 0.2 * PERIOD])
+    # at the limit: nothing to clamp; without the bound the command is walked as asked
+    assert not _plan(VelocityCommand(vx=0.25), steps=3, limits=limited).warnings
+    free = _plan(VelocityCommand(vx=0.3, vy=0.4), steps=3, limits=wide)
+    np.testing.assert_allclose(free.increments[0], [0.15, 0.2, 0.0])
+    assert not free.warnings
+
+
+def test_a_command_beyond_the_fastest_gait_with_overridden_timing_is_walked_and_warned() -> None:
+    """clamp_speed=False (the walk overrides the gait timing the table was measured with):
+    the increments are the command's, the step limits still clamp, and the warning says
+    the command is beyond the fastest measured gait."""
+    limits = StepLimits(0.3, 0.05, 0.3, max_speed=0.25, clamp_speed=False)
+    result = _plan(VelocityCommand(vx=0.4), steps=3, limits=limits, robot_name="r")
+    np.testing.assert_allclose(result.increments[0], [0.2, 0.0, 0.0])
+    (warning,) = result.warnings
+    assert warning.startswith("command beyond the measured gaits: |v|=0.4 m/s is beyond r's")
+    assert "0.25 m/s (walking.gait_by_speed)" in warning and "not clamped" in warning
+    both = _plan(VelocityCommand(vx=0.8), steps=3, limits=limits)
+    np.testing.assert_allclose(both.increments[0], [0.3, 0.0, 0.0])
+    (warning,) = both.warnings
+    assert "walking.gait_by_speed" in warning and "walking.max_step_length" in warning
+    with pytest.raises(InvalidParameterError, match="max_speed"):
+        StepLimits(0.3, 0.05, 0.3, max_speed=0.0)
+
+
 def test_a_schedule_is_read_at_each_lift_off(tmp_path: Path) -> None:
     path = tmp_path / "c.toml"
     path.write_text("[[command]]\nt = 0.0\nvx = 0.4\n[[command]]\nt = 2.0\nyaw_rate = 0.4\n")

@@ -75,7 +75,8 @@ def register(subparsers: Any) -> None:
     )
     steer = p.add_argument_group(
         "velocity command (instead of --step-length: footsteps follow it within the "
-        "robot's step limits; a clamped command is reported in the summary's warnings)"
+        "robot's step limits and its fastest measured gait (walking.gait_by_speed); a "
+        "clamped command is reported in the summary's warnings)"
     )
     steer.add_argument("--vx", type=float, default=None, metavar="M/S", help="forward [m/s]")
     steer.add_argument("--vy", type=float, default=None, metavar="M/S", help="left [m/s]")

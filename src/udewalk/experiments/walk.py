@@ -76,6 +76,17 @@ WALK_PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 #: removed when it starts: :class:`~udewalk.io.RunFolder`'s "remove-stale" policy).
 WALK_OUTPUTS = ("summary.json", "trajectory.npz", *PLOT_FILES, "replay.html")
 
+#: Gait overrides that make a walk's gait other than the one its spec's
+#: ``[[walking.gait_by_speed]]`` rows were measured with (the fields a row sets, and
+#: the CoM height): a command beyond the fastest row is then walked as asked, with
+#: a warning, instead of clamped to that row's speed.
+GAIT_TIMING_FIELDS = (
+    "single_support_duration",
+    "double_support_duration",
+    "swing_height",
+    "com_height",
+)
+
 #: Default step length as a fraction of the robot's step-length limit.
 DEFAULT_STEP_FRACTION = 2.0 / 3.0
 
@@ -95,7 +106,9 @@ class WalkConfig:
             or a schedule of them: the footsteps follow it within the robot's
             step limits (clamping is reported in the summary's ``warnings``), the
             gait timing from the spec's ``[[walking.gait_by_speed]]`` row of its
-            fastest speed; None walks straight steps of ``step_length``.
+            fastest speed, a faster command than the last row's clamped to that
+            speed (only a warning when ``gait`` overrides one of
+            :data:`GAIT_TIMING_FIELDS`); None walks straight steps of ``step_length``.
         pushes: Pushes on the robot (on the CoM for the LIPM plant).
         plant: ``"lipm"`` or ``"mujoco"``.
         dt: Control, plant and IK period [s].
@@ -314,6 +327,8 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             steps=config.steps,
             step_length=None if schedule is not None else step_length,
             command=schedule,
+            max_speed=max((r.speed for r in robot.spec.gait.gait_by_speed), default=None),
+            clamp_speed=all(getattr(config.gait, f, None) is None for f in GAIT_TIMING_FIELDS),
             gait=gait,
             footstep_planner=config.footstep_planner,
             settling_time=tuning.settling_time,

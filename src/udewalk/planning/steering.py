@@ -12,7 +12,9 @@ composed in SE(2) (translation in ``H_{k-1}``'s axes, then the turn), where ``T`
 is the step period (single plus double support) and the command is the one in
 force when step ``k`` lifts off. The increments are clamped to the robot's step
 limits (:class:`StepLimits`: ``max_step_length``, ``max_lateral_step``,
-``max_step_turn`` of its spec), and each clamping is reported.
+``max_step_turn`` of its spec), after a command faster than the fastest gait
+measured feasible (``max_speed``, the spec's last ``walking.gait_by_speed`` row) has
+had its ``(vx, vy)`` scaled down to that speed; each clamping is reported.
 
 Footstep ``k`` (``1 <= k < N``) puts its side's sole at ``H_k`` shifted by half the
 feet spacing to its side; a sole on the side the walk moves sideways to is
@@ -229,15 +231,28 @@ class StepLimits:
         max_step_length: Largest forward or backward increment ``|dx|`` [m].
         max_lateral_step: Largest lateral increment ``|dy|`` [m].
         max_step_turn: Largest turn ``|dtheta|`` [rad].
+        max_speed: Fastest planar speed ``|(vx, vy)|`` measured feasible for the
+            gait (the spec's fastest ``walking.gait_by_speed`` row) [m/s]; None: no
+            bound.
+        clamp_speed: A faster command has its ``(vx, vy)`` scaled down to
+            ``max_speed`` (its yaw rate kept); False: it is walked as asked, with a
+            warning (a walk that overrides the gait timing the table was measured
+            with).
     """
 
     max_step_length: float
     max_lateral_step: float
     max_step_turn: float
+    max_speed: float | None = None
+    clamp_speed: bool = True
 
     def __post_init__(self) -> None:
         for name in ("max_step_length", "max_lateral_step", "max_step_turn"):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
+        if self.max_speed is not None:
+            object.__setattr__(self, "max_speed", positive("max_speed", self.max_speed))
+        if not isinstance(self.clamp_speed, bool):
+            raise InvalidParameterError("clamp_speed", self.clamp_speed, "must be a bool")
 
 
 @dataclass(frozen=True, eq=False)
@@ -348,16 +363,21 @@ def footsteps_from_command(
     warnings: list[str] = []
     reported: set[VelocityCommand] = set()
     for k, c in enumerate(commands[: steps - 1]):
-        asked = (c.vx * period, c.vy * period, c.yaw_rate * period)
+        walked, speed_warning = _within_speed(c, limits, robot_name)
+        asked = (walked.vx * period, walked.vy * period, walked.yaw_rate * period)
         got = (
             _clamp(asked[0], limits.max_step_length),
             _clamp(asked[1], limits.max_lateral_step),
             _clamp(asked[2], limits.max_step_turn),
         )
         increments[k] = got
-        if got != asked and c not in reported:
+        if (speed_warning or got != asked) and c not in reported:
             reported.add(c)
-            warnings.append(_clamp_warning(c, asked, got, period, limits, robot_name))
+            parts = [speed_warning] if speed_warning else []
+            parts += _clamp_parts(walked, asked, got, period, limits, robot_name)
+            clamped = walked != c or got != asked
+            head = "command clamped: " if clamped else "command beyond the measured gaits: "
+            warnings.append(head + "; ".join(parts))
     last_lift_off = t0 + (steps - 2) * period  # the last step that moves the heading
     for start in schedule.times:
         if start > last_lift_off + 1e-9:
@@ -433,14 +453,37 @@ def _apart(
     return out
 
 
-def _clamp_warning(
+def _within_speed(
+    command: VelocityCommand, limits: StepLimits, robot_name: str
+) -> tuple[VelocityCommand, str]:
+    """``command`` with its ``(vx, vy)`` scaled down to ``limits.max_speed`` (when it
+    is faster and ``limits.clamp_speed``), and the warning ("" within the limit)."""
+    limit, speed = limits.max_speed, command.speed
+    if limit is None or speed <= limit * (1.0 + 1e-12):
+        return command, ""
+    beyond = (
+        f"|v|={speed:.3g} m/s is beyond {robot_name}'s fastest gait measured feasible, "
+        f"{limit:g} m/s (walking.gait_by_speed)"
+    )
+    if not limits.clamp_speed:
+        return command, (
+            f"{beyond}, measured with the spec's gait timing, which this walk overrides: "
+            "not clamped to it"
+        )
+    scale = limit / speed
+    walked = VelocityCommand(command.vx * scale, command.vy * scale, command.yaw_rate)
+    return walked, f"{beyond}: clamped to {limit:g} m/s"
+
+
+def _clamp_parts(
     command: VelocityCommand,
     asked: tuple[float, float, float],
     got: tuple[float, float, float],
     period: float,
     limits: StepLimits,
     robot_name: str,
-) -> str:
+) -> list[str]:
+    """One phrase per increment that a step limit clamped."""
     parts = []
     names = (
         ("vx", "m/s", "step length", limits.max_step_length, "m", "walking.max_step_length"),
@@ -461,4 +504,4 @@ def _clamp_warning(
                 f"{abs(asked[i]):.3f} {lunit} per {period:g} s step, beyond {robot_name}'s "
                 f"limit of {limit:g} {lunit} ({field}): clamped to {got[i] / period:.3f} {unit}"
             )
-    return "command clamped: " + "; ".join(parts)
+    return parts

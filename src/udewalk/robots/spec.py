@@ -361,7 +361,9 @@ class GaitSpec:
             (a velocity command's turn per step); default 0.3.
         gait_by_speed: Gait timing per commanded speed (``[[walking.gait_by_speed]]``
             rows, sorted by speed); a velocity-command walk takes the first row
-            whose speed is at least its fastest command's (the last row beyond).
+            whose speed is at least its fastest command's; a faster command is
+            clamped to the last row's speed (the fastest gait measured feasible),
+            unless the walk overrides the gait timing (then only a warning).
             Not one of :meth:`fields` (not a number).
 
     Raises:

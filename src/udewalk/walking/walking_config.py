@@ -45,6 +45,11 @@ class WalkingConfig:
         command: A velocity command or a schedule of them: the footsteps follow
             it (:func:`~udewalk.planning.steering.footsteps_from_command`, clamped
             to the gait's step limits) instead of ``step_length``.
+        max_speed: Fastest planar speed ``|(vx, vy)|`` measured feasible for the
+            gait [m/s] (the spec's fastest ``walking.gait_by_speed`` row); None: no
+            bound (:class:`~udewalk.planning.steering.StepLimits`).
+        clamp_speed: A faster command is scaled down to ``max_speed``; False: it
+            is walked as asked with a warning (the walk overrides the gait timing).
         gait: Gait timing, feet and CoM height of the plan (required when walking).
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         settling_time: 2 % settling time of the CoM tracking error [s].
@@ -71,6 +76,8 @@ class WalkingConfig:
     steps: int = 0
     step_length: float | None = None
     command: VelocityCommand | CommandSchedule | None = None
+    max_speed: float | None = None
+    clamp_speed: bool = True
     gait: GaitParameters | None = None
     footstep_planner: str = "repetitive"
     settling_time: float = 0.5
@@ -115,6 +122,8 @@ class WalkingConfig:
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         if self.com_height is not None:
             object.__setattr__(self, "com_height", positive("com_height", self.com_height))
+        if self.max_speed is not None:
+            object.__setattr__(self, "max_speed", positive("max_speed", self.max_speed))
 
     @property
     def walking(self) -> bool:

@@ -196,7 +196,13 @@ class WalkingController:
             step_period=gait.single_support_duration + gait.double_support_duration,
             first_lift_off=gait.startend_double_support_duration,
             feet_spacing=gait.feet_spacing,
-            limits=StepLimits(gait.max_step_length, gait.max_lateral_step, gait.max_step_turn),
+            limits=StepLimits(
+                gait.max_step_length,
+                gait.max_lateral_step,
+                gait.max_step_turn,
+                max_speed=self.config.max_speed,
+                clamp_speed=self.config.clamp_speed,
+            ),
             first_swing=first_swing,  # type: ignore[arg-type]
             robot_name=self.robot.name,
             sole=(gait.foot_length, gait.foot_width),
