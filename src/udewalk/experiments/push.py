@@ -557,7 +557,8 @@ def _write_push_folder(
     folder: RunFolder, result: PushResult, robot: Any, *, plots: bool, replay: bool
 ) -> dict[str, Path]:
     """The push's ``trajectory.npz``, final ``summary.json``, plots and replay; the files."""
-    from udewalk.experiments.saved_run import trajectory_arrays, write_run_views
+    from udewalk.experiments.run_views import write_run_views
+    from udewalk.experiments.saved_run import trajectory_arrays
     from udewalk.experiments.walk_plots import SteppingFigure
 
     recording = result.recording

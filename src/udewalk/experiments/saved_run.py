@@ -581,61 +581,6 @@ def _sole_rectangles(geometry: WalkGeometry) -> tuple[NDArray[np.float64], NDArr
     return out[0], out[1]
 
 
-def write_run_views(
-    out: Path,
-    robot: Any,
-    data: dict[str, Any],
-    reference: Any,
-    pushes: Sequence[Any],
-    *,
-    title: str,
-    replay_title: str,
-    plots: bool = True,
-    replay: bool = True,
-    stepping: Any = None,
-) -> dict[str, Path]:
-    """The plots and ``replay.html`` of a walk or a push, by name (none under two ticks).
-
-    Args:
-        out: Output folder.
-        robot: The loaded robot (joint names, meshes of the replay).
-        data: The recorded arrays with the run's constants (``trajectory.npz``'s keys).
-        reference: The planned ``WalkReference``.
-        pushes: Plant pushes (shaded in the plots, arrows in the replay).
-        title: Title prefix of the plots.
-        replay_title: Title of the replay page.
-        plots: Write the PNG plots (:func:`~udewalk.experiments.walk_plots.write_run_figures`).
-        replay: Write ``replay.html``.
-        stepping: A :class:`~udewalk.experiments.walk_plots.SteppingFigure` for
-            ``stepping.png``, or None.
-    """
-    files: dict[str, Path] = {}
-    if len(data["t"]) < 2:
-        return files
-    geometry = WalkGeometry.from_reference(reference)
-    adjusted = adjusted_footsteps(None if stepping is None else stepping.summary, geometry)
-    if plots:
-        from udewalk.experiments.walk_plots import write_run_figures
-
-        files.update(
-            write_run_figures(
-                out,
-                data,
-                reference,
-                pushes,
-                title,
-                robot.joint_names,
-                stepping=stepping,
-                adjusted=adjusted,
-            )
-        )
-    if replay:
-        files["replay"] = write_run_replay(
-            out / "replay.html", robot, data, geometry, pushes, replay_title, adjusted=adjusted
-        )
-    return files
-
-
 def write_run_folder(
     folder: Any,
     summary: dict[str, Any],
@@ -646,9 +591,9 @@ def write_run_folder(
 
     ``trajectory.npz`` and the final ``summary.json`` first, with SIGINT/SIGTERM
     deferred (:meth:`~udewalk.io.RunFolder.finalizing`); then ``write_views()``
-    (plots, replay: :func:`write_run_views`), after which the summary is written
-    again. ``summary["files"]`` lists what was written, also when a signal cuts
-    the views.
+    (plots, replay: :func:`~udewalk.experiments.run_views.write_run_views`), after
+    which the summary is written again. ``summary["files"]`` lists what was
+    written, also when a signal cuts the views.
 
     Args:
         folder: The run's :class:`~udewalk.io.RunFolder` (inside its ``running``).

@@ -574,7 +574,7 @@ def _finish(
 def _write_figures(
     prepared: PreparedWalk, data: dict[str, Any], folder: RunFolder, *, replay: bool
 ) -> dict[str, Path]:
-    from udewalk.experiments.saved_run import write_run_views
+    from udewalk.experiments.run_views import write_run_views
     from udewalk.experiments.walk_plots import SteppingFigure
 
     config, robot = prepared.config, prepared.robot
