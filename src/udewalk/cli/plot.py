@@ -27,8 +27,6 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the plots; print one line per file."""
     from udewalk.experiments.saved_run import (
-        WalkGeometry,
-        adjusted_footsteps,
         load_run,
         pushes_from_summary,
     )
@@ -44,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     robot, controller = summary.get("robot", "?"), summary.get("controller", "?")
     title = f"{robot} {controller} ({summary.get('plant', '?')})"
     names = [str(n) for n in data.get("joint_names", ())]
-    geometry = WalkGeometry.from_arrays(data)
+    geometry, adjusted = saved.footsteps()
     paths = write_run_figures(
         out,
         data,
@@ -52,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         pushes,
         title,
         names,
-        adjusted=adjusted_footsteps(summary.get("stepping"), geometry),
+        adjusted=adjusted,
     )
     for path in paths.values():
         print(path)

@@ -38,8 +38,6 @@ def run(args: argparse.Namespace) -> int:
     """Write the replay; print its path and size."""
     from udewalk.errors import InvalidParameterError
     from udewalk.experiments.saved_run import (
-        WalkGeometry,
-        adjusted_footsteps,
         load_run,
         pushes_from_summary,
         write_run_replay,
@@ -58,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             "robot", robot.name, f"has nq={robot.model.nq}, the run's q has {data['q'].shape[1]}"
         )
     out = args.run / "replay.html" if args.to is None else args.to
-    geometry = WalkGeometry.from_arrays(data)
+    geometry, adjusted = saved.footsteps()
     path = write_run_replay(
         out,
         robot,
@@ -66,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         geometry,
         pushes_from_summary(summary),
         title=f"udewalk walk: {robot.name}, {summary.get('controller', '?')}",
-        adjusted=adjusted_footsteps(summary.get("stepping"), geometry),
+        adjusted=adjusted,
     )
     print(f"{path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0

@@ -101,6 +101,12 @@ class SavedRun:
     summary: dict[str, Any]
     data: dict[str, NDArray[Any]]
 
+    def footsteps(self) -> tuple[WalkGeometry, tuple[AdjustedFootstep, ...]]:
+        """The run's planned geometry and its recovery steps against it (the plots and
+        the replay draw both)."""
+        geometry = WalkGeometry.from_arrays(self.data)
+        return geometry, adjusted_footsteps(self.summary.get("stepping"), geometry)
+
 
 def load_run(path: str | Path) -> SavedRun:
     """Read ``summary.json`` and ``trajectory.npz`` of a run folder.
