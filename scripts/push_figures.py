@@ -37,7 +37,8 @@ def run_grid(robot: str, controller: str, direction: float, jobs: int, stepping:
     setup = PushSetup(
         robot=robot, controller=controller, direction_deg=direction, duration=0.1, **extra
     )
-    found = find_max_push_grid(setup, step=DEFAULT_STEPS.get(robot, 10.0), jobs=jobs)
+    name = Path(robot).stem  # a spec given by path steps as its shipped robot
+    found = find_max_push_grid(setup, step=DEFAULT_STEPS.get(name, 10.0), jobs=jobs)
     return found.as_dict()
 
 

@@ -52,6 +52,8 @@ SUMMARY_KEYS = (
     "max_joint_velocity_ratio",
     "max_joint_velocity_joint",
     "max_friction_ratio",
+    "max_foot_yaw_error_rad",
+    "max_foot_yaw_slip_rad",
     "mean_velocity_m_s",
     "commanded_velocity_m_s",
     "mean_yaw_rate_rad_s",
@@ -383,10 +385,11 @@ def _run_one(figure: WalkFigure, out: Path | None = None) -> dict[str, Any]:
 #: ``[[walking.gait_by_speed]]`` row for it (measured with :func:`measure`).
 STRAIGHT_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-forward", "talos", 12, command={"vx": 0.3}),
-    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.24}),
-    # G1 with its CoM 54 mm lower (a gait override, not a speed-table row): 0.25 m steps
-    # stay inside the joint-position limits
-    WalkFigure("g1-forward-low-com", "g1", 12, gait={"com_height": 0.62}, command={"vx": 0.3}),
+    # G1's fastest row (its CoM at 0.62 m, the row's); a faster command is clamped to it
+    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.4}),
+    WalkFigure("g1-forward-0.5", "g1", 12, command={"vx": 0.5}),
+    # the fastest row at the spec's CoM height (0.674 m)
+    WalkFigure("g1-forward-spec-com", "g1", 12, command={"vx": 0.24}),
     WalkFigure("small_humanoid-forward", "small_humanoid", 12, command={"vx": 0.13}),
 )
 
@@ -395,6 +398,11 @@ STRAIGHT_FIGURES: tuple[WalkFigure, ...] = (
 STEERED_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-turn-in-place", "talos", 12, command={"yaw_rate": 0.3}),
     WalkFigure("talos-circle", "talos", 12, command={"vx": 0.2, "yaw_rate": 0.2}),
+    # 0.25 m and 0.3 rad a step: the swing foot would hit the stance foot; the steps are
+    # scaled down together into the swing envelope (a warning)
+    WalkFigure("talos-fast-turn", "talos", 12, command={"vx": 0.25, "yaw_rate": 0.3}),
+    # G1's 5 cm lateral steps clamped to its 2.5 cm limit (a warning)
+    WalkFigure("g1-side-step", "g1", 12, command={"vy": 0.05}),
     # 0.1 m/s asks for 0.1 m lateral steps: clamped to the default 0.05 m (a warning) ...
     WalkFigure("talos-side-step", "talos", 12, command={"vy": 0.1}),
     # ... walked with the lateral step limit raised to 0.1 m (a gait override)
@@ -451,6 +459,8 @@ def line(r: dict[str, Any]) -> str:
         f"margin {'null' if contact is None else f'{1e3 * contact:.1f}'} mm; "
         f"torque {num('max_torque_ratio', '.2f')} ({r.get('max_torque_ratio_joint')}), "
         f"velocity {num('max_joint_velocity_ratio', '.2f')} ({r.get('max_joint_velocity_joint')}); "
+        f"foot yaw vs plan {num('max_foot_yaw_error_rad')} rad, "
+        f"slip {num('max_foot_yaw_slip_rad')} rad; "
         f"reactive steps/adjustments {r.get('stepping_steps')}/{r.get('stepping_adjustments')}"
         + "".join(f"; warning: {w}" for w in r.get("warnings") or [])
     )
@@ -475,8 +485,12 @@ def run_figures(
 ) -> list[dict[str, Any]]:
     """Every figure's result, in order, ``jobs`` walks at once (each walk's files
     in ``out / name`` when ``out`` is given)."""
-    if jobs <= 1:
-        return [_run_one(f, out) for f in figures]
+    if jobs <= 1:  # each line as its walk ends (a long run shows its progress)
+        results = []
+        for f in figures:
+            results.append(_run_one(f, out))
+            print(line(results[-1]), flush=True)
+        return results
     from multiprocessing import get_context
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
@@ -495,8 +509,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not figures:
         parser.error(f"no figure named {args.only}; known: {[f.name for f in FIGURES]}")
     results = run_figures(figures, args.jobs, args.out)
-    for r in results:
-        print(line(r))
+    if args.jobs > 1:
+        for r in results:
+            print(line(r))
     if args.out is not None:
         from udewalk.io import dumps_strict, write_text_atomic
 

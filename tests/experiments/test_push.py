@@ -14,12 +14,11 @@ from udewalk.control import FeedbackGains
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.push import (
     PushSetup,
-    capture_point_bound,
-    find_max_push,
     push_schedule,
-    ray_to_polygon_edge,
     run_push,
 )
+from udewalk.experiments.push_search import find_max_push_grid
+from udewalk.metrics.capture_bounds import exact_push_bound, standing_push_bounds
 from udewalk.robots import load_robot
 
 GRAVITY = 9.81
@@ -42,26 +41,21 @@ def test_push_schedule_is_a_pure_function_of_its_arguments():
         push_schedule(-1.0, 0.0, 0.0, 0.1)
 
 
-def test_ray_to_polygon_edge_on_a_square():
-    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    p = np.array([0.25, 0.5])
-    assert ray_to_polygon_edge(square, p, np.array([1.0, 0.0])) == pytest.approx(0.75)
-    assert ray_to_polygon_edge(square, p, np.array([0.0, -1.0])) == pytest.approx(0.5)
-    u = np.array([1.0, 1.0]) / math.sqrt(2.0)
-    assert ray_to_polygon_edge(square, p, u) == pytest.approx(0.5 * math.sqrt(2.0))
-
-
-def test_capture_point_bound_closed_form(small):
-    """F_max = m sqrt(g / z_c) d / T with d from the CoM to the soles' front edge."""
+def test_standing_bound_closed_form(small):
+    """d from the CoM to the soles' front (left: outer) edge; the exact bound of that d."""
     com = pin.centerOfMass(small.model, small.model.createData(), np.asarray(small.q0))
     x_front = small.frame_placement("left_foot").translation[0] + small.foot_length / 2.0
     d = x_front - com[0]
-    bound = capture_point_bound(small, 0.0, 0.1)
+    bound = standing_push_bounds(small, 0.0, 0.1)
     assert bound.edge_distance == pytest.approx(d, abs=1e-9)
-    assert bound.omega == pytest.approx(math.sqrt(GRAVITY / com[2]))
-    assert bound.force == pytest.approx(small.mass * math.sqrt(GRAVITY / com[2]) * d / 0.1)
+    z_c = bound.com_height
+    assert bound.omega == pytest.approx(math.sqrt(GRAVITY / z_c))
+    assert bound.impulsive == pytest.approx(small.mass * math.sqrt(GRAVITY / z_c) * d / 0.1)
+    assert bound.exact == pytest.approx(
+        exact_push_bound(small.mass, z_c, d, 0.1, bound.push_height), rel=1e-12
+    )
     y_outer = small.frame_placement("left_foot").translation[1] + small.foot_width / 2.0
-    assert capture_point_bound(small, 90.0, 0.1).edge_distance == pytest.approx(
+    assert standing_push_bounds(small, 90.0, 0.1).edge_distance == pytest.approx(
         y_outer - com[1], abs=1e-9
     )
 
@@ -86,17 +80,23 @@ def test_sustained_lateral_push_sfc_offset_and_ude_rejection(small):
     np.testing.assert_allclose(sfc.force_estimate, 0.0)  # the SFC estimates nothing
 
 
-def test_find_max_push_reaches_the_capture_point_bound(small):
-    """The largest 0.1 s forward push recovered lies near the ankle-strategy bound."""
+def test_largest_push_recovered_lies_near_the_exact_bound(small):
+    """Stepping off, the largest 0.1 s forward push recovered is near the ankle bound.
+
+    A 2 N grid from 0.6 to 1.25 times the exact bound: every force up to the largest
+    recovered one (all below) recovers, and some force of the grid falls.
+    """
     setup = PushSetup(
         robot="small_humanoid", direction_deg=0.0, duration=0.1, recovery=2.0, stepping=False
     )
-    found = find_max_push(setup, resolution=2.0, robot=small)
-    assert found.min_fallen - found.max_survived <= 2.0
-    assert 0.6 <= found.ratio_to_bound <= 1.25, found.to_dict()
-    outcomes = dict(found.trials)
-    assert outcomes[found.max_survived] == "recovered"
-    assert outcomes[found.min_fallen] in ("fell", "not_settled", "qp_failed")
+    exact = standing_push_bounds(small, 0.0, 0.1).exact
+    forces = np.arange(2.0 * math.floor(0.3 * exact), 1.25 * exact, 2.0)
+    found = find_max_push_grid(setup, forces=[float(f) for f in forces], jobs=1)
+    best = found.search.max_recovered_all_below
+    assert best is not None and 0.6 <= best / found.bounds.exact <= 1.25, found.as_dict()
+    outcomes = {t.force: t.outcome for t in found.search.trials}
+    assert outcomes[best] == "recovered"
+    assert any(o in ("fell", "not_settled", "qp_failed") for o in outcomes.values())
 
 
 def test_cli_push_json(capsys):
@@ -119,7 +119,7 @@ def test_cli_push_json(capsys):
     assert out["outcome"] == "recovered"
     assert out["recovered"] is True and "survived" not in out
     assert out["setup"]["controller"] == "ude-sfc"
-    assert out["capture_point_bound"]["force"] > 3.0
+    assert out["capture_point_bound"]["exact"] > 3.0
     # The run stops once balance has held 1 s after the push (at 0.6 s).
     settle = out["balance"]["time_to_settle"]
     assert 0.0 <= settle < 1.0

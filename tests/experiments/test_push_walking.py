@@ -50,6 +50,7 @@ def test_lateral_push_while_walking_is_estimated(small):
     assert result.setup.start is not None and result.setup.start > 0.5  # mid single support
     np.testing.assert_allclose(result.force_estimate, result.push_force, atol=0.15 * 5.0)
     # The single-support bound is below the standing one (one sole, not two).
-    assert result.bound.force < 18.6
+    assert result.bound.support == "single"
+    assert result.bound.exact < 18.6
     # The walk's loop timing reaches the push result.
     assert result.timing.plant_ms > 0.0 and result.timing.controller_ms > 0.0

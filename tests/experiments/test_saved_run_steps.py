@@ -172,18 +172,19 @@ def test_a_turning_walks_replay_has_the_plans_yaws_and_its_recovery_step(
 
 
 @pytest.mark.slow
-def test_a_walk_that_stepped_returns_the_recovery_reference_it_followed(
+def test_a_walk_that_stepped_returns_the_reference_it_followed_last(
     turning_push: tuple[Path, Any],
 ) -> None:
     """WalkResult.followed: what stepping.png draws the final support of (a walking
-    push's folder gets its stepping.png from it)."""
-    from udewalk.planning.recovery_reference import RecoveryStepReference
+    push's folder gets its stepping.png from it). This walk steps, then resumes its
+    plan from the landed feet, so it ends on the resumed walk, not the plan."""
+    from udewalk.planning.recovery_reference import ResumedWalkReference
 
     folder, result = turning_push
-    assert isinstance(result.followed, RecoveryStepReference)
+    stepping = result.summary["stepping"]
+    assert stepping["steps_taken"] >= 1 and stepping["walk_resumed_at"]
+    assert isinstance(result.followed, ResumedWalkReference)
     assert result.followed is not result.reference
-    last = result.summary["stepping"]["steps"][-1]
-    np.testing.assert_allclose(result.followed.landed.p_world_sole[:2], last["planned"])
     assert "stepping" in result.summary["files"] or (folder / "stepping.png").is_file()
 
 

@@ -161,3 +161,47 @@ def test_a_mujoco_turning_walk_keeps_every_feasibility_count_at_zero(tmp_path) -
     assert s["warnings"] == []
     assert s["mean_yaw_rate_rad_s"] == pytest.approx(0.3, abs=0.03)  # 0.286 measured
     assert s["mean_velocity_m_s"][0] == pytest.approx(0.05, abs=0.01)
+
+
+def test_a_fast_turning_command_is_clamped_to_the_swing_envelope() -> None:
+    """Talos, 0.25 m/s with 0.3 rad/s (1 s steps: 0.25 m and 0.3 rad, each within its
+    own limit): the swing sole would pass 21 mm into the stance sole; the walk is
+    planned with its steps scaled down together until the swing keeps 1 cm, and says so."""
+    from udewalk.planning.steering import SWING_GAP
+
+    footsteps = prepare_walk(
+        WalkConfig(robot="talos", steps=6, command=VelocityCommand(vx=0.25, yaw_rate=0.3))
+    ).controller.command_footsteps
+    assert footsteps is not None
+    assert min(footsteps.swing_gaps) >= SWING_GAP - 1e-9
+    dx, dy, dtheta = footsteps.increments[1]
+    assert dx < 0.25 and dtheta / dx == pytest.approx(0.3 / 0.25)
+    assert any("swing clearance" in w for w in footsteps.warnings)
+
+
+@pytest.mark.slow
+def test_talos_fast_turn_clamped_walks_in_mujoco(tmp_path) -> None:
+    """The clamped 0.25 m/s + 0.3 rad/s command in MuJoCo (it fell before the clamp, the
+    swing foot hitting the stance foot): completed, the legs apart, every count zero."""
+    result = run_walk(
+        WalkConfig(
+            robot="talos",
+            plant="mujoco",
+            steps=3,  # the second step is the one whose swing hit the stance heel
+            command=VelocityCommand(vx=0.25, yaw_rate=0.3),
+            write_plots=False,
+            write_replay=False,
+        ),
+        tmp_path,
+    )
+    s = result.summary
+    assert result.outcome == "completed", s["failure"]
+    for key in (
+        "joint_position_violations",
+        "joint_velocity_violations",
+        "torque_limit_violations",
+        "friction_cone_violations",
+        "cop_outside_sole_ticks",
+    ):
+        assert s[key] == 0, key
+    assert s["min_leg_distance_m"] > 0.005  # 8.7 mm measured over 10 steps

@@ -240,3 +240,43 @@ def test_foot_tracks_split_recorded_soles_by_side() -> None:
     assert summary["max_foot_slip_m"] == pytest.approx(0.012, abs=1e-12)
     with pytest.raises(InvalidParameterError, match="feet_in_contact"):
         foot_tracks(T, contact[:, :1])
+
+
+def test_soles_dcm_margin_is_dcm_margin_bit_for_bit():
+    """The run loop's margin (rectangles checked once) against dcm_margin's, on random
+    sole frames, one or both soles, capture points inside and outside."""
+    import math as _math
+
+    from udewalk.metrics.balance import dcm_margin, soles_dcm_margin
+    from udewalk.planning.support_polygon import SoleRectangles
+
+    rng = np.random.default_rng(3)
+    lengths, widths = [0.22, 0.21], [0.13, 0.12]
+    offsets = [(0.005, 0.0), (-0.004, 0.002)]
+    rectangles = SoleRectangles(lengths, widths, offsets)
+    outside = 0
+    for i in range(600):
+        T = np.zeros((2, 4, 4))
+        T[:, 3, 3] = 1.0
+        for k in range(2):
+            yaw = rng.normal(0.0, 0.3)
+            c, s = _math.cos(yaw), _math.sin(yaw)
+            T[k, :3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+            y = (0.09 if k == 0 else -0.09) + rng.normal(0.0, 0.02)
+            T[k, :3, 3] = [rng.normal(0.0, 0.2), y, rng.normal(0.0, 1e-3)]
+        com = np.array([rng.normal(0.0, 0.1), rng.normal(0.0, 0.1), 0.9])
+        v = rng.normal(0.0, 0.5, 3)
+        contact = [[0], [1], [0, 1]][i % 3]
+        expected = dcm_margin(
+            com,
+            v,
+            [T[k] for k in contact],
+            [lengths[k] for k in contact],
+            [widths[k] for k in contact],
+            offset=[offsets[k] for k in contact],
+        )
+        got = soles_dcm_margin(rectangles, com, v, T, contact)
+        assert got == expected, (i, got, expected)
+        outside += expected < 0.0
+    assert 50 < outside < 550  # both branches ran
+    assert _math.isnan(soles_dcm_margin(rectangles, com, v, T, []))

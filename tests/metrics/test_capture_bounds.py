@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from udewalk.errors import InvalidParameterError
 from udewalk.metrics import (
     distance_to_edge,
     exact_push_bound,
@@ -159,3 +160,80 @@ def test_walking_bounds_in_single_support_measure_from_the_planned_zmp() -> None
     left = walking_push_bounds(reference, m, 1.0, 90.0, T)
     assert left.edge_distance == pytest.approx(0.025 - 0.005)
     assert left.exact > 0.0
+
+
+def test_stepping_bound_hand_derived_case() -> None:
+    """g = z_c = 1 (omega = 1), m = 1, T = ln 2, the ZMP at -0.05 until touchdown
+    at ln 4 from xi0 = 0: without the push xi(ln 4) = -0.05 + 0.05 * 4 = 0.15; the push
+    adds F (e^T - 1) e^(ln 4 - T) = 2 F; a limit of 0.45 gives F = 0.15 N."""
+    from udewalk.metrics.capture_bounds import ZmpHold, stepping_push_bound
+
+    force = stepping_push_bound(
+        1.0, 1.0, math.log(2.0), [ZmpHold(math.log(4.0), -0.05)], 0.45, gravity=1.0
+    )
+    assert force == pytest.approx(0.15, rel=1e-12)
+    # A push at twice the CoM height acts twice as hard.
+    force2 = stepping_push_bound(
+        1.0,
+        1.0,
+        math.log(2.0),
+        [ZmpHold(math.log(4.0), -0.05)],
+        0.45,
+        push_height=2.0,
+        gravity=1.0,
+    )
+    assert force2 == pytest.approx(0.075, rel=1e-12)
+
+
+def test_stepping_bound_with_one_hold_at_the_edge_is_the_ankle_bound() -> None:
+    from udewalk.metrics.capture_bounds import ZmpHold, stepping_push_bound
+
+    m, z_c, d, T = 90.3, 0.88, 0.12, 0.1
+    for t_n in (0.1, 0.4, 2.0):
+        force = stepping_push_bound(m, z_c, T, [ZmpHold(t_n, d)], d, push_height=1.02)
+        assert force == pytest.approx(exact_push_bound(m, z_c, d, T, 1.02), rel=1e-9)
+    with pytest.raises(InvalidParameterError, match="before the push ends"):
+        stepping_push_bound(m, z_c, 0.2, [ZmpHold(0.1, d)], d)
+    with pytest.raises(InvalidParameterError, match="increase"):
+        stepping_push_bound(m, z_c, T, [ZmpHold(0.3, d), ZmpHold(0.2, d)], d)
+
+
+def test_lateral_one_step_bound_against_an_integrated_lipm() -> None:
+    """The one-step bound puts the integrated pendulum's capture point exactly on
+    the landed sole's outer edge at touchdown (ZMP on the near sole's outer edge
+    until lift-off, then on the stance sole's inner edge)."""
+    from udewalk.metrics.capture_bounds import lateral_step_push_bounds
+
+    m, z_c, T, h = 90.0, 0.88, 0.1, 1.0
+    s, w, W, t_l, T_s = 0.17, 0.134, 0.47, 0.05, 0.3
+    bounds = lateral_step_push_bounds(
+        mass=m,
+        com_height=z_c,
+        duration=T,
+        feet_spacing=s,
+        foot_width=w,
+        max_width=W,
+        min_width=s,
+        swing_time=T_s,
+        lift_off_time=t_l,
+        push_height=h,
+    )
+    omega = math.sqrt(G / z_c)
+
+    def xi_at_touchdown(force: float) -> float:
+        def rhs(t: float, x: np.ndarray) -> list[float]:
+            p = s / 2 + w / 2 if t < t_l else -s / 2 + w / 2
+            push = force if t <= T else 0.0
+            return [x[1], (m * G * (x[0] - p) + h * push) / (m * z_c)]
+
+        sol = solve_ivp(rhs, (0.0, t_l + T_s), [0.0, 0.0], rtol=1e-11, atol=1e-13, max_step=1e-3)
+        return float(sol.y[0, -1] + sol.y[1, -1] / omega)
+
+    edge = -s / 2 + W + w / 2
+    assert xi_at_touchdown(bounds.one_step) == pytest.approx(edge, abs=2e-6)
+    assert xi_at_touchdown(1.01 * bounds.one_step) > edge
+    # The ankle bound is the module's exact bound; two steps with the far foot
+    # stepping in to the same spacing hold less (a swing lost to no gain in reach).
+    assert bounds.ankle == pytest.approx(exact_push_bound(m, z_c, s / 2 + w / 2, T, h))
+    assert bounds.two_steps < bounds.one_step
+    assert bounds.best == max(bounds.ankle, bounds.one_step)

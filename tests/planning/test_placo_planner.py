@@ -133,3 +133,13 @@ def test_gait_rejects_feet_that_placo_would_keep_together():
             single_support_timesteps=10,
             double_support_ratio=0.25,
         )
+
+
+def test_sample_zmp_is_placos_bit_for_bit(reference):
+    """The sample's ZMP, ``c - c'' (1 / omega^2)`` from its own CoM samples, is what
+    PlaCo's ``get_p_world_ZMP`` returns (which evaluates the CoM again), on the tick grid."""
+    for t in np.arange(0.0, reference.t_end, 1e-3)[::7]:
+        s = reference.sample(float(t))
+        tc = min(max(float(t), reference.t_start), reference.t_end - 1e-9)
+        placo_zmp = np.asarray(reference.trajectory_at(tc).get_p_world_ZMP(tc, reference.omega))
+        assert np.array_equal(s.p_world_zmp, placo_zmp), t

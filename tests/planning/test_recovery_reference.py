@@ -116,3 +116,40 @@ def test_the_zmp_before_touchdown_is_the_one_given() -> None:
         np.testing.assert_allclose(
             ref.dcm(t), p + (xi0 - p) * math.exp(OMEGA * (t - 1.0)), atol=1e-9
         )
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.1, 0.3])
+def test_swing_lands_at_the_landing_speed_and_stays_above_the_floor(speed: float) -> None:
+    """The sole reaches the landing point at the touchdown time, coming down at
+    ``landing_speed`` (finite differences of the pose), never below the floor, and
+    the reported velocity matches the pose's derivative."""
+    ref = RecoveryStepReference(
+        t0=1.0,
+        omega=OMEGA,
+        p_world_com=[0.0, 0.0],
+        v_world_com=[0.3, 0.0],
+        com_height=0.88,
+        stance=Footstep("right", _sole(0.0, -0.1)),
+        T_world_swing=_sole(0.0, 0.1),
+        v_world_swing=np.zeros(3),
+        p_world_landing=[0.2, 0.1],
+        t_lift=1.0,
+        t_touchdown=1.4,
+        R_world_trunk=np.eye(3),
+        foot_length=0.2,
+        foot_width=0.12,
+        foot_height=0.05,
+        landing_speed=speed,
+    )
+    h = 1e-6
+    T_end, v_end = ref.swing_pose(1.4 - h)
+    np.testing.assert_allclose(T_end[:3, 3], [0.2, 0.1, 0.0], atol=1e-5)
+    assert v_end[2] == pytest.approx(-speed, abs=1e-4)
+    z_before = ref.swing_pose(1.4 - 2 * h)[0][2, 3]
+    assert (T_end[2, 3] - z_before) / h == pytest.approx(-speed, abs=1e-3)
+    for t in np.linspace(1.0, 1.4, 201):
+        T, v = ref.swing_pose(float(t))
+        assert T[2, 3] >= -1e-12
+        if 1.0 < t < 1.4 - 1e-3:
+            ahead = ref.swing_pose(float(t) + h)[0][:3, 3]
+            np.testing.assert_allclose((ahead - T[:3, 3]) / h, v, atol=1e-3)

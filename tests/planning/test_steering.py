@@ -282,3 +282,125 @@ def test_a_command_after_the_walk_is_reported() -> None:
     schedule = CommandSchedule((0.0, 3.0, 3.2), (VelocityCommand(vx=0.2),) * 3)
     warnings = _plan(schedule, steps=6).warnings
     assert len(warnings) == 1 and "t=3.2 s" in warnings[0] and "more steps" in warnings[0]
+
+
+def _swing_clearance_brute(T_from, T_to, T_stance, sole, n=2001) -> float:  # noqa: ANN001
+    """The swing clearance by dense sampling and the two-rectangle gap of ``sole_gap``."""
+    from udewalk.planning.steering import sole_gap
+
+    yaw_a, yaw_b = _yaw(T_from), _yaw(T_to)
+    best = math.inf
+    for s in np.linspace(0.0, 1.0, n):
+        T = np.eye(4)
+        T[:2, :2] = _rot(yaw_a + s * math.remainder(yaw_b - yaw_a, 2 * math.pi))
+        T[:3, 3] = T_from[:3, 3] + s * (T_to[:3, 3] - T_from[:3, 3])
+        best = min(best, sole_gap(T, T_stance, sole))
+    return best
+
+
+def test_swing_clearance_of_a_straight_step_is_the_gap_between_the_rows() -> None:
+    """Parallel soles 17 cm apart (13.4 cm wide): a straight swing past the stance sole
+    keeps 36 mm, the lateral gap, whatever its length; a swing that crosses
+    the stance sole's line overlaps it by up to its width."""
+    from udewalk.planning.steering import swing_clearance
+
+    sole = (0.22, 0.134)
+    stance = np.eye(4)
+    stance[1, 3] = 0.085
+    start, end = np.eye(4), np.eye(4)
+    start[:2, 3], end[:2, 3] = (-0.25, -0.085), (0.25, -0.085)
+    assert swing_clearance(start, end, stance, sole) == pytest.approx(0.036, abs=1e-12)
+    across = end.copy()
+    across[1, 3] = 0.085 + 0.3  # ends on the far side: passes through the stance sole
+    assert swing_clearance(start, across, stance, sole) < -0.05
+
+
+def test_swing_clearance_matches_dense_sampling_of_the_turning_swing() -> None:
+    """Talos' 0.25 m, 0.3 rad steps: the right sole, turning 0.6 rad on its way past the
+    left one, overlaps it by ~21 mm (dense sampling of the same path agrees to 0.1 mm)."""
+    from udewalk.planning.steering import swing_clearance
+
+    sole = (0.22, 0.134)
+    left, right = _soles(0.17)
+    kwargs = dict(steps=6, step_period=1.0, first_lift_off=1.0, feet_spacing=0.17)
+    plan = footsteps_from_command(
+        VelocityCommand(vx=0.25, yaw_rate=0.3), left, right, **kwargs, limits=LIMITS
+    ).plan.footsteps
+    for j in (2, 3, len(plan) - 1):  # first, steady, last
+        args = (plan[j - 2].T_world_sole, plan[j].T_world_sole, plan[j - 1].T_world_sole, sole)
+        assert swing_clearance(*args) == pytest.approx(_swing_clearance_brute(*args), abs=1e-4)
+    worst = swing_clearance(plan[1].T_world_sole, plan[3].T_world_sole, plan[2].T_world_sole, sole)
+    assert worst == pytest.approx(-0.021, abs=1e-3)
+
+
+def test_a_long_turning_step_is_scaled_into_the_swing_envelope() -> None:
+    """Talos, 0.25 m/s with 0.3 rad/s in 1 s steps: each within its own limit, together
+    the swing foot hits the stance foot. The clamped steps keep the 1 cm swing
+    clearance (checked by dense sampling), all three increments scaled by one factor
+    (the turning radius kept) to the largest that does (1 % more breaks it), and the
+    warning says so; a circle whose swings already clear is untouched."""
+    from udewalk.planning.steering import SWING_GAP, _Layout
+
+    sole = (0.22, 0.134)
+    left, right = _soles(0.17)
+    kwargs = dict(steps=10, step_period=1.0, first_lift_off=1.0, feet_spacing=0.17)
+    asked = VelocityCommand(vx=0.25, yaw_rate=0.3)
+    result = footsteps_from_command(asked, left, right, **kwargs, limits=LIMITS, sole=sole)
+    steps = result.increments[:-1]
+    scale = steps[0, 0] / 0.25
+    assert 0.5 < scale < 0.95
+    np.testing.assert_allclose(steps, np.tile([0.25 * scale, 0.0, 0.3 * scale], (9, 1)))
+    footsteps = result.plan.footsteps
+    for j in (2, 3, 4, len(footsteps) - 1):  # first, steady (both sides), last
+        gap = _swing_clearance_brute(
+            footsteps[j - 2].T_world_sole,
+            footsteps[j].T_world_sole,
+            footsteps[j - 1].T_world_sole,
+            sole,
+        )
+        assert gap >= SWING_GAP - 2e-4
+    assert min(result.swing_gaps) == pytest.approx(SWING_GAP, abs=5e-4)  # at the edge
+    # 1 % longer steps leave the envelope
+    layout = _Layout(left, right, "left", 0.17, sole, 0.02)
+    wider, _ = layout.place(result.increments * np.array([[1.01]] * 9 + [[1.0]]))
+    assert min(layout.swing_gaps(wider)) < SWING_GAP
+    [warning] = result.warnings
+    assert warning.startswith("command clamped: vx=0.25 m/s")
+    assert "swing clearance" in warning and "same turning radius" in warning
+    assert f"vx={0.25 * scale:.3f} m/s" in warning and f"yaw_rate={0.3 * scale:.3f}" in warning
+    circle = footsteps_from_command(
+        VelocityCommand(vx=0.2, yaw_rate=0.2), left, right, **kwargs, limits=LIMITS, sole=sole
+    )
+    assert circle.warnings == ()
+    np.testing.assert_allclose(circle.increments[:-1], np.tile([0.2, 0.0, 0.2], (9, 1)))
+    assert min(circle.swing_gaps) == pytest.approx(0.0136, abs=5e-4)
+
+
+def test_the_swing_envelope_scales_only_the_command_that_leaves_it() -> None:
+    """A schedule forward 0.3 m/s, then 0.25 m/s with 0.3 rad/s: the straight steps keep
+    their length, the turning ones are scaled; every swing clears."""
+    from udewalk.planning.steering import SWING_GAP
+
+    sole = (0.22, 0.134)
+    left, right = _soles(0.17)
+    schedule = CommandSchedule(
+        (0.0, 4.0), (VelocityCommand(vx=0.25), VelocityCommand(vx=0.25, yaw_rate=0.3))
+    )
+    result = footsteps_from_command(
+        schedule,
+        left,
+        right,
+        steps=12,
+        step_period=1.0,
+        first_lift_off=1.0,
+        feet_spacing=0.17,
+        limits=LIMITS,
+        sole=sole,
+    )
+    straight = [k for k, c in enumerate(result.commands[:-1]) if c.yaw_rate == 0.0]
+    turning = [k for k, c in enumerate(result.commands[:-1]) if c.yaw_rate != 0.0]
+    assert straight and turning
+    np.testing.assert_allclose(result.increments[straight], [[0.25, 0.0, 0.0]] * len(straight))
+    assert np.all(result.increments[turning, 2] < 0.3)
+    assert np.all(result.swing_gaps >= SWING_GAP - 1e-9)
+    assert len(result.warnings) == 1 and "yaw_rate=0.3 rad/s" in result.warnings[0]

@@ -202,3 +202,87 @@ def test_standing_trigger_fires_within_the_margin_of_the_edge() -> None:
     # After a recovery step the capture point rests near the edge by design.
     assert not adjuster.standing_needs_step([front - 0.01, 0.0], polygon, outside_only=True)
     assert adjuster.standing_needs_step([front + 0.01, 0.0], polygon, outside_only=True)
+
+
+def test_min_width_from_the_leg_gap() -> None:
+    """The legs 5 cm apart at a 0.2 m spacing: the soles may come 4 cm closer (1 cm
+    clearance kept); legs closer than the clearance: no inward step at all; a gap so
+    large that the soles would overlap: the soles' own 2 cm gap bounds it."""
+    from udewalk.planning.step_adjuster import LEG_GAP_CLEARANCE
+
+    spacing = 0.2
+    wide = StepAdjusterConfig.for_robot(0.3, FOOT_WIDTH, spacing, leg_gap=0.05)
+    assert wide.min_width == pytest.approx(spacing - (0.05 - LEG_GAP_CLEARANCE))
+    touching = StepAdjusterConfig.for_robot(0.3, FOOT_WIDTH, spacing, leg_gap=0.005)
+    assert touching.min_width == pytest.approx(spacing)
+    far = StepAdjusterConfig.for_robot(0.3, FOOT_WIDTH, spacing, leg_gap=0.5)
+    assert far.min_width == pytest.approx(FOOT_WIDTH + 0.02)
+    assert far.max_width == pytest.approx(spacing + 0.3)
+    # The lateral reach of the QP holds the leg-gap bound.
+    adjuster = StepAdjuster(OMEGA, wide, FOOT_LENGTH, FOOT_WIDTH)
+    # The capture point over the stance sole asks for a landing on it: clamped.
+    step = adjuster.adjust(0.0, [0.0, 0.0], _stance(0.0), "left", [0.0, 0.2], 0.4, (0.3, 0.7))
+    assert step.p_world_landing[1] >= wide.min_width - 1e-5
+    assert step.clamped
+
+
+def test_unload_timing_brings_the_capture_point_to_the_target() -> None:
+    """The ZMP held at the near sole's outer point brings the capture point back in
+    the computed time (RK4 of the LIPM from rest at the capture point); a ZMP not
+    beyond the capture point never does (None)."""
+    adjuster = _adjuster()
+    xi0, p, target = 0.08, 0.122, 0.0425
+    t = adjuster.unload_timing(xi0, p, target)
+    assert t == pytest.approx(math.log((p - target) / (p - xi0)) / OMEGA)
+    c, v = _lipm([xi0], [0.0], lambda _t: np.array([p]), 0.0, t, h=t / 4000)
+    assert float(c[0] + v[0] / OMEGA) == pytest.approx(target, abs=1e-6)
+    # Mirror image (a push to the right).
+    assert adjuster.unload_timing(-xi0, -p, -target) == pytest.approx(t)
+    assert adjuster.unload_timing(0.13, p, target) is None
+    assert adjuster.unload_timing(0.03, p, target) is None
+    with pytest.raises(InvalidParameterError, match="unload_target"):
+        StepAdjusterConfig(unload_target=1.0)
+
+
+def test_the_swing_travel_bound_holds_and_a_clamped_step_is_not_delayed() -> None:
+    """The rear foot 0.3 m behind the stance sole, a capture point that asks for a
+    landing far ahead, 0.2-0.3 s left: the landing is at most ``max_swing_speed``
+    times the time left from the swing sole (the QP's chord of ln(sigma) / omega
+    lies below it: never more travel than the time gives), the step is clamped and
+    not captured, and it is not given a longer swing than the nominal one."""
+    v_max = 1.0
+    adjuster = _adjuster(0.35, max_swing_speed=v_max)
+    swing_now = np.array([-0.3, 0.2])
+    xi = np.array([0.12, 0.05])
+    step = adjuster.adjust(
+        0.0, xi, _stance(0.0), "left", [0.2, 0.2], 0.25, (0.2, 0.3), p_world_swing=swing_now
+    )
+    assert step.status == "optimal"
+    travel = float(np.linalg.norm(step.p_world_landing - swing_now))
+    # The circumscribed octagon allows 1/cos(pi/8) of the disc at most.
+    assert travel <= v_max * step.t_touchdown / math.cos(math.pi / 8) + 1e-6
+    assert step.p_world_landing[0] - swing_now[0] <= v_max * step.t_touchdown + 1e-6
+    assert step.travel_clamped and not step.captured
+    assert step.t_touchdown <= step.t_touchdown_nominal + 1e-6
+    # Without the bound the same QP asks for more travel than the swing has.
+    free = adjuster.adjust(0.0, xi, _stance(0.0), "left", [0.2, 0.2], 0.25, (0.2, 0.3))
+    assert free.p_world_landing[0] - swing_now[0] > v_max * free.t_touchdown
+    # A swing delay (a standing lift-off) takes from the travel time.
+    late = adjuster.adjust(
+        0.0,
+        xi,
+        _stance(0.0),
+        "left",
+        [0.2, 0.2],
+        0.25,
+        (0.2, 0.3),
+        p_world_swing=swing_now,
+        swing_delay=0.1,
+    )
+    assert late.p_world_landing[0] - swing_now[0] <= v_max * (late.t_touchdown - 0.1) + 1e-6
+    # A sole that cannot reach the reach box even in the longest swing: the travel
+    # rows are dropped, the step stays feasible.
+    lost = adjuster.adjust(
+        0.0, xi, _stance(0.0), "left", [0.2, 0.2], 0.25, (0.2, 0.3), p_world_swing=[-2.0, 0.2]
+    )
+    assert lost.status == "optimal" and not lost.travel_clamped

@@ -206,3 +206,29 @@ def test_walking_push_bound_from_the_stance_foots_own_edge(direction, d_planner,
     assert own.omega == pytest.approx(w, rel=1e-3)
     expected = mass * own.omega**2 * d_own / (1.0 - math.exp(-own.omega * T))
     assert own.exact_at_com == pytest.approx(expected, rel=1e-12)
+
+
+def test_sole_rectangles_give_of_feet_polygon_bit_for_bit():
+    from udewalk.planning.support_polygon import SoleRectangles, SupportPolygon
+
+    rng = np.random.default_rng(5)
+    rectangles = SoleRectangles([0.2, 0.18], [0.1, 0.11], [(0.01, 0.0), (0.0, -0.005)])
+    for _ in range(50):
+        frames = []
+        for k in range(2):
+            yaw = rng.normal(0.0, 0.4)
+            T = np.eye(4)
+            T[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+            T[:2, 3] = rng.normal(0.0, 0.1), 0.1 if k == 0 else -0.1
+            frames.append(T)
+        fast = rectangles.of(frames, [0, 1])
+        slow = SupportPolygon.of_feet(
+            frames, [0.2, 0.18], [0.1, 0.11], [(0.01, 0.0), (0.0, -0.005)]
+        )
+        assert np.array_equal(fast.vertices, slow.vertices)
+        assert fast._half_planes == slow._half_planes and fast._edges == slow._edges
+        assert np.array_equal(fast._normals, slow._normals)
+    bad = np.eye(4)
+    bad[0, 3] = np.nan
+    with pytest.raises(InvalidParameterError):
+        rectangles.of([bad], [0])

@@ -11,6 +11,7 @@ double supports whole samples of the single support).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -18,6 +19,7 @@ from udewalk.experiments.walk_tuning import default_tuning
 from udewalk.robots import load_robot, load_spec
 
 ROBOTS = ("talos", "g1", "small_humanoid")
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
 
 
 def _period(row, default_ratio: float = 0.5) -> float:
@@ -57,3 +59,20 @@ def test_speed_table_rows_build_a_gait(name: str) -> None:
         # a command between two rows takes the faster one
         slower = default_tuning(robot, speed=0.999 * row.speed).gait
         assert slower.single_support_duration == pytest.approx(row.single_support_duration)
+        # a row's CoM height, else the spec's
+        expected = robot.spec.com_height if row.com_height is None else row.com_height
+        assert gait.com_height == pytest.approx(expected)
+
+
+def test_a_row_com_height_is_parsed_and_validated(tmp_path) -> None:
+    """``com_height`` in a row: read as the row's walk height; a negative one is named."""
+    from udewalk.errors import RobotSpecError
+
+    base = (ROBOTS_DIR / "g1.toml").read_text()
+    spec = tmp_path / "g1_row.toml"
+    spec.write_text(base.replace("com_height = 0.62                # [m]", "com_height = 0.6"))
+    rows = load_spec(str(spec)).gait.gait_by_speed
+    assert [r.com_height for r in rows][:3] == [None, None, 0.6]
+    spec.write_text(base.replace("com_height = 0.62                # [m]", "com_height = -0.6"))
+    with pytest.raises(RobotSpecError, match=r"gait_by_speed\[2\]\.com_height"):
+        load_spec(str(spec))

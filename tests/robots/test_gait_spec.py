@@ -19,11 +19,13 @@ ROBOTS = ("g1", "small_humanoid", "talos")
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_shipped_specs_leave_the_gait_to_the_defaults(name: str) -> None:
-    # but their speed tables (velocity-command walks only)
+    # but their speed tables (velocity-command walks only) and G1's lateral-step limit
+    # (5 cm side steps need a planned ZMP outside its 5 cm soles: robots/g1.toml)
     gait = load_spec(name).gait
     assert gait.gait_by_speed
-    assert dataclasses.replace(gait, gait_by_speed=()) == GaitSpec()
-    assert gait.given() == {}
+    expected = {"max_lateral_step": 0.025} if name == "g1" else {}
+    assert gait.given() == expected
+    assert dataclasses.replace(gait, gait_by_speed=(), **dict.fromkeys(expected)) == GaitSpec()
 
 
 def test_walking_table_gait_fields_are_read(write_spec: Callable[..., Path]) -> None:

@@ -51,8 +51,10 @@ def test_talos_forward_push_falls_without_stepping_and_recovers_with_it() -> Non
             assert first["kind"] == "standing"
             assert first["landed"][0] > 0.1
             assert first["landing_error_m"] < 0.03
-            # The other foot closed beside it: both feet down, side by side.
-            assert [s["kind"] for s in steps[1:]] == ["closing"]
+            # The other foot closed beside it (then, the load all on one sole, the
+            # other may be lifted and put back): both feet down, side by side.
+            assert steps[1]["kind"] == "closing"
+            assert all(s["kind"] == "unload" for s in steps[2:])
             truth = plant.truth()
             assert all(truth.feet_in_contact)
             left, right = (T[:2, 3] for T in truth.T_world_soles)
@@ -60,3 +62,43 @@ def test_talos_forward_push_falls_without_stepping_and_recovers_with_it() -> Non
             assert 0.12 < left[1] - right[1] < 0.25
             assert np.isfinite(result.recorder.arrays()["ctrl_time"]).all()
     assert outcomes == {False: "fell", True: "recovered"}
+
+
+@pytest.mark.slow
+def test_talos_lateral_push_recovers_with_an_unloading_step() -> None:
+    """360 N x 0.1 s to the left (exact double-support bound 460.7 N): all the load
+    goes to the left sole and the right one, unloaded, is lifted and put back where it
+    was (an "unload" step, within 1 cm of its place), the legs stay apart and balance
+    holds (ground truth). Without the step the unloaded sole drifted and slammed back
+    (the ankle strategy alone fell from 280 N at bc38e6c)."""
+    from udewalk.plants.mujoco_plant import MujocoPlant
+    from udewalk.robots import load_robot
+
+    robot = load_robot("talos")
+    setup = PushSetup(robot="talos", force=360.0, direction_deg=90.0, duration=0.1)
+    end = setup.push_start + setup.duration
+    controller = WalkingController(
+        robot,
+        WalkingConfig(
+            steps=0,
+            settling_time=STANDING_SETTLING_TIME,
+            com_height=robot.com_height,
+            stepping=True,
+        ),
+    )
+    plant = MujocoPlant(robot, setup.schedule())
+    scenario = Scenario(
+        duration=end, balance_from=end, criteria=BalanceCriteria(horizon=4.0), name="push"
+    )
+    result = run(controller, plant, scenario)
+    assert result.outcome == "recovered"
+    assert controller.stepping is not None
+    steps = controller.stepping.steps
+    assert steps and all(s["kind"] == "unload" for s in steps)
+    first = steps[0]
+    assert first["swing"] == "right"
+    assert first["landed"] is not None
+    assert float(np.linalg.norm(np.subtract(first["landed"], first["planned"]))) < 0.01
+    truth = plant.truth()
+    assert all(truth.feet_in_contact)
+    assert np.nanmin(result.recorder.arrays()["min_leg_distance"]) > 0.0

@@ -292,8 +292,9 @@ def run(args: argparse.Namespace) -> int:
             f"CoM offset under push {1e3 * result.com_offset_under_push[0]:.2f}, "
             f"{1e3 * result.com_offset_under_push[1]:.2f} mm; "
             f"m*d_hat {result.force_estimate[0]:.1f}, {result.force_estimate[1]:.1f} N\n"
-            f"capture-point bound {result.bound.force:.1f} N; controller {t.controller_ms:.3f} "
-            f"ms/tick, plant {t.plant_ms:.3f} ms/tick, real-time factor {t.real_time_factor:.2f}"
+            f"exact capture-point bound {result.bound.exact:.1f} N; "
+            f"controller {t.controller_ms:.3f} ms/tick, plant {t.plant_ms:.3f} ms/tick, "
+            f"real-time factor {t.real_time_factor:.2f}"
             + (
                 ""
                 if setup.phase == "standing"

@@ -30,6 +30,14 @@ class AxisCommand:
     acceleration: float
     d_hat: float
 
+    @classmethod
+    def _unchecked(cls, nu: float, acceleration: float, d_hat: float) -> AxisCommand:
+        """Built without the frozen dataclass's per-field ``object.__setattr__`` (the
+        class has no checks to skip): for the control laws, twice a tick."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(nu=nu, acceleration=acceleration, d_hat=d_hat)
+        return obj
+
 
 class AxisController(ABC):
     """A CoM controller of one horizontal axis, run at a fixed period.

@@ -120,7 +120,7 @@ class DcmPiAxis(AxisController):
         if not math.isfinite(acceleration):
             raise InvalidParameterError("x", x, "gives a non-finite DCM-PI command")
         self._x, self._zmp = x, zmp
-        return AxisCommand(nu=acceleration, acceleration=acceleration, d_hat=0.0)
+        return AxisCommand._unchecked(nu=acceleration, acceleration=acceleration, d_hat=0.0)
 
     def report_applied(self, acceleration: float) -> None:
         """Undo this tick's integral increment if the achieved ZMP was saturated against it."""

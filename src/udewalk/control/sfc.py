@@ -33,7 +33,7 @@ class SfcAxis(AxisController):
     def _advance(self, x: float, v: float, x_ref: float, v_ref: float, a_ref: float) -> AxisCommand:
         """Command of eq. (8); see :meth:`AxisController.step`."""
         nu = self.outer_loop(x, v, x_ref, v_ref, a_ref)
-        return AxisCommand(nu=nu, acceleration=nu, d_hat=0.0)
+        return AxisCommand._unchecked(nu=nu, acceleration=nu, d_hat=0.0)
 
     def reset(self) -> None:
         """The SFC has no state."""

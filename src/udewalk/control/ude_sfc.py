@@ -69,7 +69,7 @@ class UdeSfcAxis(AxisController):
         acceleration = nu - self.d_hat
         self._v_prev = v
         self._a_applied_prev = acceleration
-        return AxisCommand(nu=nu, acceleration=acceleration, d_hat=self.d_hat)
+        return AxisCommand._unchecked(nu=nu, acceleration=acceleration, d_hat=self.d_hat)
 
     def report_applied(self, acceleration: float) -> None:
         """Use ``acceleration`` [m/s^2] instead of the command for the next estimate."""

@@ -3,8 +3,9 @@
 - :mod:`~udewalk.experiments.walk` (``udewalk walk``): :class:`WalkConfig`,
   :func:`prepare_walk`, :func:`run_walk` -> :class:`WalkResult`;
 - :mod:`~udewalk.experiments.push` (``udewalk push``): :class:`PushSetup`,
-  :func:`run_push` -> :class:`PushResult`, :func:`find_max_push`,
-  :func:`capture_point_bound`;
+  :func:`run_push` -> :class:`PushResult`;
+- :mod:`~udewalk.experiments.push_search` (``udewalk push --find-max``):
+  :func:`find_max_push_grid` -> :class:`PushGridResult`;
 - :mod:`~udewalk.experiments.paper` (``udewalk paper``): the paper's
   simulations, :func:`reproduce`;
 - :mod:`~udewalk.experiments.walk_tuning`: per-robot gait and gains,
@@ -26,8 +27,8 @@ _EXPORTS = {
     "PushSetup": "push",
     "PushResult": "push",
     "run_push": "push",
-    "find_max_push": "push",
-    "capture_point_bound": "push",
+    "find_max_push_grid": "push_search",
+    "PushGridResult": "push_search",
     "reproduce": "paper",
     "WalkTuning": "walk_tuning",
     "default_tuning": "walk_tuning",

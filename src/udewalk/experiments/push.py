@@ -10,17 +10,13 @@ The outcome comes from the ground truth (:mod:`udewalk.metrics.balance`):
 ``recovered`` once balance is regained and held for ``hold_time`` after the
 push, ``fell``, ``not_settled`` within the horizon, or ``qp_failed``.
 
-:func:`find_max_push` bisects the largest force recovered and states the
-ankle-strategy capture-point bound beside it (:func:`capture_point_bound`): with
-the CoP held at the support edge a distance ``d`` from the CoM, the LIPM is
-captured while the capture point ``c + v / omega`` stays inside, so a short
-push of impulse ``F T`` is survived while
-
-.. math::
-
-    F T \\le m \\, \\omega \\, d, \\qquad \\omega = \\sqrt{g / z_c},
-
-i.e. ``F_max ~ m omega d / T``.
+Each result states the push's capture-point bounds beside its outcome
+(:func:`udewalk.metrics.capture_bounds.standing_push_bounds`, and
+``walking_push_bounds`` on the stance sole of a walk): ``exact`` (the LIPM's DCM
+ends on the support edge at the push height), ``exact_at_com`` and the impulsive
+estimate ``m omega d / T``. The largest force recovered is searched on a grid by
+:func:`udewalk.experiments.push_search.find_max_push_grid` (recovery is not
+monotonic in the force).
 """
 
 from __future__ import annotations
@@ -32,13 +28,11 @@ from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from udewalk._validation import (
     MAX_RUN_DURATION,
     MAX_STEPS,
-    MIN_FORCE_RESOLUTION,
     at_most,
     count,
     finite,
@@ -51,8 +45,8 @@ from udewalk.experiments.saved_run import push_records, write_run_folder
 from udewalk.experiments.walk_plots import PLOT_FILES
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
-from udewalk.model import LipmParameters
-from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.metrics.capture_bounds import PushBounds, standing_push_bounds, walking_push_bounds
+from udewalk.metrics.walk_metrics import FOOT_YAW_KEYS, foot_yaw_metrics
 from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOptions
 from udewalk.plants.push import Push, PushSchedule
 from udewalk.runner import Progress, RunResult, Scenario, run
@@ -199,71 +193,6 @@ class PushSetup:
 
 
 @dataclass(frozen=True)
-class CapturePointBound:
-    """The ankle-strategy bound on a short push (LIPM, CoP at the support edge).
-
-    Attributes:
-        direction_deg: Push direction [deg].
-        duration: Push duration [s].
-        mass: Robot mass [kg].
-        com_height: CoM height ``z_c`` [m].
-        omega: ``sqrt(g / z_c)`` [1/s].
-        edge_distance: CoM-to-support-edge distance ``d`` along the push [m].
-        impulse: Largest impulse ``m omega d`` [N s].
-        force: Largest force ``m omega d / duration`` [N].
-    """
-
-    direction_deg: float
-    duration: float
-    mass: float
-    com_height: float
-    omega: float
-    edge_distance: float
-    impulse: float
-    force: float
-
-
-def ray_to_polygon_edge(
-    vertices: NDArray[np.float64], point: NDArray[np.float64], u: NDArray[np.float64]
-) -> float:
-    """Distance [m] from ``point`` (inside) along unit ``u`` to a convex CCW polygon's edge."""
-    v = np.asarray(vertices, dtype=float)
-    edges = np.roll(v, -1, axis=0) - v
-    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)  # inward for CCW
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    slack = np.einsum("ij,ij->i", normals, point - v)  # >= 0 inside
-    rate = normals @ u  # < 0: moving toward that edge
-    hits = [s / -r for s, r in zip(slack, rate, strict=True) if r < -1e-12]
-    return float(min(hits)) if hits else math.inf
-
-
-def capture_point_bound(robot: Any, direction_deg: float, duration: float) -> CapturePointBound:
-    """The ankle-strategy bound ``F_max ~ m omega d / T`` at the robot's initial posture.
-
-    ``d`` is measured from the CoM's ground projection along the push to the edge
-    of the double-support polygon (convex hull of both sole rectangles).
-    """
-    T = positive("duration", duration)
-    feet = [robot.frame_placement(f).homogeneous for f in ("left_foot", "right_foot")]
-    polygon = SupportPolygon.of_soles(feet, robot.spec.foot.rectangles)
-    com = pin.centerOfMass(robot.model, robot.model.createData(), np.asarray(robot.q0))
-    u = direction_vector(direction_deg)
-    d = ray_to_polygon_edge(polygon.vertices, com[:2], u)
-    params = LipmParameters(mass=robot.mass, com_height=float(com[2]))
-    impulse = robot.mass * params.omega * d
-    return CapturePointBound(
-        direction_deg=float(direction_deg),
-        duration=T,
-        mass=float(robot.mass),
-        com_height=float(com[2]),
-        omega=params.omega,
-        edge_distance=d,
-        impulse=impulse,
-        force=impulse / T,
-    )
-
-
-@dataclass(frozen=True)
 class TickTiming:
     """Wall time of the closed loop.
 
@@ -342,7 +271,8 @@ class PushResult:
         push_force: True horizontal push force [N], shape (2,).
         force_estimate_error: ``|m d_hat - F|`` over that window [N].
         max_force_estimate: Largest ``|m d_hat|`` of the run [N].
-        bound: The capture-point bound for this push's direction and duration.
+        bound: The capture-point bounds of this push (exact, at the CoM height,
+            impulsive) on the support it meets.
         timing: Wall time of the loop.
         trace: Time series (when recorded).
         balance: The balance decision (``outcome``, ``t_decided``,
@@ -366,7 +296,7 @@ class PushResult:
     push_force: NDArray[np.float64]
     force_estimate_error: float
     max_force_estimate: float
-    bound: CapturePointBound
+    bound: PushBounds
     timing: TickTiming
     trace: PushTrace | None = None
     balance: dict[str, Any] | None = None
@@ -409,7 +339,7 @@ class PushResult:
                 "push_force": self.push_force.tolist(),
                 "force_estimate_error": self.force_estimate_error,
                 "max_force_estimate": self.max_force_estimate,
-                "capture_point_bound": asdict(self.bound),
+                "capture_point_bound": {**asdict(self.bound), "impulse": self.bound.impulse},
                 "timing": asdict(self.timing),
                 "stepping": self.stepping,
                 "files": dict(self.files),
@@ -623,7 +553,7 @@ def _run_push(
         ),
     )
     plant = MujocoPlant(robot, setup.schedule(), options=plant_options)
-    bound = capture_point_bound(robot, setup.direction_deg, setup.duration)
+    bound = standing_push_bounds(robot, setup.direction_deg, setup.duration, setup.body)
     push_end = setup.push_start + setup.duration
     scenario = Scenario(
         duration=push_end,
@@ -641,10 +571,17 @@ def _run_push(
     if record:
         data.update(_plant_constants(robot, plant))
         recording = PushRecording(data, controller.nominal_reference, controller.reference)
+    feet = foot_yaw_metrics(
+        data["t"],
+        data["T_world_soles"],
+        data["feet_in_contact"],
+        controller.nominal_reference,
+        data["support"],
+    )
     return replace(
         pushed,
         stepping=stepping_summary(controller.stepping, data),
-        balance_figures={**pushed.balance_figures, **limits},
+        balance_figures={**pushed.balance_figures, **limits, **feet},
         recording=recording,
     )
 
@@ -709,7 +646,7 @@ def _push_result(
     outcome: str,
     result: RunResult,
     data: dict[str, Any],
-    bound: CapturePointBound,
+    bound: PushBounds,
     dt: float,
     record: bool,
 ) -> PushResult:
@@ -802,24 +739,14 @@ def _run_walking_push(
     )
     walk = run_walk(config, progress=progress)
     # The bound of a walk: the stance sole of the planned support at the push.
-    walk_reference = walk.reference
-    sample = walk_reference.sample(setup.push_start)
-    u = direction_vector(setup.direction_deg)
-    stance = sample.phase.footsteps  # each with its foot's own rectangle
-    polygon = SupportPolygon.of_soles(
-        [f.T_world_sole for f in stance], [robot.spec.foot.rectangle(f.side) for f in stance]
-    )
-    d = ray_to_polygon_edge(polygon.vertices, sample.p_world_com[:2], u)
-    omega = walk_reference.omega
-    bound = CapturePointBound(
-        direction_deg=setup.direction_deg,
-        duration=setup.duration,
-        mass=float(robot.mass),
-        com_height=float(sample.p_world_com[2]),
-        omega=omega,
-        edge_distance=d,
-        impulse=robot.mass * omega * d,
-        force=robot.mass * omega * d / setup.duration,
+    feet = {side: robot.spec.foot.rectangle(side) for side in ("left", "right")}
+    bound = walking_push_bounds(
+        walk.reference,
+        robot.mass,
+        setup.push_start,
+        setup.direction_deg,
+        setup.duration,
+        rectangles=feet,
     )
     outcome = {"completed": "recovered"}.get(walk.outcome, walk.outcome)
     balance = walk.summary.get("balance")
@@ -845,102 +772,10 @@ def _run_walking_push(
         result,
         balance=balance,
         stepping=walk.summary.get("stepping", {}),
-        balance_figures={**result.balance_figures, **limits},
+        balance_figures={
+            **result.balance_figures,
+            **limits,
+            **{key: walk.summary.get(key) for key in FOOT_YAW_KEYS},
+        },
         recording=PushRecording(walk.data, walk.reference, walk.followed) if record else None,
     )
-
-
-@dataclass(frozen=True)
-class MaxPushResult:
-    """The largest push survived, found by bisection.
-
-    Attributes:
-        setup: The experiment (its ``force`` is ignored).
-        max_survived: Largest force survived [N].
-        min_fallen: Smallest force not survived [N] (``inf`` if none was found).
-        resolution: Bisection stopped when ``min_fallen - max_survived`` <= this [N].
-        trials: ``(force, outcome)`` of every run, in order.
-        bound: The capture-point bound in the push's direction.
-    """
-
-    setup: PushSetup
-    max_survived: float
-    min_fallen: float
-    resolution: float
-    trials: tuple[tuple[float, str], ...]
-    bound: CapturePointBound
-
-    @property
-    def ratio_to_bound(self) -> float:
-        """``max_survived / bound.force``."""
-        return self.max_survived / self.bound.force
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (the setup without its ``force``, which the search varies)."""
-        setup = {k: v for k, v in asdict(self.setup).items() if k != "force"}
-        return _json_ready(
-            {
-                "setup": setup,
-                "max_survived": self.max_survived,
-                "min_fallen": self.min_fallen,
-                "resolution": self.resolution,
-                "capture_point_bound": asdict(self.bound),
-                "ratio_to_bound": self.ratio_to_bound,
-                "trials": [{"force": f, "outcome": o} for f, o in self.trials],
-            }
-        )
-
-
-def find_max_push(
-    setup: PushSetup,
-    *,
-    resolution: float = 5.0,
-    upper: float | None = None,
-    robot: Any = None,
-    plant_options: MujocoPlantOptions | None = None,
-) -> MaxPushResult:
-    """Bisect the largest push force recovered (to ``resolution`` [N]).
-
-    Superseded by :func:`udewalk.experiments.push_search.find_max_push_grid`
-    (``udewalk push --find-max``): recovery is not monotonic in the force, so a
-    bisection returns an arbitrary point between a recovered and a failed force.
-
-    The search starts at ``upper`` (twice the capture-point bound by default),
-    doubling it until a push is not survived.
-    """
-    robot = robot if robot is not None else _load(setup.robot)
-    res = positive("resolution", resolution)
-    if res < MIN_FORCE_RESOLUTION:
-        raise InvalidParameterError(
-            "resolution", resolution, f"must be >= {MIN_FORCE_RESOLUTION:g} N"
-        )
-    trials: list[tuple[float, str]] = []
-    bounds: list[CapturePointBound] = []
-
-    def survives(force: float) -> bool:
-        result = run_push(replace(setup, force=force), robot=robot, plant_options=plant_options)
-        trials.append((force, result.outcome))
-        bounds.append(result.bound)
-        return result.recovered
-
-    if upper is not None:
-        hi = positive("upper", upper)
-    elif setup.phase == "standing":
-        hi = 2.0 * capture_point_bound(robot, setup.direction_deg, setup.duration).force
-    else:  # the bound of a walk comes with its first run
-        survives(0.0)
-        hi = 2.0 * bounds[0].force
-    lo = 0.0
-    for _ in range(6):
-        if not survives(hi):
-            break
-        lo, hi = hi, 2.0 * hi
-    else:
-        return MaxPushResult(setup, lo, math.inf, res, tuple(trials), bounds[-1])
-    while hi - lo > res:
-        mid = 0.5 * (lo + hi)
-        if survives(mid):
-            lo = mid
-        else:
-            hi = mid
-    return MaxPushResult(setup, lo, hi, res, tuple(trials), bounds[-1])

@@ -49,7 +49,12 @@ from udewalk.experiments.walk_plots import PLOT_FILES
 from udewalk.experiments.walk_tuning import WalkTuning, default_tuning
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
-from udewalk.metrics.multibody_zmp import ZMP_MULTIBODY_KEYS, kinematic_walk_zmp_metrics
+from udewalk.metrics.multibody_zmp import (
+    ZMP_MULTIBODY_KEYS,
+    contact_walk_zmp_metrics,
+    kinematic_walk_zmp_metrics,
+    sole_support_points,
+)
 from udewalk.metrics.walk_metrics import (
     RigidBodyLimits,
     SoleGeometry,
@@ -204,8 +209,10 @@ class WalkResult:
         data: The recorded arrays, as written to ``trajectory.npz``.
         reference: The planned walk.
         files: Files written, by role.
-        followed: The reference followed at the end: a recovery step's when the
-            walk stepped (``stepping.png`` draws its final support), else the plan.
+        followed: The reference followed at the end (``stepping.png`` draws its
+            final support): a recovery step's when the walk stepped and stayed
+            standing, the resumed walk (``ResumedWalkReference``) when it resumed
+            its plan after the recovery, else the plan.
     """
 
     summary: dict[str, Any]
@@ -526,13 +533,26 @@ def _finish(
             None if footsteps is None else footsteps.headings,
         )
     )
-    # The whole-body ZMP of the IK's motion (a kinematic plant's walk; MuJoCo has forces).
-    kinematic = config.plant != "mujoco" and config.whole_body
-    summary.update(
-        kinematic_walk_zmp_metrics(robot.model, data["t"], data["q"], reference, config.dt)
-        if kinematic
-        else dict.fromkeys(ZMP_MULTIBODY_KEYS)
-    )
+    # The whole-body ZMP of the recorded motion: the IK's against the plan's supports (a
+    # kinematic plant's walk), MuJoCo's against the soles it has in contact.
+    if isinstance(plant, MujocoPlant):
+        summary.update(
+            contact_walk_zmp_metrics(
+                robot.model,
+                data["t"],
+                data["q"],
+                data["T_world_soles"],
+                data["feet_in_contact"],
+                sole_support_points(robot.spec.foot),
+                config.dt,
+            )
+        )
+    elif config.whole_body:
+        summary.update(
+            kinematic_walk_zmp_metrics(robot.model, data["t"], data["q"], reference, config.dt)
+        )
+    else:
+        summary.update(dict.fromkeys(ZMP_MULTIBODY_KEYS))
     summary["fell"] = outcome == "fell"  # every plant's summary has the same keys
     summary["fall_time_s"] = failure["t"] if outcome == "fell" and failure else None
     if rigid is not None:  # the constants the checks and plots use

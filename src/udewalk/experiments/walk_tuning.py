@@ -57,7 +57,7 @@ from udewalk.planning.gait import (
     GaitParameters,
 )
 from udewalk.robots import Robot
-from udewalk.robots.spec import GaitSpec
+from udewalk.robots.spec import GaitOverrides, GaitSpec
 
 #: Closed-loop natural frequency over the pendulum's ``omega``.
 KAPPA = 3.0
@@ -129,10 +129,11 @@ def default_tuning(
     given = overrides if overrides is not None else GaitSpec()
     row = spec.gait.gait_for_speed(speed) if speed is not None else None
     if row is not None:
-        timing = GaitSpec(
+        timing = GaitOverrides(
             single_support_duration=row.single_support_duration,
             double_support_duration=row.double_support_duration,
             swing_height=row.swing_height,
+            com_height=row.com_height,
         )
         gait_spec = spec.gait.merged(timing).merged(given)
     else:

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite, non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
-from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.planning.support_polygon import SoleRectangles, SupportPolygon
 
 GRAVITY = 9.81  # [m/s^2]
 
@@ -331,6 +331,35 @@ def dcm_margin(
             return math.nan
         omega = math.sqrt(gravity / height)
     polygon = SupportPolygon.of_feet(soles, foot_length, foot_width, offset)
+    xi = capture_point(c, v_world_com, omega)
+    inside = polygon.margin(xi)
+    return inside if inside >= 0.0 else -polygon.distance_outside(xi)
+
+
+def soles_dcm_margin(
+    rectangles: SoleRectangles,
+    p_world_com: NDArray[np.float64],
+    v_world_com: NDArray[np.float64],
+    T_world_soles: NDArray[np.float64],
+    soles: Sequence[int],
+    *,
+    gravity: float = GRAVITY,
+) -> float:
+    """:func:`dcm_margin` of the soles ``soles`` (indices into ``T_world_soles``,
+    shape (n, 4, 4)) with the rectangles of ``rectangles``, bit for bit: for a
+    loop that asks it every tick (the rectangles are checked once, when
+    ``rectangles`` is made).
+    """
+    if len(soles) == 0:
+        return math.nan
+    c = np.asarray(p_world_com, dtype=float)
+    heights = [float(T_world_soles[k][2, 3]) for k in soles]
+    # np.mean's value: the sum, then divided by the count
+    height = float(c[2]) - (heights[0] if len(heights) == 1 else sum(heights) / len(heights))
+    if height <= 0.0:
+        return math.nan
+    omega = math.sqrt(gravity / height)
+    polygon = rectangles.of([T_world_soles[k] for k in soles], soles)
     xi = capture_point(c, v_world_com, omega)
     inside = polygon.margin(xi)
     return inside if inside >= 0.0 else -polygon.distance_outside(xi)

@@ -297,3 +297,192 @@ def walking_push_bounds(
         ground_height=ground,
         support="double" if phase.is_double else "single",
     )
+
+
+# ---------------------------------------------------------------- with steps
+@dataclass(frozen=True)
+class ZmpHold:
+    """The ZMP held at ``p`` [m] (along the push axis) until ``t_end`` [s]."""
+
+    t_end: float
+    p: float
+
+
+def stepping_push_bound(
+    mass: float,
+    com_height: float,
+    duration: float,
+    schedule: tuple[ZmpHold, ...] | list[ZmpHold],
+    capture_limit: float,
+    xi0: float = 0.0,
+    push_height: float | None = None,
+    *,
+    gravity: float = GRAVITY,
+) -> float:
+    """Largest constant push [N] over ``[0, duration]`` after which a ZMP schedule
+    (e.g. the ankle's point of each stance sole, one interval per swing) leaves the
+    capture point at the last touchdown ``t_N`` no farther than ``capture_limit``
+    along the push (the edge the ZMP may use once the last foot is down),
+    ``xi_lim`` below.
+
+    The LIPM's capture point is linear in the force: with the ZMP ``p_i`` held on
+    ``[t_{i-1}, t_i]``,
+
+    .. math::
+
+        \\xi_i = p_i + (\\xi_{i-1} - p_i) e^{\\omega (t_i - t_{i-1})}
+        \\;(F = 0), \\qquad
+        \\frac{\\partial \\xi(t_N)}{\\partial F} = \\frac{h}{z_c}
+        \\frac{e^{\\omega T} - 1}{m \\omega^2} e^{\\omega (t_N - T)},
+
+        F_{max} = \\frac{\\xi_{lim} - \\xi_N(F = 0)}
+                       {\\partial \\xi(t_N) / \\partial F}.
+
+    With one hold at the support edge ``e`` and ``capture_limit = e`` it is
+    :func:`exact_push_bound` (any ``t_N >= T``).
+
+    Args:
+        mass: ``m`` [kg].
+        com_height: ``z_c`` [m].
+        duration: ``T`` [s]; the last touchdown must not come before it.
+        schedule: The holds, ``t_end`` increasing from > 0.
+        capture_limit: Farthest capture point at ``t_N`` that the last support holds [m].
+        xi0: Capture point at the push start (the CoM at rest) [m].
+        push_height: ``h`` [m]; None: the CoM height.
+        gravity: ``g`` [m/s^2].
+
+    Returns:
+        The force [N]; 0 when even no push ends beyond the limit.
+
+    Raises:
+        InvalidParameterError: An empty or unordered schedule, or ``t_N < T``.
+    """
+    from udewalk.errors import InvalidParameterError
+
+    m = positive("mass", mass)
+    z_c = positive("com_height", com_height)
+    T = positive("duration", duration)
+    h = z_c if push_height is None else positive("push_height", push_height)
+    omega = math.sqrt(positive("gravity", gravity) / z_c)
+    holds = list(schedule)
+    if not holds:
+        raise InvalidParameterError("schedule", holds, "needs at least one ZMP hold")
+    xi, t = finite("xi0", xi0), 0.0
+    for hold in holds:
+        t_end = finite("t_end", hold.t_end)
+        if t_end <= t:
+            raise InvalidParameterError("schedule", holds, "t_end must increase from > 0")
+        xi = hold.p + (xi - hold.p) * math.exp(omega * (t_end - t))
+        t = t_end
+    if t < T - 1e-12:
+        raise InvalidParameterError(
+            "schedule", t, f"the last touchdown comes before the push ends ({T} s)"
+        )
+    gain = (h / z_c) * math.expm1(omega * T) / (m * omega**2) * math.exp(omega * (t - T))
+    return max(0.0, (finite("capture_limit", capture_limit) - xi) / gain)
+
+
+@dataclass(frozen=True)
+class LateralStepBounds:
+    """Largest lateral push one or two steps capture (LIPM, standing start).
+
+    Attributes:
+        ankle: No step: :func:`exact_push_bound` with the ZMP at the near sole's
+            outer edge less ``zmp_margin`` [N].
+        one_step: The near foot (the pushed side) steps out [N].
+        two_steps: The far foot first steps in to ``min_width``, then the near
+            foot out from it [N] (an outward step and then a closing one hold no
+            more than the outward step: the closing foot lands on the inner side).
+        best: The largest of the three [N].
+    """
+
+    ankle: float
+    one_step: float
+    two_steps: float
+
+    @property
+    def best(self) -> float:
+        """The largest bound [N]."""
+        return max(self.ankle, self.one_step, self.two_steps)
+
+
+def lateral_step_push_bounds(
+    *,
+    mass: float,
+    com_height: float,
+    duration: float,
+    feet_spacing: float,
+    foot_width: float,
+    max_width: float,
+    min_width: float,
+    swing_time: float,
+    lift_off_time: float = 0.0,
+    zmp_margin: float = 0.0,
+    push_height: float | None = None,
+    xi0: float = 0.0,
+    gravity: float = GRAVITY,
+) -> LateralStepBounds:
+    """The lateral push bounds of a standing robot with the reach of its adjuster.
+
+    Axis ``y`` along the push, the soles' centres at ``+-feet_spacing / 2`` (the
+    near one, on the side pushed to, at ``+``). A step lifts at ``lift_off_time``
+    (until then both feet are down and the ZMP is at the near sole's outer edge,
+    which holds the capture point best) and lands ``swing_time`` later; during a
+    swing the ZMP is at the stance sole's edge nearest the push; a sole lands at
+    most ``max_width`` from the stance sole, at least ``min_width`` (no crossing,
+    no leg contact); the capture point is held at the last touchdown if it is
+    within the landed sole's outer edge. Every edge is ``zmp_margin`` inside the
+    sole. The swing foot is assumed to reach any landing within ``swing_time``.
+
+    Args:
+        mass: [kg].
+        com_height: ``z_c`` [m].
+        duration: Push duration ``T`` [s].
+        feet_spacing: Lateral distance of the sole centres [m].
+        foot_width: Sole width [m].
+        max_width: Largest lateral distance of the sole centres after a step [m].
+        min_width: Smallest one [m].
+        swing_time: Shortest swing [s].
+        lift_off_time: Double support from the push start to the first lift-off [s].
+        zmp_margin: Margin of the ZMP inside the sole edges [m].
+        push_height: ``h`` [m]; None: the CoM height.
+        xi0: Capture point at the push start [m] (0: midway between the feet).
+        gravity: [m/s^2].
+    """
+    s = positive("feet_spacing", feet_spacing)
+    half = positive("foot_width", foot_width) / 2.0 - finite("zmp_margin", zmp_margin)
+    if half <= 0.0:
+        from udewalk.errors import InvalidParameterError
+
+        raise InvalidParameterError("zmp_margin", zmp_margin, "leaves no sole")
+    T_s = positive("swing_time", swing_time)
+    t_l = max(0.0, finite("lift_off_time", lift_off_time))
+    near, far = s / 2.0, -s / 2.0
+    t_land = max(t_l + T_s, duration)
+    kwargs = {"xi0": xi0, "push_height": push_height, "gravity": gravity}
+
+    def bound(holds: list[ZmpHold], limit: float) -> float:
+        holds = [h for h in holds if h.t_end > 0.0]
+        # The holds merge when lift-off is at the push start.
+        return stepping_push_bound(mass, com_height, duration, holds, limit, **kwargs)  # type: ignore[arg-type]
+
+    d_ankle = near + half - xi0
+    ankle = exact_push_bound(mass, com_height, d_ankle, duration, push_height, gravity=gravity)
+    # One step: the near foot lands at far + max_width.
+    landing = far + positive("max_width", max_width)
+    one = bound(
+        [ZmpHold(t_l, near + half), ZmpHold(t_land, far + half)],
+        landing + half,
+    )
+    # Two steps: the far foot in to near - min_width (ZMP on the near sole), then the
+    # near foot out from there.
+    inner = near - positive("min_width", min_width)
+    t_mid = t_l + T_s
+    two = bound(
+        [
+            ZmpHold(t_mid, near + half),
+            ZmpHold(max(t_mid + T_s, duration), inner + half),
+        ],
+        inner + max_width + half,
+    )
+    return LateralStepBounds(ankle=ankle, one_step=one, two_steps=two)

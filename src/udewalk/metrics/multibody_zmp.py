@@ -16,6 +16,14 @@ For a point mass (``L' = 0``) at constant height this is the LIPM's
 ``q``; :func:`finite_difference_motion` derives ``v`` and ``a`` on the
 configuration manifold (``pinocchio.difference``), so they are Pinocchio's
 (local-frame) velocities of the free flyer.
+
+A walk on a rigid-body plant (MuJoCo) is judged the same way from its recorded
+``q`` (:func:`contact_walk_zmp_metrics`), against the soles the plant has in
+contact rather than the plan's: its feet land some 20 ms before the plan's double
+support starts, and a landed foot carries load whatever the plan says. (The
+contact forces' own CoP is inside the contact points by construction; the ZMP of
+the motion is what tells whether the motion needs a support the robot does not
+have.)
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -31,7 +40,10 @@ from numpy.typing import ArrayLike, NDArray
 from udewalk._validation import non_negative, positive
 from udewalk.errors import InvalidParameterError, ShapeError
 from udewalk.planning.base import WalkReference
-from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.planning.support_polygon import SupportPolygon, convex_hull
+
+if TYPE_CHECKING:
+    from udewalk.robots.spec import FootSpec
 
 GRAVITY = 9.81  # [m/s^2]
 #: The summary keys of :func:`kinematic_walk_zmp_metrics`.
@@ -39,7 +51,11 @@ ZMP_MULTIBODY_KEYS = (
     "zmp_multibody_outside_s",
     "zmp_multibody_min_margin_m",
     "zmp_multibody_t_worst_s",
+    "zmp_multibody_support",
 )
+#: ``zmp_multibody_support`` of a kinematic walk (the plan's support polygons) and of
+#: a rigid-body plant's (the hull of the soles in contact).
+SUPPORT_PLAN, SUPPORT_CONTACT = "plan", "contact"
 #: Span of the difference stencil of a kinematic walk's summary [s].
 DEFAULT_STENCIL = 0.005
 #: How far outside [m] still counts as inside (numerical noise of the differences).
@@ -237,7 +253,7 @@ def kinematic_walk_zmp_metrics(
     dt: float,
     *,
     stencil: float = DEFAULT_STENCIL,
-) -> dict[str, float | None]:
+) -> dict[str, float | str | None]:
     """Multibody-ZMP summary keys of a kinematic walk (IK joint positions ``q``).
 
     ``v`` and ``a`` come from central differences of ``q`` over ``stencil``
@@ -259,8 +275,9 @@ def kinematic_walk_zmp_metrics(
 
     Returns:
         ``zmp_multibody_outside_s``, ``zmp_multibody_min_margin_m`` and the time of the
-        minimum, ``zmp_multibody_t_worst_s``; all None for fewer samples than the
-        stencil or a non-finite configuration (a walk cut short).
+        minimum, ``zmp_multibody_t_worst_s``, and ``zmp_multibody_support``
+        (``"plan"``); all None for fewer samples than the stencil or a non-finite
+        configuration (a walk cut short).
     """
     times = np.asarray(t, dtype=float)
     qs = np.asarray(q, dtype=float)
@@ -274,4 +291,146 @@ def kinematic_walk_zmp_metrics(
         "zmp_multibody_outside_s": margins.outside_s,
         "zmp_multibody_min_margin_m": margins.min_margin,
         "zmp_multibody_t_worst_s": margins.t_worst,
+        "zmp_multibody_support": SUPPORT_PLAN,
+    }
+
+
+def contact_supports(
+    T_world_soles: ArrayLike,
+    feet_in_contact: ArrayLike,
+    sole_points: Sequence[ArrayLike],
+    stride: int = 0,
+) -> list[SupportPolygon | None]:
+    """The support polygon of each sample: the hull of the soles in contact.
+
+    A sole counts at sample ``k`` when it touches anywhere in ``[k - stride, k +
+    stride]`` (a sample's differenced acceleration spans that window: a
+    touchdown's impact reaches back one stencil before the contact starts).
+
+    Args:
+        T_world_soles: Sole frames of each sample [m], shape (n, feet, 4, 4).
+        feet_in_contact: Whether each sole touches the floor, shape (n, feet).
+        sole_points: Per foot, where its sole can push on the floor, in the sole
+            frame [m], shape (k, 2) (its box corners, or its contact spheres'
+            centres).
+        stride: Half-width of the window [samples].
+
+    Returns:
+        One polygon per sample, None where no sole is in contact.
+    """
+    soles = np.asarray(T_world_soles, dtype=float)
+    touching = np.asarray(feet_in_contact, dtype=bool)
+    n = len(soles)
+    if soles.ndim != 4 or soles.shape[2:] != (4, 4):
+        raise ShapeError("T_world_soles", (n, -1, 4, 4), soles.shape)
+    if touching.shape != soles.shape[:2]:
+        raise ShapeError("feet_in_contact", soles.shape[:2], touching.shape)
+    points = [np.asarray(p, dtype=float).reshape(-1, 2) for p in sole_points]
+    if len(points) != soles.shape[1]:
+        raise InvalidParameterError(
+            "sole_points", len(points), f"needs one array per foot ({soles.shape[1]})"
+        )
+    padded = np.pad(touching, ((stride, stride), (0, 0)))
+    window = np.lib.stride_tricks.sliding_window_view(padded, 2 * stride + 1, axis=0)
+    in_window: NDArray[np.bool_] = np.asarray(window.any(axis=-1))  # (n, feet)
+    polygons: list[SupportPolygon | None] = []
+    last_key, last = b"", None  # the soles in contact rarely move: reuse the last hull
+    for k in range(n):
+        on = np.flatnonzero(in_window[k])
+        if on.size == 0:
+            polygons.append(None)
+            continue
+        key = on.tobytes() + soles[k, on].tobytes()
+        if last is None or key != last_key:
+            corners = [points[i] @ soles[k, i, :2, :2].T + soles[k, i, :2, 3] for i in on]
+            last_key, last = key, SupportPolygon(convex_hull(np.concatenate(corners)))
+        polygons.append(last)
+    return polygons
+
+
+def sole_support_points(foot: FootSpec) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Where each sole (left, right) can push on the floor, in its sole frame [m],
+    shape (k, 2): its collision spheres' centres (G1's reach 5 mm past its spec
+    rectangle at the toe), else the corners of its support rectangle (box soles)."""
+    points = []
+    for side, rectangle in zip(("left", "right"), foot.rectangles, strict=True):
+        centers = getattr(foot.collision_of(side), "centers", None)
+        if centers is not None:
+            points.append(np.asarray(centers, dtype=float)[:, :2])
+            continue
+        half = 0.5 * np.array([rectangle.length, rectangle.width])
+        signs = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+        points.append(signs * half + np.asarray(rectangle.offset, dtype=float))
+    return points[0], points[1]
+
+
+def contact_walk_zmp_metrics(
+    model: pin.Model,
+    t: ArrayLike,
+    q: ArrayLike,
+    T_world_soles: ArrayLike,
+    feet_in_contact: ArrayLike,
+    sole_points: Sequence[ArrayLike],
+    dt: float,
+    *,
+    stencil: float = DEFAULT_STENCIL,
+) -> dict[str, float | str | None]:
+    """Multibody-ZMP summary keys of a walk on a rigid-body plant (MuJoCo).
+
+    ``v`` and ``a`` come from central differences of the recorded ``q`` over
+    ``stencil`` (:func:`finite_difference_motion`; MuJoCo's own accelerations hold
+    the contact impacts of single ticks); the ground is at the mean height of the
+    soles in contact. Each sample is judged against the hull of the soles in
+    contact within its stencil (:func:`contact_supports`). A sample with no sole
+    in contact (a fall) has no support: it counts as outside and is left out of the
+    smallest margin.
+
+    Args:
+        model: The Pinocchio model of the robot.
+        t: Sample times [s], shape (n,), every ``dt``.
+        q: Configurations, shape (n, nq) (Pinocchio's order).
+        T_world_soles: Measured sole frames [m], shape (n, feet, 4, 4).
+        feet_in_contact: Whether each sole touches the floor, shape (n, feet).
+        sole_points: Per foot, its support points in the sole frame [m], (k, 2).
+        dt: Sample period [s].
+        stencil: Span of the difference stencil [s] (rounded to whole samples).
+
+    Returns:
+        The keys of :func:`kinematic_walk_zmp_metrics`, ``zmp_multibody_support``
+        ``"contact"``; all None for fewer samples than the stencil, a non-finite
+        configuration, or no sample with a sole in contact.
+    """
+    times = np.asarray(t, dtype=float)
+    qs = np.asarray(q, dtype=float)
+    stride = max(1, int(round(positive("stencil", stencil) / positive("dt", dt))))
+    if len(times) < 2 * stride + 1 or len(qs) != len(times) or not np.all(np.isfinite(qs)):
+        return dict.fromkeys(ZMP_MULTIBODY_KEYS)
+    soles = np.asarray(T_world_soles, dtype=float)
+    touching = np.asarray(feet_in_contact, dtype=bool)
+    polygons = contact_supports(soles, touching, sole_points, stride)
+    supported = np.array([p is not None for p in polygons])
+    if not np.any(supported):
+        return dict.fromkeys(ZMP_MULTIBODY_KEYS)
+    heights = np.array(
+        [
+            float(np.mean(s[c, 2, 3])) if np.any(c) else 0.0
+            for s, c in zip(soles, touching, strict=True)
+        ]
+    )
+    motion = finite_difference_motion(model, qs, dt, stride)
+    zmp = multibody_zmp(model, motion.q, motion.v, motion.a, heights)
+    margins = np.full(len(times), -math.inf)
+    for k in np.flatnonzero(supported):
+        polygon = polygons[k]
+        assert polygon is not None
+        margin = polygon.margin(zmp[k])
+        margins[k] = margin if math.isfinite(margin) else -math.inf  # NaN: f_z <= 0
+    outside = margins < -ZMP_MULTIBODY_TOLERANCE
+    judged = np.where(supported, margins, math.inf)
+    k = int(np.argmin(judged))
+    return {
+        "zmp_multibody_outside_s": float(np.count_nonzero(outside)) * positive("dt", dt),
+        "zmp_multibody_min_margin_m": float(margins[k]) if math.isfinite(margins[k]) else None,
+        "zmp_multibody_t_worst_s": float(times[k]),
+        "zmp_multibody_support": SUPPORT_CONTACT,
     }

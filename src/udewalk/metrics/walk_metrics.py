@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from udewalk.planning.base import WalkReference
+from udewalk.errors import ShapeError
+from udewalk.planning.base import STANCE_CODES, WalkReference
 from udewalk.planning.steering import CommandSchedule
 from udewalk.plants.push import Push
 
@@ -447,6 +448,11 @@ def walk_summary(
     summary["id_ms_median"] = solve_ms if layer == "id" else None
     contact = np.asarray(data["feet_in_contact"], dtype=bool)
     summary["single_support_measured_s"] = float(np.count_nonzero(contact.sum(axis=1) == 1)) * dt
+    summary.update(
+        foot_yaw_metrics(t, data["T_world_soles"], contact, reference, data.get("support"))
+        if "T_world_soles" in data  # the recorder's; constructed data may leave it out
+        else dict.fromkeys(FOOT_YAW_KEYS)
+    )
     if rigid_body is not None:
         arrays = dict(data)
         arrays["tau_limit"] = rigid_body.tau_limit
@@ -631,3 +637,82 @@ def walk_velocity(
         segments.append(segment)
     out["command_segments"] = segments
     return out
+
+
+#: Keys of :func:`foot_yaw_metrics`.
+FOOT_YAW_KEYS = ("max_foot_yaw_error_rad", "max_foot_yaw_error_foot", "max_foot_yaw_slip_rad")
+
+
+def foot_yaw_metrics(
+    t: NDArray[np.float64],
+    T_world_soles: NDArray[np.float64],
+    feet_in_contact: NDArray[np.bool_],
+    reference: WalkReference | None,
+    support: NDArray[np.integer[Any]] | None = None,
+) -> dict[str, Any]:
+    """How far the feet twist about the vertical while on the floor.
+
+    - ``max_foot_yaw_error_rad``: the largest ``|yaw(sole) - yaw(planned footstep)|``
+      (wrapped to ``[-pi, pi]``) over the ticks a foot touches the floor while the
+      plan has it on a footstep (the footstep of its side in the support phase of
+      that tick; a foot down while the plan swings it is not counted, nor while
+      the support the controller followed, ``support``, swings it: a recovery
+      step's swing), and its foot, ``max_foot_yaw_error_foot``;
+    - ``max_foot_yaw_slip_rad``: the largest yaw change of a sole within one
+      contact interval, from its yaw at the interval's first tick (a touchdown):
+      the twist the floor let through, whatever the plan.
+
+    Args:
+        t: Tick times [s], shape (n,).
+        T_world_soles: Measured left and right sole frames [m], shape (n, 2, 4, 4).
+        feet_in_contact: Whether each foot touches the floor, shape (n, 2).
+        reference: The plan (None: no plan, the error keys are None).
+        support: The followed support of each tick (:data:`STANCE_CODES`, the
+            recorder's ``support``), shape (n,); None: the plan's.
+
+    Returns:
+        The :data:`FOOT_YAW_KEYS`; None where no tick counts.
+    """
+    times = np.asarray(t, dtype=float)
+    T = np.asarray(T_world_soles, dtype=float)
+    contact = np.asarray(feet_in_contact, dtype=bool)
+    n = len(times)
+    if T.shape != (n, 2, 4, 4):
+        raise ShapeError("T_world_soles", (n, 2, 4, 4), T.shape)
+    if contact.shape != (n, 2):
+        raise ShapeError("feet_in_contact", (n, 2), contact.shape)
+    out: dict[str, Any] = dict.fromkeys(FOOT_YAW_KEYS)
+    if n == 0:
+        return out
+    yaw = np.arctan2(T[:, :, 1, 0], T[:, :, 0, 0])  # (n, 2)
+    slip = 0.0
+    for i in range(2):
+        edges = np.diff(np.concatenate([[0], contact[:, i].astype(int), [0]]))
+        for start, end in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+            slip = max(slip, float(np.max(np.abs(_wrap(yaw[start:end, i] - yaw[start, i])))))
+    out["max_foot_yaw_slip_rad"] = slip if np.any(contact) else None
+    if reference is None:
+        return out
+    planned = np.full((len(reference.phases), 2), np.nan)
+    for k, phase in enumerate(reference.phases):
+        for footstep in phase.footsteps:
+            planned[k, FEET.index(footstep.side)] = _yaw(footstep.T_world_sole)
+    index = reference.phase_indices(times)
+    error = np.abs(_wrap(yaw - planned[index]))
+    counted = contact & np.isfinite(error)
+    if support is not None:
+        codes = np.asarray(support).reshape(n)
+        followed_down = np.stack(
+            [codes != STANCE_CODES[side] for side in ("right", "left")], axis=1
+        )  # a foot is down unless the other one is the single support
+        counted &= followed_down
+    if np.any(counted):
+        worst = np.unravel_index(int(np.argmax(np.where(counted, error, -1.0))), error.shape)
+        out["max_foot_yaw_error_rad"] = float(error[worst])
+        out["max_foot_yaw_error_foot"] = FEET[int(worst[1])]
+    return out
+
+
+def _wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles [rad] wrapped to ``[-pi, pi)``."""
+    return np.asarray(np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi)

@@ -121,6 +121,7 @@ class PlacoWalkReference(WalkReference):
         )
         self.zmp_check: ZmpSupportCheck | None = None
         self.filter_result: DynamicsFilterResult | None = None
+        self._inv_omega2 = 1.0 / (self.omega * self.omega)  # PlaCo's ZMP: c - c'' (1 / omega^2)
 
     def _clamp(self, t: float) -> float:
         return min(max(t, self.t_start), self.t_end - 1e-9)
@@ -187,12 +188,16 @@ class PlacoWalkReference(WalkReference):
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)
         traj = self.trajectory_at(tc)
+        p = np.asarray(traj.get_p_world_CoM(tc))
+        a = np.asarray(traj.get_a_world_CoM(tc))
         return ReferenceSample(
             t=t,
-            p_world_com=np.asarray(traj.get_p_world_CoM(tc)),
+            p_world_com=p,
             v_world_com=np.asarray(traj.get_v_world_CoM(tc)),
-            a_world_com=np.asarray(traj.get_a_world_CoM(tc)),
-            p_world_zmp=np.asarray(traj.get_p_world_ZMP(tc, self.omega)),
+            a_world_com=a,
+            # PlaCo's get_p_world_ZMP(t, omega), bit for bit (it evaluates the CoM
+            # and its acceleration again: half the cost of a sample).
+            p_world_zmp=p[:2] - a[:2] * self._inv_omega2,
             T_world_left=np.asarray(traj.get_T_world_left(tc)),
             T_world_right=np.asarray(traj.get_T_world_right(tc)),
             R_world_trunk=np.asarray(traj.get_R_world_trunk(tc)),

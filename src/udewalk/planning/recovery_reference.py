@@ -29,21 +29,29 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from udewalk._validation import finite_array, positive
+from udewalk._validation import finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.base import ReferenceSample, SupportPhase, WalkReference
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side
 from udewalk.planning.support_polygon import SupportPolygon
 
 
-def _quintic(x0: NDArray, v0: NDArray, x1: NDArray, duration: float) -> NDArray[np.float64]:
+def _quintic(
+    x0: NDArray, v0: NDArray, x1: NDArray, duration: float, v1: NDArray | None = None
+) -> NDArray[np.float64]:
     """Coefficients (6, n) of x(s), s in [0, 1]: x(0) = x0, x'(0) = v0 D, x''(0) = 0,
-    x(1) = x1, x'(1) = x''(1) = 0."""
+    x(1) = x1, x'(1) = v1 D (default 0), x''(1) = 0."""
     d0 = v0 * duration
     dx = x1 - x0 - d0
-    return np.stack(
+    coeffs = np.stack(
         [x0, d0, 0.0 * x0, 10.0 * dx + 4.0 * d0, -15.0 * dx - 7.0 * d0, 6.0 * dx + 3.0 * d0]
     )
+    if v1 is not None:
+        # The part with x(0) = x(1) = 0, x'(0) = 0, x'(1) = d1 and no curvature at
+        # either end: d1 s^3 (1 - s)(3 s - 4) = d1 (-4 s^3 + 7 s^4 - 3 s^5).
+        d1 = np.asarray(v1, dtype=float) * duration
+        coeffs = coeffs + np.stack([0.0 * d1, 0.0 * d1, 0.0 * d1, -4.0 * d1, 7.0 * d1, -3.0 * d1])
+    return coeffs
 
 
 def _eval(coeffs: NDArray, s: float) -> tuple[NDArray, NDArray]:
@@ -78,6 +86,7 @@ class RecoveryStepReference(WalkReference):
         foot_offset: Centre of the sole rectangle in the sole frame [m], (2,).
         p_world_zmp: ZMP until touchdown before ``zmp_shift`` [m], (2,); None:
             the stance sole centre.
+        landing_speed: Downward speed of the swing sole at touchdown [m/s].
     """
 
     def __init__(
@@ -101,6 +110,7 @@ class RecoveryStepReference(WalkReference):
         convergence_ratio: float = 0.3,
         foot_offset: ArrayLike = (0.0, 0.0),
         p_world_zmp: ArrayLike | None = None,
+        landing_speed: float = 0.0,
     ) -> None:
         if not t0 <= t_lift < t_touchdown:
             raise InvalidParameterError(
@@ -156,7 +166,16 @@ class RecoveryStepReference(WalkReference):
         self._swing_duration = duration
         self._swing_xy = _quintic(swing_start[:2, 3], v_swing[:2], T_land[:2, 3], duration)
         z0 = float(swing_start[2, 3])
-        self._swing_z = _quintic(np.array([z0]), v_swing[2:3], np.array([ground]), duration)
+        # The sole comes down at ``landing_speed``: a swing that ends at rest hovers
+        # within a millimetre of the floor for its last ~50 ms, touches early with
+        # any tracking error and is pressed into the floor while the contact is off.
+        self._swing_z = _quintic(
+            np.array([z0]),
+            v_swing[2:3],
+            np.array([ground]),
+            duration,
+            np.array([-non_negative("landing_speed", landing_speed)]),
+        )
         self._bump = max(0.0, float(foot_height) - (z0 - ground))
         self._R_trunk = finite_array("R_world_trunk", R_world_trunk, (3, 3)).copy()
         # Phases.
@@ -258,3 +277,52 @@ class RecoveryStepReference(WalkReference):
             R_world_trunk=self._R_trunk,
             phase=self.phase_at(t),
         )
+
+
+class ResumedWalkReference(WalkReference):
+    """A walk planned from rest (its own clock from 0) followed from ``t0`` on: the
+    rest of a walk after a recovery, planned from the landed feet.
+
+    ``sample(t)`` is the inner plan's at ``t - t0`` with the time and the support
+    phase shifted (the phases are the inner ones moved by ``t0``, one to one).
+
+    Args:
+        inner: The plan, from its own ``t = 0``.
+        t0: When it starts on the controller's clock [s].
+    """
+
+    def __init__(self, inner: WalkReference, t0: float) -> None:
+        import dataclasses
+
+        self.inner = inner
+        self.t0 = float(t0)
+        shifted = tuple(
+            dataclasses.replace(p, t_start=p.t_start + self.t0, t_end=p.t_end + self.t0)
+            for p in inner.phases
+        )
+        self._index = {id(p): k for k, p in enumerate(inner.phases)}
+        super().__init__(
+            shifted,
+            inner.footstep_plan,
+            inner.omega,
+            inner.sample_dt,
+            inner.foot_length,
+            inner.foot_width,
+        )
+
+    def com(self, t: float) -> NDArray[np.float64]:
+        """CoM [m], shape (3,)."""
+        return self.inner.com(t - self.t0)
+
+    def zmp(self, t: float) -> NDArray[np.float64]:
+        """ZMP [m], shape (2,)."""
+        return self.inner.zmp(t - self.t0)
+
+    def sample(self, t: float) -> ReferenceSample:
+        """The inner plan's sample at ``t - t0``, on this clock."""
+        import dataclasses
+
+        s = self.inner.sample(t - self.t0)
+        k = self._index.get(id(s.phase))
+        phase = self.phases[k] if k is not None else self.phase_at(t)
+        return dataclasses.replace(s, t=t, phase=phase)

@@ -21,7 +21,18 @@ feet spacing to its side; a sole on the side the walk moves sideways to is
 shifted by ``dy`` more, so that side steps open the feet to ``spacing + 2 dy`` and
 close them back to ``spacing`` (never closer). A footstep whose sole would come
 within 2 cm of the other sole (the toe or heel of a tight turn) moves outward until
-it does not. The last step brings the feet
+it does not.
+
+A step must also leave room for the swing: on its way from its previous footstep to
+the new one (PlaCo's swing foot: a straight line, its yaw turning in proportion,
+:func:`swing_clearance`) the swing sole keeps ``min_swing_gap`` (1 cm) from the
+stance sole. This couples ``dx``, ``dy`` and ``dtheta``: a long step that also turns
+swings its toe into the stance foot's heel (Talos, 0.25 m and 0.3 rad a step: 21 mm
+into it, the feet collide in MuJoCo), so the turn a step may take shrinks as the
+step lengthens. A command whose steps do not keep it has its increment
+``(dx, dy, dtheta)`` scaled down, all three by one factor (the path keeps its
+turning radius ``dx / dtheta``), to the largest that does, and the warning says so.
+The last step brings the feet
 side by side, the feet spacing beside the last footstep, as the straight
 planner does: ``N`` steps move the heading by ``N - 1`` increments (a side-stepping
 walk ends ``dy / 2`` further when its last increment opened the feet).
@@ -29,6 +40,7 @@ walk ends ``dy / 2`` further when its last increment opened the feet).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from collections.abc import Sequence
@@ -49,6 +61,16 @@ MAX_SCHEDULE_COMMANDS = 1000
 #: Smallest distance between the soles of a double support [m]: PlaCo's footstep
 #: planners keep two soles grown by 1 cm each from overlapping.
 SOLE_GAP = 2.0 * FOOTSTEP_OVERLAP_MARGIN
+#: Smallest distance between the swing sole, anywhere on its way, and the stance
+#: sole [m] (one sole's PlaCo margin). Talos' circle at 0.2 m/s and 0.2 rad/s swings
+#: 13.6 mm from the stance sole and walks in MuJoCo; 0.25 m/s with 0.3 rad/s swings
+#: 21 mm into it and the feet collide.
+SWING_GAP = FOOTSTEP_OVERLAP_MARGIN
+#: Points along a swing at which :func:`swing_clearance` measures the gap.
+SWING_SAMPLES = 401
+#: Bisection steps of the factor that scales a command's steps down to keep the
+#: swing clearance (the factor to 2**-14).
+_SCALE_BISECTIONS = 14
 
 
 @dataclass(frozen=True)
@@ -267,6 +289,8 @@ class CommandFootsteps:
             (SE(2) matrices), shape (steps + 1, 3, 3).
         commands: The command in force at each step's lift-off.
         warnings: One line per command that the step limits clamped.
+        swing_gaps: Each step's :func:`swing_clearance` [m], shape (steps,); empty
+            when the soles were not given (``sole=None``).
     """
 
     plan: FootstepPlan
@@ -274,6 +298,7 @@ class CommandFootsteps:
     headings: NDArray[np.float64]
     commands: tuple[VelocityCommand, ...]
     warnings: tuple[str, ...]
+    swing_gaps: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros(0))
 
 
 def _se2(x: float, y: float, theta: float) -> NDArray[np.float64]:
@@ -323,8 +348,10 @@ def footsteps_from_command(
     robot_name: str = "the robot",
     sole: tuple[float, float] | None = None,
     min_gap: float = SOLE_GAP,
+    min_swing_gap: float = SWING_GAP,
 ) -> CommandFootsteps:
-    """``steps`` footsteps following ``command`` (module docstring), clamped to ``limits``.
+    """``steps`` footsteps following ``command`` (module docstring), clamped to ``limits``
+    and, given the soles, to the swing clearance.
 
     Args:
         command: A command, or a schedule read at each step's lift-off.
@@ -342,24 +369,28 @@ def footsteps_from_command(
         robot_name: Name used in the warnings.
         sole: ``(length, width)`` of the sole rectangles [m]: a footstep whose sole
             would come closer than ``min_gap`` to the other one (the toe or heel of
-            a turn) moves outward, along its own lateral axis, until it does not.
-            None: no check.
+            a turn) moves outward, along its own lateral axis, until it does not;
+            a command whose swings pass closer than ``min_swing_gap`` to the stance
+            sole has its steps scaled down until they do not. None: no check.
         min_gap: Smallest distance between the two soles of a double support [m].
+        min_swing_gap: Smallest distance between the swing sole, on its way, and
+            the stance sole [m] (:func:`swing_clearance`).
 
     Raises:
-        InvalidParameterError: Bad ``steps``, ``step_period``, or ``first_swing``.
+        InvalidParameterError: Bad ``steps``, ``step_period``, ``first_swing`` or
+            ``min_swing_gap``.
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or steps <= 0:
         raise InvalidParameterError("steps", steps, "must be a positive integer")
     period = positive("step_period", step_period)
     t0 = non_negative("first_lift_off", first_lift_off)
     spacing = positive("feet_spacing", feet_spacing)
+    swing_gap = finite("min_swing_gap", min_swing_gap)
     schedule = CommandSchedule.of(command)
     T_left = finite_array("T_world_left", T_world_left, (4, 4))
     T_right = finite_array("T_world_right", T_world_right, (4, 4))
-    z = 0.5 * (T_left[2, 3] + T_right[2, 3])
     commands = tuple(schedule.at(t0 + k * period) for k in range(steps))
-    increments = np.zeros((steps, 3))
+    boxed = np.zeros((steps, 3))  # within the speed and the per-axis limits
     warnings: list[str] = []
     reported: set[VelocityCommand] = set()
     for k, c in enumerate(commands[: steps - 1]):
@@ -370,7 +401,7 @@ def footsteps_from_command(
             _clamp(asked[1], limits.max_lateral_step),
             _clamp(asked[2], limits.max_step_turn),
         )
-        increments[k] = got
+        boxed[k] = got
         if (speed_warning or got != asked) and c not in reported:
             reported.add(c)
             parts = [speed_warning] if speed_warning else []
@@ -386,37 +417,230 @@ def footsteps_from_command(
                 f"(lift-off at t={max(last_lift_off, t0):g} s): not walked; more steps would"
             )
     if first_swing is None:
-        dx, dy, dtheta = increments[0] if steps > 1 else (0.0, 0.0, 0.0)
+        dx, dy, dtheta = boxed[0] if steps > 1 else (0.0, 0.0, 0.0)
         first_swing = "right" if (dy < 0.0 or (dy == 0.0 and dtheta < 0.0)) else "left"
     if first_swing not in ("left", "right"):
         raise InvalidParameterError("first_swing", first_swing, "must be 'left' or 'right'")
-    initial = (
-        (Footstep("left", T_left), Footstep("right", T_right))
-        if first_swing == "left"
-        else (Footstep("right", T_right), Footstep("left", T_left))
-    )
-    footsteps = list(initial)
-    H = heading_of(T_left, T_right)
-    side: Side = first_swing
-    headings = [H]
-    for k in range(steps):
-        dx, dy, dtheta = increments[k]
-        sign = 1.0 if side == "left" else -1.0
-        if k == steps - 1:  # beside the last footstep, at the feet spacing
-            T_other = footsteps[-1].T_world_sole
-            T = T_other.copy()
-            T[:3, 3] = T_other[:3, 3] + T_other[:3, 1] * sign * spacing
-        else:
-            H = H @ _se2(dx, dy, dtheta)
-            # a sole on the side the walk moves to opens by dy; the other closes to spacing
-            T = _sole(H, sign * (0.5 * spacing + max(0.0, sign * dy)), z)
-        if sole is not None:
-            T = _apart(T, footsteps[-1].T_world_sole, sign, sole, min_gap)
-        headings.append(H)
-        footsteps.append(Footstep(side, T))
-        side = "right" if side == "left" else "left"
+    layout = _Layout(T_left, T_right, first_swing, spacing, sole, min_gap)
+    scales: dict[VelocityCommand, float] = {}
+    increments = boxed.copy()
+    footsteps, headings = layout.place(increments)
+    gaps = layout.swing_gaps(footsteps)
+    before: dict[VelocityCommand, float] = {}  # each scaled command's worst gap as asked
+    for _ in range(4 * steps):
+        short = np.flatnonzero(gaps < swing_gap - 1e-9)
+        if short.size == 0:
+            break
+        k = int(short[0])
+        scaled = _scale_to_clear(k, commands, boxed, scales, layout, swing_gap)
+        if scaled is None:
+            warnings.append(
+                f"step {k + 1} swings {robot_name}'s sole {1e3 * gaps[k]:.1f} mm from the "
+                f"stance sole, less than the {1e3 * swing_gap:g} mm swing clearance, and "
+                "slower steps do not help: walked as planned"
+            )
+            break
+        for c in scaled:
+            before.setdefault(c, float(min(gaps[i] for i in range(steps) if commands[i] == c)))
+        increments = _scaled(commands, boxed, scales)
+        footsteps, headings = layout.place(increments)
+        gaps = layout.swing_gaps(footsteps)
+    for c, worst in before.items():
+        warnings.append(
+            _swing_warning(c, worst, scales[c], boxed, commands, period, swing_gap, robot_name)
+        )
     plan = FootstepPlan(tuple(footsteps), float(increments[0, 0]))
-    return CommandFootsteps(plan, increments, np.stack(headings), commands, tuple(warnings))
+    return CommandFootsteps(plan, increments, np.stack(headings), commands, tuple(warnings), gaps)
+
+
+class _Layout:
+    """Places the footsteps of given heading increments (module docstring) and
+    measures their swings."""
+
+    def __init__(
+        self,
+        T_left: NDArray[np.float64],
+        T_right: NDArray[np.float64],
+        first_swing: Side,
+        spacing: float,
+        sole: tuple[float, float] | None,
+        min_gap: float,
+    ) -> None:
+        self.initial = (
+            (Footstep("left", T_left), Footstep("right", T_right))
+            if first_swing == "left"
+            else (Footstep("right", T_right), Footstep("left", T_left))
+        )
+        self.H0 = heading_of(T_left, T_right)
+        self.z = 0.5 * (T_left[2, 3] + T_right[2, 3])
+        self.first_swing: Side = first_swing
+        self.spacing, self.sole, self.min_gap = spacing, sole, min_gap
+
+    def place(
+        self, increments: NDArray[np.float64], upto: int | None = None
+    ) -> tuple[list[Footstep], list[NDArray[np.float64]]]:
+        """The footsteps (the two initial soles first) and the headings (of the
+        first ``upto`` steps; None: all)."""
+        steps = len(increments)
+        footsteps = list(self.initial)
+        H = self.H0
+        side = self.first_swing
+        headings = [H]
+        for k in range(steps if upto is None else min(upto, steps)):
+            dx, dy, dtheta = increments[k]
+            sign = 1.0 if side == "left" else -1.0
+            if k == steps - 1:  # beside the last footstep, at the feet spacing
+                T_other = footsteps[-1].T_world_sole
+                T = T_other.copy()
+                T[:3, 3] = T_other[:3, 3] + T_other[:3, 1] * sign * self.spacing
+            else:
+                H = H @ _se2(dx, dy, dtheta)
+                # a sole on the side the walk moves to opens by dy; the other closes
+                T = _sole(H, sign * (0.5 * self.spacing + max(0.0, sign * dy)), self.z)
+            if self.sole is not None:
+                T = _apart(T, footsteps[-1].T_world_sole, sign, self.sole, self.min_gap)
+            headings.append(H)
+            footsteps.append(Footstep(side, T))
+            side = "right" if side == "left" else "left"
+        return footsteps, headings
+
+    def swing_gaps(self, footsteps: Sequence[Footstep]) -> NDArray[np.float64]:
+        """Each step's :func:`swing_clearance` (empty without the soles)."""
+        if self.sole is None:
+            return np.zeros(0)
+        return np.array(
+            [
+                swing_clearance(
+                    footsteps[j - 2].T_world_sole,
+                    footsteps[j].T_world_sole,
+                    footsteps[j - 1].T_world_sole,
+                    self.sole,
+                )
+                for j in range(2, len(footsteps))
+            ]
+        )
+
+
+def _scaled(
+    commands: Sequence[VelocityCommand],
+    boxed: NDArray[np.float64],
+    scales: dict[VelocityCommand, float],
+) -> NDArray[np.float64]:
+    factors = np.array([scales.get(c, 1.0) for c in commands])
+    return boxed * factors[:, None]
+
+
+def _scale_to_clear(
+    k: int,
+    commands: Sequence[VelocityCommand],
+    boxed: NDArray[np.float64],
+    scales: dict[VelocityCommand, float],
+    layout: _Layout,
+    swing_gap: float,
+) -> tuple[VelocityCommand, ...] | None:
+    """Scale down (in ``scales``) the command of step ``k``, or failing that the
+    commands of steps ``k`` and ``k - 1`` (a swing spans two increments), by the
+    largest factor that gives steps ``0 .. k`` their swing clearance.
+
+    Returns:
+        The commands scaled, or None when even a zero factor does not help.
+    """
+    moving = [i for i in (k, k - 1) if 0 <= i < len(commands) - 1 and np.any(boxed[i])]
+    for blamed in (tuple({commands[i] for i in moving[:1]}), tuple({commands[i] for i in moving})):
+        if not blamed:
+            continue
+
+        def clears(factor: float, blamed: tuple[VelocityCommand, ...] = blamed) -> bool:
+            trial = dict(scales)
+            for c in blamed:
+                trial[c] = scales.get(c, 1.0) * factor
+            footsteps, _ = layout.place(_scaled(commands, boxed, trial), upto=k + 1)
+            return bool(np.all(layout.swing_gaps(footsteps) >= swing_gap - 1e-9))
+
+        if not clears(0.0):
+            continue
+        low, high = 0.0, 1.0
+        for _ in range(_SCALE_BISECTIONS):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if clears(mid) else (low, mid)
+        for c in blamed:
+            scales[c] = scales.get(c, 1.0) * low
+        return blamed
+    return None
+
+
+def _swing_warning(
+    command: VelocityCommand,
+    worst: float,
+    scale: float,
+    boxed: NDArray[np.float64],
+    commands: Sequence[VelocityCommand],
+    period: float,
+    swing_gap: float,
+    robot_name: str,
+) -> str:
+    """The warning of a command whose steps were scaled for the swing clearance."""
+    step = boxed[commands.index(command)]
+    dx, dy, dtheta = step
+    sx, sy, st = scale * step
+    return (
+        f"command clamped: vx={command.vx:g} m/s, vy={command.vy:g} m/s, "
+        f"yaw_rate={command.yaw_rate:g} rad/s asks for steps of ({dx:.3f} m, {dy:.3f} m, "
+        f"{dtheta:.3f} rad) whose swing passes {1e3 * worst:.1f} mm from {robot_name}'s "
+        f"stance sole, less than the {1e3 * swing_gap:g} mm swing clearance (the swing "
+        f"foot would hit the stance foot): steps scaled by {scale:.3f} to ({sx:.3f} m, "
+        f"{sy:.3f} m, {st:.3f} rad), i.e. vx={sx / period:.3f} m/s, vy={sy / period:.3f} "
+        f"m/s, yaw_rate={st / period:.3f} rad/s (the same turning radius)"
+    )
+
+
+def swing_clearance(
+    T_from: ArrayLike,
+    T_to: ArrayLike,
+    T_stance: ArrayLike,
+    sole: tuple[float, float],
+    samples: int = SWING_SAMPLES,
+) -> float:
+    """Smallest distance [m] between a swing sole and the stance sole, as far as
+    separating axes tell it (:func:`sole_gap`; < 0: they overlap).
+
+    The swing is PlaCo's: the sole centre on the straight line from ``T_from`` to
+    ``T_to``, its yaw turning in proportion to the distance covered (both follow one
+    cubic in time, so the path does not depend on the timing), measured at
+    ``samples`` points evenly spread along it. The swing's height is ignored: the
+    feet pass each other low, at lift-off and touchdown.
+
+    Args:
+        T_from: Swing sole before the step, shape (4, 4).
+        T_to: Swing sole after it, shape (4, 4).
+        T_stance: Stance sole, shape (4, 4).
+        sole: ``(length, width)`` of both soles [m].
+        samples: Points along the swing (>= 2).
+    """
+    A = finite_array("T_from", T_from, (4, 4))
+    B = finite_array("T_to", T_to, (4, 4))
+    S = finite_array("T_stance", T_stance, (4, 4))
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+        raise InvalidParameterError("samples", samples, "must be an integer >= 2")
+    s = np.linspace(0.0, 1.0, samples)
+    yaw = _yaw(A) + s * math.remainder(_yaw(B) - _yaw(A), 2.0 * math.pi)
+    cos, sin = np.cos(yaw), np.sin(yaw)
+    R = np.stack([np.stack([cos, -sin], -1), np.stack([sin, cos], -1)], -2)  # (n, 2, 2)
+    p = A[:2, 3] + s[:, None] * (B[:2, 3] - A[:2, 3])  # (n, 2)
+    local = _sole_corners(sole)  # (4, 2)
+    swing = np.einsum("nij,kj->nki", R, local) + p[:, None, :]  # (n, 4, 2)
+    stance = local @ S[:2, :2].T + S[:2, 3]  # (4, 2)
+    # axes of the swing sole (n, 2, 2) and of the stance sole (2, 2), as rows
+    axes = np.concatenate([np.swapaxes(R, 1, 2), np.broadcast_to(S[:2, :2].T, R.shape)], 1)
+    pa = np.einsum("nki,nmi->nmk", swing, axes)  # (n, 4 axes, 4 corners)
+    pb = np.einsum("ki,nmi->nmk", stance, axes)
+    gap = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1)).max(-1)  # (n,)
+    return float(gap.min())
+
+
+def _sole_corners(sole: tuple[float, float]) -> NDArray[np.float64]:
+    length, width = sole
+    return 0.5 * np.array([[length, width], [-length, width], [-length, -width], [length, -width]])
 
 
 def sole_gap(

@@ -62,6 +62,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,8 +72,12 @@ from udewalk.errors import InvalidParameterError, MissingOptionalDependencyError
 from udewalk.planning.footsteps import Side
 from udewalk.planning.support_polygon import SupportPolygon
 
-#: Gap [m] kept between the soles beyond PlaCo's 1 cm overlap margin on each side.
+#: Gap [m] kept between the soles beyond PlaCo's 1 cm overlap margin on each side
+#: (the minimum step width when the legs' geometry is not known).
 LEG_CLEARANCE = 0.03
+#: Distance [m] kept between the legs' collision geometry (thighs, shanks) of a
+#: step that brings the feet together.
+LEG_GAP_CLEARANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -123,6 +128,36 @@ class StepAdjusterConfig:
             before the planned one [s] (a swing cut short lands hard).
         standing_horizon: Standing, the trigger predicts the capture point this
             far ahead with ``d_hat`` held and the ZMP on the capture point [s].
+        unload_steps: Standing, once the capture point is (laterally) within
+            ``unload_margin`` of the near sole's centre or beyond it, all the load is
+            on that sole and the far one, unloaded, drifts and tips on the floor:
+            lift it instead and put it back where it was once the ankle (the ZMP
+            ``zmp_margin`` inside the near sole's edge) has brought the capture
+            point back to ``unload_target`` of the way from the feet's midpoint to
+            the near sole's centre (:meth:`StepAdjuster.unload_timing`).
+        unload_margin: See ``unload_steps`` [m].
+        unload_target: See ``unload_steps`` [-], in (0, 1).
+        unload_zmp_margin: The braking ZMP of an unloading swing stays this far
+            [m] inside the near sole's edges (the whole-body layer's CoP limit is
+            ``(1 - cop_scale)`` of the half-width inside: 6.7 mm on Talos).
+        unload_max_duration: Longest unloading swing [s].
+        max_swing_speed: Largest mean speed of the swing sole over its swing
+            [m/s]: the landing is at most ``max_swing_speed`` times the time left
+            (less the lift-off delay) from where the swing sole is. Default: a
+            nominal swing of Talos' longest step, ``2 x 0.30 m`` in its fastest
+            single support (0.55 s), 1.09 m/s, rounded to 1.1 m/s
+            (:meth:`for_robot` derives it from a spec's gait table).
+        landing_speed: Downward speed of a recovery swing sole at touchdown [m/s]
+            (:class:`~udewalk.planning.recovery_reference.RecoveryStepReference`).
+        lean_filter_time: With ``use_d_hat``, the estimate the prediction takes is
+            ``d_hat`` low-passed with this time constant [s] (its sustained part: a
+            0.1 s push barely moves it), and the walking controller leans the
+            followed plan's CoM by ``-d_lean / omega^2`` into the force
+            (:meth:`udewalk.walking.stepping.Stepping.lean`): with the ZMP of the
+            plan the lean holds the force, where the UDE alone shifts the ZMP by
+            ``d / omega^2`` off the plan's (6 cm for 60 N on Talos) and a stance sole
+            whose inner half is narrower saturates.
+        max_lean: Largest lean [m].
     """
 
     use_d_hat: bool = False
@@ -150,6 +185,15 @@ class StepAdjusterConfig:
     confirm_checks: int = 2
     max_timing_advance: float = 0.05
     standing_horizon: float = 0.1
+    unload_steps: bool = True
+    unload_margin: float = 0.045
+    unload_target: float = 0.5
+    unload_zmp_margin: float = 0.01
+    unload_max_duration: float = 1.5
+    max_swing_speed: float = 1.1
+    landing_speed: float = 0.1
+    lean_filter_time: float = 0.3
+    max_lean: float = 0.1
 
     def __post_init__(self) -> None:
         for name in (
@@ -166,6 +210,9 @@ class StepAdjusterConfig:
             "offset_weight",
             "dcm_convergence_ratio",
             "d_hat_filter_time",
+            "unload_max_duration",
+            "max_swing_speed",
+            "lean_filter_time",
         ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         for name in (
@@ -178,6 +225,10 @@ class StepAdjusterConfig:
             "retarget_tolerance",
             "max_timing_advance",
             "standing_horizon",
+            "unload_margin",
+            "unload_zmp_margin",
+            "landing_speed",
+            "max_lean",
         ):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
         if self.max_width <= self.min_width:
@@ -188,6 +239,8 @@ class StepAdjusterConfig:
                 self.step_duration,
                 f"must lie in [{self.min_step_duration}, {self.max_step_duration}]",
             )
+        if not 0.0 < self.unload_target < 1.0:
+            raise InvalidParameterError("unload_target", self.unload_target, "must be in (0, 1)")
         if self.dcm_convergence_ratio >= 1.0:
             raise InvalidParameterError(
                 "dcm_convergence_ratio", self.dcm_convergence_ratio, "must be < 1"
@@ -203,27 +256,47 @@ class StepAdjusterConfig:
         max_step_length: float,
         foot_width: float,
         feet_spacing: float,
+        leg_gap: float | None = None,
         **changes: object,
     ) -> StepAdjusterConfig:
         """The reach of a robot: its step-length limit forward and back, sideways
-        from ``foot_width + 2 cm + LEG_CLEARANCE`` between the sole centres (no
-        crossing, no leg contact) to ``feet_spacing + max_step_length``.
+        from ``min_width`` between the sole centres (no crossing, no leg contact) to
+        ``feet_spacing + max_step_length``.
+
+        ``min_width`` keeps the soles ``2 cm`` apart and, when ``leg_gap`` is given
+        (the distance of the legs' collision geometry at ``feet_spacing``, e.g.
+        :func:`udewalk.walking.stepping.leg_gap`), the legs ``LEG_GAP_CLEARANCE``
+        apart: a sole moved in by ``delta`` moves its leg in by at most ``delta``
+        (the hip stays; the thigh, nearer to it, moves less), so
+
+        .. math::
+
+            w_{min} = \\min\\big(s, \\max(w_{foot} + 0.02,\\;
+                      s - (g_{legs} - c_{legs}))\\big).
+
+        Without ``leg_gap``: ``foot_width + 2 cm + LEG_CLEARANCE`` (at most the
+        spacing), which on a narrow-soled robot brings the legs into contact.
 
         Args:
             max_step_length: The spec's ``walking.max_step_length`` [m].
             foot_width: Sole width [m].
             feet_spacing: Nominal lateral distance of the sole centres [m].
+            leg_gap: Distance between the left and right legs' collision
+                geometry at ``feet_spacing`` [m] (negative: they touch).
             **changes: Other fields.
         """
         length = positive("max_step_length", max_step_length)
-        min_width = min(
-            positive("foot_width", foot_width) + 0.02 + LEG_CLEARANCE,
-            positive("feet_spacing", feet_spacing),
-        )
+        width = positive("foot_width", foot_width)
+        spacing = positive("feet_spacing", feet_spacing)
+        if leg_gap is None:
+            min_width = min(width + 0.02 + LEG_CLEARANCE, spacing)
+        else:
+            room = max(0.0, finite("leg_gap", leg_gap) - LEG_GAP_CLEARANCE)
+            min_width = min(spacing, max(width + 0.02, spacing - room))
         fields: dict[str, object] = {
             "max_step_length": length,
             "min_width": min_width,
-            "max_width": feet_spacing + length,
+            "max_width": spacing + length,
         }
         fields.update(changes)
         return cls(**fields)  # type: ignore[arg-type]
@@ -249,6 +322,8 @@ class StepAdjustment:
         status: ``"optimal"``, or ``"failed"`` (the QP gave no solution; the
             nominal step stands, clamped to the reach).
         solve_time: Wall time of the QP [s].
+        travel_clamped: Whether the swing-travel bound is active (the swing
+            sole could not get farther in the time it has).
     """
 
     t: float
@@ -264,6 +339,7 @@ class StepAdjustment:
     timing_clamped: bool
     status: str
     solve_time: float
+    travel_clamped: bool = False
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready fields."""
@@ -282,6 +358,7 @@ class StepAdjustment:
             "timing_clamped": self.timing_clamped,
             "qp_status": self.status,
             "solve_time_s": self.solve_time,
+            "travel_clamped": self.travel_clamped,
         }
 
 
@@ -371,6 +448,17 @@ class StepAdjuster:
         local = np.clip(R.T @ (np.asarray(xi_e, dtype=float)[:2] - p), -half, half)
         return np.asarray(p + R @ local)
 
+    def unload_timing(self, xi_lateral: float, zmp_lateral: float, target: float) -> float | None:
+        """Time [s] for the capture point to come from ``xi_lateral`` to ``target``
+        with the ZMP held at ``zmp_lateral`` (one axis, ``xi - p`` grows as
+        ``e^{omega t}``: ``t = ln((p - target) / (p - xi)) / omega``), or None when
+        it never gets there (the ZMP not beyond the capture point, or the target
+        not between them)."""
+        gap0, gap1 = zmp_lateral - xi_lateral, zmp_lateral - target
+        if gap0 == 0.0 or gap1 / gap0 <= 1.0:
+            return None
+        return math.log(gap1 / gap0) / self.omega
+
     # ------------------------------------------------------------ the QP
     def adjust(
         self,
@@ -383,8 +471,23 @@ class StepAdjuster:
         remaining_bounds: tuple[float, float],
         dcm_offset_nominal: ArrayLike = (0.0, 0.0),
         p_world_zmp: ArrayLike | None = None,
+        p_world_swing: ArrayLike | None = None,
+        swing_delay: float = 0.0,
     ) -> StepAdjustment:
         """Solve for the landing point and the time to touchdown.
+
+        With ``p_world_swing`` the landing is also within the swing sole's reach in
+        the time it has, ``|u - s| <= v_max (T(sigma) - swing_delay)`` with
+        ``T(sigma) = ln(sigma) / omega``. ``T`` is concave in ``sigma``: its chord
+        between the timing limits lies below it, so the constraint with the chord is
+        linear and never allows more travel than the swing has; the disc is the
+        octagon circumscribing it (8 rows, at most 8 % more at its corners). When
+        the sole cannot reach the reach box at all in the longest swing, the
+        travel rows are dropped (the step stays feasible, ``travel_clamped``).
+
+        A step clamped at the reach whose capture point is not held gets no longer
+        swing than the nominal one: waiting only lets the capture point run
+        farther (the QP is solved again with ``sigma <= sigma_0``).
 
         Args:
             t: Now [s].
@@ -397,6 +500,10 @@ class StepAdjuster:
             dcm_offset_nominal: Nominal ``xi_e(T) - u`` [m] in world axes, shape (2,).
             p_world_zmp: ZMP held until touchdown [m], shape (2,); None: the
                 stance sole centre (e.g. :meth:`ankle_zmp` for the ankle's help).
+            p_world_swing: Where the swing sole is now [m], shape (2,); None: no
+                travel bound.
+            swing_delay: Time [s] before the swing sole starts to move (a
+                standing step's lift-off delay).
         """
         import qpsolvers
 
@@ -431,29 +538,57 @@ class StepAdjuster:
         q = -2.0 * weights * scale**2 * z_nom
         A = np.array([[1.0, 0.0, -r[0], 1.0, 0.0], [0.0, 1.0, -r[1], 0.0, 1.0]])
         b = z.copy()
+        G: NDArray[np.float64] | None = None
+        h: NDArray[np.float64] | None = None
+        delay = non_negative("swing_delay", swing_delay)
+        if p_world_swing is not None:
+            s_now = R.T @ (finite_array("p_world_swing", p_world_swing, (2,)) - p)
+            v = cfg.max_swing_speed
+            # The chord of T(sigma) = ln(sigma) / omega: T >= t_lo + k (sigma - s_lo).
+            k = (t_hi - t_lo) / (s_hi - s_lo) if s_hi > s_lo else 0.0
+            nearest = np.clip(s_now, lb[:2], ub[:2])
+            if float(np.linalg.norm(nearest - s_now)) <= v * max(t_hi - delay, 0.0):
+                angles = np.arange(8) * (math.pi / 4)
+                normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+                G = np.zeros((8, 5))
+                G[:, :2] = normals
+                G[:, 2] = -v * k
+                h = normals @ s_now + v * (t_lo - k * s_lo - delay)
         start = time.perf_counter()
-        try:
-            z_sol = qpsolvers.solve_qp(P, q, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
-        except Exception:  # noqa: BLE001 - any solver failure is recorded, not raised
-            z_sol = None
+        z_sol = self._solve(qpsolvers, P, q, G, h, A, b, lb, ub)
         solve_time = time.perf_counter() - start
         status = "optimal"
-        if z_sol is None or not np.all(np.isfinite(z_sol)):
+        if z_sol is None and G is not None:
+            z_sol = self._solve(qpsolvers, P, q, None, None, A, b, lb, ub)
+            G = h = None
+        if z_sol is None:
             status = "failed"
             u = np.clip(u_nom, lb[:2], ub[:2])
             sigma = s_nom
             x = np.array([u[0], u[1], sigma, *(z + r * sigma - u)])
         else:
             x = np.asarray(z_sol)
-        u, sigma, offset = x[:2], float(x[2]), x[3:]
         tol = 1e-5  # proxqp meets bounds to ~2e-6
-        at_limit = (x[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
-            x[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
-        )
-        clamped = bool(np.any(at_limit[:2]))
-        timing_clamped = bool(at_limit[2]) and s_hi > s_lo
+
+        def limits(x: NDArray[np.float64]) -> tuple[bool, bool, bool, bool]:
+            at = (x[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
+                x[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
+            )
+            travel = G is not None and h is not None and bool(np.any(G @ x >= h - tol))
+            held = bool(np.all(np.abs(x[3:]) <= self.capture_region() + 1e-9))
+            return bool(np.any(at[:2])), bool(at[2]) and s_hi > s_lo, travel, held
+
+        clamped, timing_clamped, travel, captured = limits(x)
+        if status == "optimal" and (clamped or travel) and not captured and x[2] > s_nom + 1e-9:
+            ub2 = ub.copy()
+            ub2[2] = max(s_nom, s_lo)
+            again = self._solve(qpsolvers, P, q, G, h, A, b, lb, ub2)
+            if again is not None:
+                x = np.asarray(again)
+                clamped, timing_clamped, travel, captured = limits(x)
+        solve_time = time.perf_counter() - start
+        u, sigma, offset = x[:2], float(x[2]), x[3:]
         remaining = math.log(max(sigma, 1.0)) / w
-        captured = bool(np.all(np.abs(offset) <= self.capture_region() + 1e-9))
         landing = p + R @ u
         return StepAdjustment(
             t=finite("t", t),
@@ -469,4 +604,26 @@ class StepAdjuster:
             timing_clamped=timing_clamped,
             status=status,
             solve_time=solve_time,
+            travel_clamped=travel,
         )
+
+    @staticmethod
+    def _solve(
+        qpsolvers: Any,
+        P: NDArray[np.float64],
+        q: NDArray[np.float64],
+        G: NDArray[np.float64] | None,
+        h: NDArray[np.float64] | None,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        ub: NDArray[np.float64],
+    ) -> NDArray[np.float64] | None:
+        """proxqp's solution, or None (any solver failure is recorded, not raised)."""
+        try:
+            x = qpsolvers.solve_qp(P, q, G=G, h=h, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
+        except Exception:  # noqa: BLE001
+            return None
+        if x is None or not np.all(np.isfinite(x)):
+            return None
+        return np.asarray(x)

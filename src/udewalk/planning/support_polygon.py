@@ -71,8 +71,8 @@ def _per_sole(name: str, value: ArrayLike, n: int, shape: tuple[int, ...]) -> li
     )
 
 
-def _cross(o: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
 def convex_hull(points: ArrayLike) -> NDArray[np.float64]:
@@ -92,21 +92,74 @@ def convex_hull(points: ArrayLike) -> NDArray[np.float64]:
             "points", f"array of shape {pts.shape}", "needs shape (N>=3, 2)"
         )
     order = np.lexsort((pts[:, 1], pts[:, 0]))
-    sorted_pts = pts[order]
-    lower: list[NDArray[np.float64]] = []
+    # On Python floats: the same products and differences as on numpy's scalars,
+    # without their per-operation overhead.
+    sorted_pts: list[tuple[float, float]] = [(x, y) for x, y in pts[order].tolist()]
+    lower: list[tuple[float, float]] = []
     for p in sorted_pts:
         while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 1e-15:
             lower.pop()
         lower.append(p)
-    upper: list[NDArray[np.float64]] = []
+    upper: list[tuple[float, float]] = []
     for p in sorted_pts[::-1]:
         while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 1e-15:
             upper.pop()
         upper.append(p)
-    hull = np.array(lower[:-1] + upper[:-1])
+    hull = np.array(lower[:-1] + upper[:-1], dtype=float).reshape(-1, 2)
     if len(hull) < 3:
         raise InvalidParameterError("points", pts.tolist(), "are collinear: no polygon")
     return hull
+
+
+class SoleRectangles:
+    """Support polygons of a robot's soles, each with a fixed rectangle.
+
+    :meth:`of` is :meth:`SupportPolygon.of_feet` of the soles given (the same
+    vertices, bit for bit) with the rectangles checked once, here, instead of at
+    every call: for a loop that builds the polygon of the soles in contact every
+    tick (the balance watch).
+
+    Args:
+        lengths: Sole length of each sole [m].
+        widths: Sole width of each sole [m].
+        offsets: Centre of each rectangle in its sole frame [m], shape (2,) each.
+    """
+
+    def __init__(
+        self, lengths: Sequence[float], widths: Sequence[float], offsets: Sequence[ArrayLike]
+    ) -> None:
+        if not len(lengths) == len(widths) == len(offsets) > 0:
+            raise InvalidParameterError(
+                "lengths", len(lengths), "needs one length, width and offset per sole"
+            )
+        # foot_rectangle's corners in the sole frame, computed as it computes them.
+        self._corners: list[NDArray[np.float64]] = []
+        for length, width, offset in zip(lengths, widths, offsets, strict=True):
+            half_l = positive("length", float(np.asarray(length))) / 2.0
+            half_w = positive("width", float(np.asarray(width))) / 2.0
+            o = finite_array("offset", offset, (2,))
+            self._corners.append(
+                np.array(
+                    [[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]]
+                )
+                + o
+            )
+
+    def of(
+        self, T_world_soles: Sequence[NDArray[np.float64]], soles: Sequence[int]
+    ) -> SupportPolygon:
+        """The convex hull of the soles ``soles`` (indices) at ``T_world_soles`` (one
+        finite (4, 4) frame per index, in that order)."""
+        corners = np.concatenate(
+            [
+                self._corners[k] @ T[:2, :2].T + T[:2, 3]
+                for k, T in zip(soles, T_world_soles, strict=True)
+            ],
+            axis=0,
+        )
+        if not np.isfinite(corners).all():
+            raise InvalidParameterError("T_world_soles", corners.tolist(), "must be finite")
+        return SupportPolygon._of_hull(convex_hull(corners))
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,6 +197,19 @@ class SupportPolygon:
             raise InvalidParameterError(
                 "vertices", v.tolist(), "must be a strictly convex counter-clockwise polygon"
             )
+        self._derive(v, edges)
+
+    @classmethod
+    def _of_hull(cls, hull: NDArray[np.float64]) -> SupportPolygon:
+        """The polygon of :func:`convex_hull`'s vertices (counter-clockwise, strictly
+        convex and collinear points dropped by construction: the checks of
+        ``__post_init__`` are skipped, the derived arrays are the same)."""
+        polygon = object.__new__(cls)
+        polygon._derive(hull, np.roll(hull, -1, axis=0) - hull)
+        return polygon
+
+    def _derive(self, v: NDArray[np.float64], edges: NDArray[np.float64]) -> None:
+        """Set the vertices ``v`` (M, 2) and what derives from them (``edges``: v[i+1] - v[i])."""
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)

@@ -54,7 +54,7 @@ SOLE_FRAMES = ("left_foot", "right_foot")
 
 def base_tilt(quaternion_xyzw: NDArray[np.float64]) -> float:
     """Angle [rad] between the base z axis and the world z axis."""
-    x, y, z, w = (float(a) for a in quaternion_xyzw)
+    x, y, z, w = np.asarray(quaternion_xyzw, dtype=float).tolist()
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (x * x + y * y + z * z + w * w)  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
@@ -118,12 +118,17 @@ class KinematicPlant(Plant):
     def _com(
         self, q: NDArray[np.float64], v: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        pin.centerOfMass(self.model, self.data, q, v)
-        pin.updateFramePlacements(self.model, self.data)
+        pin.centerOfMass(self.model, self.data, q, v)  # and the joint placements
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
     def _soles(self) -> list[NDArray[np.float64]]:
-        return [np.asarray(self.data.oMf[i].homogeneous) for i in self._sole_ids]
+        """The sole frames of the configuration :meth:`_com` was given (the sole frames
+        alone, not every frame: ``updateFramePlacement``'s values are
+        ``updateFramePlacements``')."""
+        model, data = self.model, self.data
+        return [
+            np.asarray(pin.updateFramePlacement(model, data, i).homogeneous) for i in self._sole_ids
+        ]
 
     def _support(self, soles: list[NDArray[np.float64]]) -> SupportPolygon | None:
         """Polygon of the soles on the floor (rebuilt only when they move by 1 um or more)."""
@@ -149,7 +154,7 @@ class KinematicPlant(Plant):
 
     def measure(self) -> JointState:
         """``(q, v)`` at the start of the tick (exact)."""
-        return JointState(self.t, self._q.copy(), self._v.copy())
+        return JointState._unchecked(self.t, self._q.copy(), self._v.copy())
 
     def measure_com(self) -> ComMeasurement:
         """The CoM state (the LIPM's horizontal state, the body's height)."""
@@ -171,8 +176,7 @@ class KinematicPlant(Plant):
         soles = self._soles()
         self.lipm.set_support(self._support(soles))
         applied = self.lipm.step(zmp)
-        state = self.lipm.measure_com()
-        c, cd = state.p_world_com[:2], state.v_world_com[:2]
+        c, cd = self.lipm.horizontal_state()
         q = q_d.copy()
         q[0:2] += c - c_d[:2]
         v = v_d.copy()
@@ -193,9 +197,10 @@ class KinematicPlant(Plant):
         zmp: NDArray[np.float64],
         push: NDArray[np.float64],
     ) -> PlantTruth:
-        touching = np.array([T[2, 3] - self.floor_height <= self.contact_height for T in soles])
+        floor, height = self.floor_height, self.contact_height
+        touching = np.array([T[2, 3] - floor <= height for T in soles])
         unknown = np.full((2, 3), np.nan)  # forces and CoPs are not modelled
-        return PlantTruth(
+        return PlantTruth._unchecked(
             t=self.t,
             p_world_com=p_world_com,
             v_world_com=v_world_com,
@@ -208,6 +213,9 @@ class KinematicPlant(Plant):
             non_foot_contact=False,
             base_height=float(self._q[2]) - self.floor_height,
             base_tilt=base_tilt(self._q[3:7]),
+            min_leg_distance=math.nan,
+            self_penetration=0.0,
+            leg_contact=False,
         )
 
     def truth(self) -> PlantTruth:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +39,14 @@ class LipmStep:
     clamped: bool
     acceleration_applied: NDArray[np.float64]
     push_acceleration: NDArray[np.float64]
+
+    @classmethod
+    def _unchecked(cls, **fields: Any) -> LipmStep:
+        """Built without the frozen dataclass's per-field ``object.__setattr__`` (every
+        field given; the class has no checks to skip): for the per-tick caller."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
 
 
 class LipmPlant(Plant):
@@ -111,6 +120,11 @@ class LipmPlant(Plant):
             v_world_com=np.array([self._v[0], self._v[1], 0.0]),
         )
 
+    def horizontal_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The horizontal CoM position [m] and velocity [m/s], shape (2,) each (the
+        plant's own arrays, replaced at each step: read them, do not write them)."""
+        return self._c, self._v
+
     def step(self, p_world_zmp: ArrayLike) -> LipmStep:
         """Advance one tick with the commanded ZMP [m], shape (2,)."""
         p_cmd = finite_array("p_world_zmp", p_world_zmp, (2,))
@@ -127,28 +141,35 @@ class LipmPlant(Plant):
         times.sort()
         w = self.params.omega
         m = self.params.mass
-        c, v = self._c, self._v
-        v0 = v.copy()
-        impulse = np.zeros(2)  # integral of F_xy over the tick [N s]
+        mw2 = m * w * w
+        # Per axis on Python floats: the same operations, in the same order, as on
+        # numpy's (2,) arrays (elementwise IEEE arithmetic), without their overhead.
+        (cx, cy), (vx, vy) = self._c.tolist(), self._v.tolist()
+        vx0, vy0 = vx, vy
+        px, py = p.tolist()
+        ix = iy = 0.0  # integral of F_xy over the tick [N s]
         for a, b in zip(times[:-1], times[1:], strict=True):
             h = b - a
             if h <= 0.0:
                 continue
-            force = self.pushes.force_at(a)[:2]
-            u = p - force / (m * w * w)
+            fx, fy = self.pushes.force_at(a)[:2].tolist()
+            ux, uy = px - fx / mw2, py - fy / mw2
             ch, sh = math.cosh(w * h), math.sinh(w * h)
-            c, v = u + (c - u) * ch + v / w * sh, (c - u) * w * sh + v * ch
-            impulse += force * h
-        self._c, self._v = c, v
+            cx, vx = ux + (cx - ux) * ch + vx / w * sh, (cx - ux) * w * sh + vx * ch
+            cy, vy = uy + (cy - uy) * ch + vy / w * sh, (cy - uy) * w * sh + vy * ch
+            ix += fx * h
+            iy += fy * h
+        self._c, self._v = np.array([cx, cy]), np.array([vx, vy])
         self._ticks += 1
-        push_acceleration = impulse / (m * self._dt)
-        return LipmStep(
+        mdt, dt = m * self._dt, self._dt
+        ax, ay = ix / mdt, iy / mdt
+        return LipmStep._unchecked(
             t=t0,
             zmp_commanded=p_cmd,
             zmp_applied=p,
             clamped=clamped,
-            acceleration_applied=(v - v0) / self._dt - push_acceleration,
-            push_acceleration=push_acceleration,
+            acceleration_applied=np.array([(vx - vx0) / dt - ax, (vy - vy0) / dt - ay]),
+            push_acceleration=np.array([ax, ay]),
         )
 
 

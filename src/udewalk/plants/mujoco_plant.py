@@ -46,8 +46,9 @@ _FLOOR_BIT = 1
 _LEG_BITS = {"left": 2, "right": 4}
 _UPPER_LIMB_BIT = 8
 #: The CoPs of two unloaded feet (copied: ``np.full`` costs several times a copy).
-_NAN_2X3 = np.full((2, 3), np.nan)
-_NAN_2X3.flags.writeable = False
+_HOMOGENEOUS_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_NAN_3 = (math.nan, math.nan, math.nan)
+_HOMOGENEOUS_ROW.flags.writeable = False
 
 
 class MujocoRobot(Protocol):
@@ -120,6 +121,14 @@ class JointState:
     t: float
     q: NDArray[np.float64]
     v: NDArray[np.float64]
+
+    @classmethod
+    def _unchecked(cls, t: float, q: NDArray[np.float64], v: NDArray[np.float64]) -> JointState:
+        """A state built without the frozen dataclass's per-field ``__setattr__`` (a
+        plant's measurement of every tick; the class has no checks to skip)."""
+        state = object.__new__(cls)
+        state.__dict__.update(t=t, q=q, v=v)
+        return state
 
 
 @dataclass(frozen=True)
@@ -507,6 +516,7 @@ class MujocoPlant(Plant):
         self.tau_limit = np.array(
             [self.model.actuator_ctrlrange[a, 1] for a in self._act_idx], dtype=float
         )
+        self._nu = int(m.nu)  # the torques a command carries (apply's check)
 
     def _index_limbs(self) -> None:
         """Body and geom index arrays of the legs (for self contacts and leg distance)."""
@@ -629,7 +639,7 @@ class MujocoPlant(Plant):
         v[3:6] = qvel[va + 3 : va + 6]
         q[self._pin_q_idx] = qpos[self._mj_q_idx]
         v[self._pin_v_idx] = qvel[self._mj_v_idx]
-        return JointState(float(d.time), q, v)
+        return JointState._unchecked(float(d.time), q, v)
 
     def measure_com(self) -> ComMeasurement:
         """CoM position and velocity computed by Pinocchio from the measured ``(q, v)``."""
@@ -692,11 +702,13 @@ class MujocoPlant(Plant):
         self._geom_allowed_list: list[bool] = self._geom_allowed_on_floor.tolist()
         self._geom_leg_list: list[int] = self._geom_leg.tolist()
         self._sole_bodies = np.array(feet)
+        self._sole_body_list: list[int] = [int(b) for b in feet]
         # The sole frames in their MuJoCo bodies (a body's frame is its URDF link's,
         # Pinocchio's joint frame).
         self._T_body_sole = np.stack(
             [pm.frames[pm.getFrameId(FOOT_FRAMES[s])].placement.homogeneous for s in FOOT_FRAMES]
         )
+        self._T_body_sole_rotation = np.ascontiguousarray(self._T_body_sole[:, :3, :])
         self._contact_cache: tuple[int, _ContactTruth] | None = None
         # MuJoCo's warning counters, a view of ``self.data`` (``d.warning.number``
         # builds one per access): rebuilt when ``self.data`` is another object.
@@ -744,8 +756,10 @@ class MujocoPlant(Plant):
         # whose rows are the normal, geom1 -> geom2, and the tangents) and the
         # frame's transpose applied.
         contact_force, m, d, wrench = self._mj.mj_contactForce, self.model, self.data, self._wrench
-        frames, points = contact.frame[:n].tolist(), contact.pos[:n].tolist()
-        force, cop = np.zeros((2, 3)), _NAN_2X3.copy()
+        forces: list[tuple[float, float, float]] = []
+        cops: list[tuple[float, float, float]] = []
+        if rows[0] or rows[1]:
+            frames, points = contact.frame[:n].tolist(), contact.pos[:n].tolist()
         for side in (0, 1):
             fx = fy = fz = mx = my = mz = 0.0
             for i, sign in zip(rows[side], signs[side], strict=True):
@@ -760,15 +774,18 @@ class MujocoPlant(Plant):
                 mx += f_z * px
                 my += f_z * py
                 mz += f_z * pz
-            force[side] = (fx, fy, fz)
-            if fz > 1e-9:
-                cop[side] = (mx / fz, my / fz, mz / fz)
-        n_left, n_right = len(rows[0]), len(rows[1])
+            forces.append((fx, fy, fz))
+            cops.append((mx / fz, my / fz, mz / fz) if fz > 1e-9 else _NAN_3)
         penetration = 0.0
         if robot_rows:
             penetration = max(0.0, -float(np.min(contact.dist[:n][robot_rows])))
         truth = _ContactTruth(
-            force, cop, np.array([n_left, n_right]), non_foot, penetration, leg_contact
+            np.array(forces),
+            np.array(cops),
+            np.array([len(rows[0]), len(rows[1])]),
+            non_foot,
+            penetration,
+            leg_contact,
         )
         self._contact_cache = (self._steps, truth)
         return truth
@@ -901,7 +918,7 @@ class MujocoPlant(Plant):
         # The controller's torques: the full check only when the cheap one fails.
         if not (
             isinstance(tau, np.ndarray)
-            and tau.shape == (self.nu,)
+            and tau.shape == (self._nu,)
             and tau.dtype == np.float64
             and math.isfinite(float(tau.sum()))
         ):
@@ -924,11 +941,16 @@ class MujocoPlant(Plant):
         mujoco.mj_comPos(m, d)
         mujoco.mj_comVel(m, d)
         mujoco.mj_subtreeVel(m, d)
-        bodies = self._sole_bodies
-        R = d.xmat[bodies].reshape(2, 3, 3)
-        soles = R @ self._T_body_sole[:, :3, :]
-        soles[:, :, 3] += d.xpos[bodies]
-        T_world_soles = np.concatenate((soles, self._T_body_sole[:, 3:, :]), axis=1)
+        left, right = self._sole_body_list
+        xmat, xpos = d.xmat, d.xpos  # one access each: each builds a view
+        R = np.empty((2, 9))
+        R[0], R[1] = xmat[left], xmat[right]
+        soles = R.reshape(2, 3, 3) @ self._T_body_sole_rotation  # (2, 3, 4)
+        soles[0, :, 3] += xpos[left]
+        soles[1, :, 3] += xpos[right]
+        T_world_soles = np.empty((2, 4, 4))
+        T_world_soles[:, :3, :] = soles
+        T_world_soles[:, 3, :] = _HOMOGENEOUS_ROW
         force, cop = contacts.foot_force_in_world, contacts.cop_in_world
         # The ZMP of the loaded feet (finite CoP, fz > 0), in floats: two feet.
         (fz_l, fz_r), ((x_l, y_l), (x_r, y_r)) = force[:, 2].tolist(), cop[:, :2].tolist()
@@ -945,8 +967,10 @@ class MujocoPlant(Plant):
         else:
             zmp = np.full(2, np.nan)
         base = self._base_body
-        return PlantTruth(
-            t=self.t,
+        # Every field given, from MuJoCo's arrays: built without the frozen
+        # dataclass's per-field __setattr__ (PlantTruth has no checks to skip).
+        return PlantTruth._unchecked(
+            t=float(d.time),
             p_world_com=d.subtree_com[0].copy(),
             v_world_com=d.subtree_linvel[0].copy(),
             push_force_in_world=self._last_push.copy(),
@@ -956,8 +980,8 @@ class MujocoPlant(Plant):
             cop_in_world=cop,
             p_world_zmp=zmp,
             non_foot_contact=contacts.non_foot_contact,
-            base_height=float(d.xpos[base, 2]),
-            base_tilt=math.acos(min(1.0, max(-1.0, float(d.xmat[base, 8])))),
+            base_height=float(xpos[base, 2]),
+            base_tilt=math.acos(min(1.0, max(-1.0, float(xmat[base, 8])))),
             min_leg_distance=self._sampled_leg_distance(contacts.leg_contact),
             self_penetration=contacts.self_penetration,
             leg_contact=contacts.leg_contact,

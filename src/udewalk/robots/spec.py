@@ -316,19 +316,23 @@ class SpeedGait:
         double_support_duration: Duration of a double support between two
             steps [s]; None: the spec's, else the rule's (half a single support).
         swing_height: Apex height of the swing sole [m]; None: the spec's or the rule's.
+        com_height: CoM height of the walk [m] (the LIPM's ``z_c``; a lower CoM
+            lengthens the reach of the legs); None: the spec's ``walking.com_height``.
     """
 
     speed: float
     single_support_duration: float
     double_support_duration: float | None = None
     swing_height: float | None = None
+    com_height: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "speed", positive("speed", self.speed))
         for name in ("single_support_duration", "double_support_duration"):
             object.__setattr__(self, name, _phase_duration(name, getattr(self, name)))
-        if self.swing_height is not None:
-            object.__setattr__(self, "swing_height", positive("swing_height", self.swing_height))
+        for name in ("swing_height", "com_height"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, positive(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -656,7 +660,7 @@ def _gait(walking: _Table) -> GaitSpec:
             for name in ("speed", "single_support_duration")
             if (value := table.required(name, (int, float))) is not None
         }
-        for name in ("double_support_duration", "swing_height"):
+        for name in ("double_support_duration", "swing_height", "com_height"):
             if (value := table.optional(name, (int, float))) is not None:
                 values_i[name] = value
         table.reject_unknown()

@@ -444,7 +444,9 @@ def _settings_costs(mujoco: Any, plant: Any, snapshots: list[Any]) -> dict[str, 
 
 def _recorder_mb(capacity: int, nq: int, nu: int) -> float:
     recorder = Recorder(capacity, nq, nu)
-    return sum(a.nbytes for a in vars(recorder).values() if isinstance(a, np.ndarray)) / 2**20
+    # The arrays that own their memory (a column of a block is a view of it).
+    arrays = [a for a in vars(recorder).values() if isinstance(a, np.ndarray) and a.base is None]
+    return sum(a.nbytes for a in arrays) / 2**20
 
 
 def bench_kinematic_walk(robot: str, steps: int, step_length: float | None) -> dict[str, Any]:

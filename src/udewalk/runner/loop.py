@@ -18,7 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from udewalk.metrics.balance import BalanceOutcome, BalanceWatch, dcm_margin
+from udewalk.metrics.balance import BalanceOutcome, BalanceWatch, soles_dcm_margin
+from udewalk.planning.support_polygon import SoleRectangles
 from udewalk.plants.base import PlantTruth
 from udewalk.plants.mujoco_plant import JointState
 from udewalk.runner.recorder import Recorder
@@ -130,7 +131,13 @@ def run(
     )
     balance_from = math.inf if scenario.balance_from is None else scenario.balance_from
     # Each sole's own rectangle (left, right: the order of T_world_soles).
-    soles = [(r.length, r.width, r.offset) for r in controller.robot.spec.foot.rectangles]
+    rectangles = controller.robot.spec.foot.rectangles
+    soles = SoleRectangles(
+        [r.length for r in rectangles],
+        [r.width for r in rectangles],
+        [r.offset for r in rectangles],
+    )
+    in_contact: dict[tuple[bool, ...], list[int]] = {}  # feet_in_contact -> sole indices
     mass = controller.robot.mass
     outcome, failure = "completed", None
     progress_every = max(1, int(round(0.1 / dt)))
@@ -161,14 +168,12 @@ def run(
             after = truth()
             margin = math.nan
             if watch is not None and after.t >= balance_from - 1e-9:
-                contact = [k for k, c in enumerate(after.feet_in_contact) if c]
-                margin = dcm_margin(
-                    after.p_world_com,
-                    after.v_world_com,
-                    [after.T_world_soles[k] for k in contact],
-                    [soles[k][0] for k in contact],
-                    [soles[k][1] for k in contact],
-                    offset=[soles[k][2] for k in contact],
+                touching = tuple(after.feet_in_contact.tolist())
+                contact = in_contact.get(touching)
+                if contact is None:
+                    contact = in_contact[touching] = [k for k, c in enumerate(touching) if c]
+                margin = soles_dcm_margin(
+                    soles, after.p_world_com, after.v_world_com, after.T_world_soles, contact
                 )
             add(
                 t=state.t,

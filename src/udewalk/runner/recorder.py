@@ -15,6 +15,21 @@ from udewalk.walking.walking_status import WalkingStatus
 
 #: Order of the feet in the per-foot arrays.
 FEET: tuple[str, str] = ("left", "right")
+#: The per-tick scalars (float), columns of one block written once a tick, and
+#: the value of a row before it is written.
+_SCALARS: tuple[tuple[str, float], ...] = (
+    ("t", 0.0),
+    ("wholebody_com_error", math.nan),
+    ("wholebody_solve_time", math.nan),
+    ("ctrl_time", math.nan),
+    ("plant_time", math.nan),
+    ("base_height", 0.0),
+    ("base_tilt", 0.0),
+    ("com_speed", 0.0),
+    ("dcm_margin", math.nan),
+    ("min_leg_distance", math.nan),
+    ("self_penetration", 0.0),
+)
 
 
 class Recorder:
@@ -35,10 +50,28 @@ class Recorder:
         nu: Number of torques (0: none recorded).
     """
 
+    # Columns of the block of per-tick scalars (_SCALARS), set in __init__.
+    t: NDArray[np.float64]
+    wholebody_com_error: NDArray[np.float64]
+    wholebody_solve_time: NDArray[np.float64]
+    ctrl_time: NDArray[np.float64]
+    plant_time: NDArray[np.float64]
+    base_height: NDArray[np.float64]
+    base_tilt: NDArray[np.float64]
+    com_speed: NDArray[np.float64]
+    dcm_margin: NDArray[np.float64]
+    min_leg_distance: NDArray[np.float64]
+    self_penetration: NDArray[np.float64]
+
     def __init__(self, capacity: int, nq: int, nu: int = 0) -> None:
         self.n = 0
         n = capacity
-        self.t = np.zeros(n)
+        # The scalars of a tick in one row (one write a tick); each is a column view.
+        self._scalars = np.empty((n, len(_SCALARS)))
+        for i, (name, initial) in enumerate(_SCALARS):
+            column = self._scalars[:, i]
+            column[:] = initial
+            setattr(self, name, column)
         self.q = np.zeros((n, nq))
         self.com = np.zeros((n, 3))
         self.com_ref = np.zeros((n, 3))
@@ -55,23 +88,13 @@ class Recorder:
         self.a_commanded = np.zeros((n, 2))
         self.a_achieved = np.zeros((n, 2))
         self.clamped = np.zeros(n, dtype=bool)
-        self.wholebody_com_error = np.full(n, np.nan)
-        self.wholebody_solve_time = np.full(n, np.nan)
         self.nu = nu
         self.tau = np.zeros((n, nu))
         self.contact_force = np.full((n, 2, 3), np.nan)
         self.cop_in_world = np.full((n, 2, 3), np.nan)  # cop_in_sole is derived in arrays()
         self._T_world_soles_start = np.full((2, 4, 4), np.nan)  # before the first tick
         self.push_force = np.zeros((n, 3))
-        self.ctrl_time = np.full(n, np.nan)
-        self.plant_time = np.full(n, np.nan)
-        self.base_height = np.zeros(n)
-        self.base_tilt = np.zeros(n)
-        self.com_speed = np.zeros(n)
-        self.dcm_margin = np.full(n, np.nan)
         self.non_foot_contact = np.zeros(n, dtype=bool)
-        self.min_leg_distance = np.full(n, np.nan)
-        self.self_penetration = np.zeros(n)
         self.leg_contact = np.zeros(n, dtype=bool)
         self.p_world_com_true = np.zeros((n, 3))
 
@@ -96,7 +119,21 @@ class Recorder:
         first tick's is kept.
         """
         k = self.n
-        self.t[k] = t
+        nu = self.nu
+        v_com = after.v_world_com
+        self._scalars[k] = (
+            t,
+            status.wholebody_com_error,
+            status.wholebody_solve_time,
+            ctrl_time,
+            plant_time,
+            after.base_height,
+            after.base_tilt,
+            math.hypot(v_com[0], v_com[1]),
+            dcm_margin,
+            after.min_leg_distance,
+            after.self_penetration if nu else 0.0,
+        )
         self.q[k] = q
         self.com[k] = com
         sample = status.sample
@@ -104,7 +141,7 @@ class Recorder:
         self.com_wholebody[k] = status.p_world_com
         zmp = after.p_world_zmp
         # A plant that knows its ZMP (kinematic) gives it; else the whole-body layer's.
-        self.zmp[k] = zmp if self.nu == 0 and np.isfinite(zmp).all() else status.zmp_applied
+        self.zmp[k] = zmp if nu == 0 and np.isfinite(zmp).all() else status.zmp_applied
         self.zmp_contact[k] = zmp
         self.zmp_cmd[k] = status.zmp_commanded
         self.zmp_ref[k] = sample.p_world_zmp
@@ -117,27 +154,16 @@ class Recorder:
         self.a_commanded[k] = status.a_commanded
         self.a_achieved[k] = status.a_achieved
         self.clamped[k] = status.clamped
-        self.wholebody_com_error[k] = status.wholebody_com_error
-        self.wholebody_solve_time[k] = status.wholebody_solve_time
-        if self.nu:  # a plant with forces (and torques)
+        if nu:  # a plant with forces (and torques)
             if command.tau is not None:
                 self.tau[k] = command.tau
             self.contact_force[k] = after.foot_force_in_world
             self.cop_in_world[k] = after.cop_in_world
             if k == 0:
                 self._T_world_soles_start[:] = before.T_world_soles
-            self.self_penetration[k] = after.self_penetration
             self.leg_contact[k] = after.leg_contact
         self.push_force[k] = push
-        self.ctrl_time[k] = ctrl_time
-        self.plant_time[k] = plant_time
-        self.base_height[k] = after.base_height
-        self.base_tilt[k] = after.base_tilt
-        v_com = after.v_world_com
-        self.com_speed[k] = math.hypot(v_com[0], v_com[1])
-        self.dcm_margin[k] = dcm_margin
         self.non_foot_contact[k] = after.non_foot_contact
-        self.min_leg_distance[k] = after.min_leg_distance
         self.p_world_com_true[k] = after.p_world_com
         self.n = k + 1
 

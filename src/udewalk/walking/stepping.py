@@ -46,13 +46,68 @@ from udewalk.planning.step_adjuster import StepAdjuster, StepAdjusterConfig, Ste
 
 def default_adjuster_config(robot: Any, **changes: object) -> StepAdjusterConfig:
     """:meth:`StepAdjusterConfig.for_robot` for ``robot``: its step-length limit, sole
-    width and the spacing of its soles at its initial posture, with ``changes``."""
+    width, the spacing of its soles and the gap between its legs (:func:`leg_gap`)
+    at its initial posture, the swing speed of its gait table (twice the step limit
+    in the fastest single support), with ``changes``."""
     left = np.asarray(robot.frame_placement("left_foot").translation)
     right = np.asarray(robot.frame_placement("right_foot").translation)
     spacing = float(np.linalg.norm((left - right)[:2]))
+    fields: dict[str, object] = {}
+    rows = getattr(getattr(robot.spec, "gait", None), "gait_by_speed", ())
+    if rows:
+        # A nominal swing of the longest step (behind to ahead of the stance sole)
+        # in the spec's fastest single support.
+        fastest = min(float(row.single_support_duration) for row in rows)
+        fields["max_swing_speed"] = 2.0 * float(robot.spec.max_step_length) / fastest
+    fields.update(changes)
     return StepAdjusterConfig.for_robot(
-        robot.spec.max_step_length, robot.foot_width, spacing, **changes
+        robot.spec.max_step_length,
+        robot.foot_width,
+        spacing,
+        leg_gap(robot, np.asarray(robot.q0, dtype=float)),
+        **fields,
     )
+
+
+_LEG_GAPS: dict[tuple[int, bytes], float | None] = {}
+
+
+def leg_gap(robot: Any, q: NDArray[np.float64]) -> float | None:
+    """Smallest distance [m] between the left and the right leg's collision geometry
+    at ``q`` (Pinocchio's collision model of the URDF; a leg is the chain of joints
+    from the free flyer to its sole frame); None when the model has no leg geometry
+    or it cannot be loaded. Cached per robot and posture."""
+    key = (id(robot), np.asarray(q, dtype=float).tobytes())
+    if key in _LEG_GAPS:
+        return _LEG_GAPS[key]
+    gap: float | None = None
+    try:
+        model = robot.model
+        geometry = robot.collision_model.copy()
+    except Exception:  # noqa: BLE001 - no collision model: the sole-width rule applies
+        geometry = None
+    if geometry is not None:
+
+        def chain(frame: str) -> set[int]:
+            joints, j = set(), model.frames[model.getFrameId(frame)].parentJoint
+            while j > 1:  # 0 the universe, 1 the free flyer
+                joints.add(int(j))
+                j = model.parents[j]
+            return joints
+
+        left, right = chain("left_foot"), chain("right_foot")
+        objects = list(geometry.geometryObjects)
+        a = [i for i, g in enumerate(objects) if g.parentJoint in left]
+        b = [i for i, g in enumerate(objects) if g.parentJoint in right]
+        for i in a:
+            for j in b:
+                geometry.addCollisionPair(pin.CollisionPair(i, j))
+        if a and b:
+            geometry_data = pin.GeometryData(geometry)
+            pin.computeDistances(model, model.createData(), geometry, geometry_data, q)
+            gap = float(min(r.min_distance for r in geometry_data.distanceResults))
+    _LEG_GAPS[key] = gap
+    return gap
 
 
 #: Gravity [m/s^2]: the bound of the estimate the prediction takes as a force.
@@ -96,9 +151,20 @@ class Stepping:
         self._every = 1
         self.recovery_steps = 0
         self._d_filtered = np.zeros(2)
+        self._d_lean = np.zeros(2)
+        self._d_last = np.zeros(2)
         self._alpha = 1.0
+        self._alpha_lean = 1.0
         self._armed = 0
         self._spacing = 0.0
+        self._unloading: WalkReference | None = None
+        #: When the walk resumed after a recovery (set by the controller) [s].
+        self.resumed_at: list[float] = []
+
+    @property
+    def pending(self) -> bool:
+        """Whether a recovery swing is under way (planned, not yet touched down)."""
+        return self._pending is not None
 
     @property
     def steps_taken(self) -> int:
@@ -137,7 +203,10 @@ class Stepping:
         spacing = float(np.linalg.norm((left - right)[:2]))
         self._spacing = spacing
         config = self._given or StepAdjusterConfig.for_robot(
-            self.robot.spec.max_step_length, self.robot.foot_width, spacing
+            self.robot.spec.max_step_length,
+            self.robot.foot_width,
+            spacing,
+            leg_gap(self.robot, np.asarray(q, dtype=float)),
         )
         self.adjuster = StepAdjuster(
             self.omega, config, self.robot.foot_length, self.robot.foot_width
@@ -146,13 +215,44 @@ class Stepping:
         self.adjuster.adjust(0.0, np.zeros(2), np.eye(4), "left", np.zeros(2), 0.3, (0.2, 0.4))
         self._every = max(1, int(round(config.check_period / self.dt)))
         self._alpha = 1.0 - math.exp(-self.dt / config.d_hat_filter_time)
+        self._alpha_lean = 1.0 - math.exp(-self.dt / config.lean_filter_time)
         self._d_filtered = np.zeros(2)
+        self._d_lean = np.zeros(2)
+        self._d_last = np.zeros(2)
         self._armed = 0
         self._tick = 0
         self.log = []
         self.check_times = []
         self._pending = None
+        self._unloading = None
+        self.resumed_at = []
         self.recovery_steps = 0
+
+    def lean(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The CoM shift [m] and its rate [m/s] (each shape (2,)) into a sustained
+        force that the controller adds to the followed plan, or None (``use_d_hat``
+        off, or before :meth:`reset`).
+
+        .. math::
+
+            \\Delta c = -\\hat d_{lean} / \\omega^2, \\qquad
+            \\dot{\\hat d}_{lean} = (\\hat d - \\hat d_{lean}) / \\tau_{lean}
+
+        With the CoM at ``c_ref + Delta c`` the LIPM under ``d`` has the plan's ZMP,
+        ``c - (a_ref - d) / omega^2 = p_ref`` once ``d_lean = d``; without it the UDE
+        moves the ZMP ``d / omega^2`` off the plan's. ``|Delta c|`` is capped at
+        ``max_lean``."""
+        adjuster = self.adjuster
+        if adjuster is None or not adjuster.config.use_d_hat:
+            return None
+        cfg = adjuster.config
+        w2 = self.omega * self.omega
+        shift = -self._d_lean / w2
+        rate = -(self._d_last - self._d_lean) / (cfg.lean_filter_time * w2)
+        norm = float(np.hypot(shift[0], shift[1]))
+        if norm > cfg.max_lean:
+            return shift * (cfg.max_lean / norm), np.zeros(2)
+        return shift, rate
 
     # ------------------------------------------------------------ per tick
     def check(
@@ -185,11 +285,15 @@ class Stepping:
             norm = float(np.hypot(d[0], d[1]))
             d2 = d[:2] * min(1.0, GRAVITY / norm) if norm > 0.0 else d[:2]
             self._d_filtered += self._alpha * (d2 - self._d_filtered)
+            self._d_lean += self._alpha_lean * (d2 - self._d_lean)
+            self._d_last = d2.copy()
         if (self._tick - 1) % self._every != 0:
             return None
         start = time.perf_counter()
+        # With the estimate in the prediction, its sustained part (see ``lean``).
+        used = self._d_lean if self.adjuster.config.use_d_hat else self._d_filtered
         try:
-            return self._check(t, q, v, self._d_filtered.copy(), reference, sample_at)
+            return self._check(t, q, v, used.copy(), reference, sample_at)
         finally:
             self.check_times.append(time.perf_counter() - start)
 
@@ -239,13 +343,29 @@ class Stepping:
             # After a recovery step the capture point rests over the landed sole by
             # design, near the polygon's edge: a further step once it leaves it.
             after_step = isinstance(reference, RecoveryStepReference)
+            if after_step:
+                if adjuster.standing_needs_step(xi_h, phase.polygon, True):
+                    if self._persists(True):
+                        return self._standing_step(t, c, cd, d, xi_e, sample)
+                    return None
+                closing = self._closing_step(t, c, cd, d, xi_e, sample)
+                if closing is not None:
+                    self._armed = 0
+                    return closing
+            # A capture point the near ankle holds, all the load on it: the far foot
+            # is lifted and put back (before a step out, which would have to unload
+            # the near foot and let the capture point run: laterally one step holds
+            # about what the ankle holds, metrics.lateral_step_push_bounds).
+            unload = self._unload_plan(xi_e, sample) if cfg.unload_steps else None
+            if unload is not None:
+                if self._persists(True):
+                    return self._unloading_step(t, c, cd, d, xi_e, sample, unload)
+                return None
             if adjuster.standing_needs_step(xi_h, phase.polygon, after_step):
                 if self._persists(True):
                     return self._standing_step(t, c, cd, d, xi_e, sample)
                 return None
             self._armed = 0
-            if isinstance(reference, RecoveryStepReference):
-                return self._closing_step(t, c, cd, d, xi_e, sample)
             return None
         remaining = phase.t_end - t
         if remaining < cfg.min_remaining:
@@ -257,6 +377,12 @@ class Stepping:
         # up to ``room`` off the plan's, takes (sigma - 1) room of it by touchdown,
         # and the next sole holds ``room``: a step is needed once |d| > room (per
         # axis of the sole, the capture region of the adjuster).
+        if (
+            isinstance(reference, RecoveryStepReference)
+            and self._unloading is not None
+            and self._unloading is reference
+        ):
+            return self._unload_retarget(t, c, cd, d, xi_e, sample, reference, remaining)
         if isinstance(reference, RecoveryStepReference):
             landing = reference.landed
             xi_ref = reference.dcm(t) - reference.zmp_shift
@@ -300,10 +426,19 @@ class Stepping:
         # A walk's own offset at touchdown is the nominal one; a recovery step aims
         # the capture point at the sole.
         offset = np.zeros(2) if isinstance(reference, RecoveryStepReference) else nominal_xi - u_nom
-        adjustment = adjuster.adjust(
-            t, xi_e, stance.T_world_sole, swing, u_nom, remaining, (lo, hi), offset, p_zmp
-        )
         T_swing = sample.T_world_foot(swing)
+        adjustment = adjuster.adjust(
+            t,
+            xi_e,
+            stance.T_world_sole,
+            swing,
+            u_nom,
+            remaining,
+            (lo, hi),
+            offset,
+            p_zmp,
+            p_world_swing=T_swing[:2, 3],
+        )
         later = reference.sample(t + self.dt)
         v_swing = (later.T_world_foot(swing)[:3, 3] - T_swing[:3, 3]) / self.dt
         return self._recovery(
@@ -368,6 +503,185 @@ class Stepping:
         T_swing = feet[adjustment.swing].T_world_sole
         return self._lift("standing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
 
+    def _unload_plan(
+        self, xi_e: NDArray[np.float64], sample: ReferenceSample
+    ) -> tuple[Side, NDArray[np.float64], float] | None:
+        """Standing: whether the near sole holds the capture point alone. When
+        ``xi_e`` is (laterally) within ``unload_margin`` of the near sole's centre or
+        beyond it, and short of that sole's braking point (``unload_zmp_margin``
+        inside its outer edge; forward, inside the sole), the far foot carries little
+        or no load: the near side, the ZMP and the swing time of
+        :meth:`_unload_zmp`. None otherwise."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        feet = {f.side: f for f in sample.phase.footsteps}
+        if set(feet) != {"left", "right"}:
+            return None
+        mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+        R = feet["left"].T_world_sole[:2, :2]
+        half = 0.5 * float(
+            np.linalg.norm(feet["left"].p_world_sole[:2] - feet["right"].p_world_sole[:2])
+        )
+        lateral = float((R.T @ (xi_e - mid))[1])
+        if abs(lateral) < half - cfg.unload_margin:
+            return None
+        near: Side = "left" if lateral > 0.0 else "right"
+        found = self._unload_zmp(xi_e, feet[near], mid, half, 0.0)
+        if found is None:
+            return None
+        return near, found[0], found[1]
+
+    def _unload_zmp(
+        self,
+        xi_e: NDArray[np.float64],
+        stance: Footstep,
+        mid: NDArray[np.float64],
+        half: float,
+        elapsed: float,
+    ) -> tuple[NDArray[np.float64], float] | None:
+        """The ZMP on ``stance`` and the swing time [s] from now that bring the
+        capture point back to ``unload_target`` of the way from the feet's midpoint
+        ``mid`` to the stance sole (``half`` the spacing). The braking ZMP
+        (``unload_zmp_margin`` inside the outer edge, the capture point's forward
+        position clipped to the sole) does it in :meth:`StepAdjuster.unload_timing`;
+        when that is shorter than the swing can be (``min_step_duration`` less the
+        ``elapsed`` swing), the ZMP is moved in so that the capture point gets there
+        at the shortest swing instead of overshooting. None when the capture point is
+        beyond the braking point, or out of the sole forward or back."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        R = stance.T_world_sole[:2, :2]
+        sign = 1.0 if stance.side == "left" else -1.0
+        m = cfg.unload_zmp_margin
+        room = np.maximum([adjuster.foot_length / 2 - m, adjuster.foot_width / 2 - m], 0.0)
+        local = R.T @ (xi_e - mid)
+        x_stance = float((R.T @ (stance.p_world_sole[:2] - mid))[0])
+        if abs(local[0] - x_stance) > room[0]:
+            return None  # the capture point leaves the sole forward or back: a real step
+        far_out = xi_e + R @ np.array([0.0, sign * 10.0 * half])
+        p_zmp = adjuster.ankle_zmp(far_out, stance.T_world_sole, room)
+        zmp_lateral = float((R.T @ (p_zmp - mid))[1])
+        target = sign * half * cfg.unload_target
+        duration = adjuster.unload_timing(float(local[1]), zmp_lateral, target)
+        if duration is None:
+            return None  # beyond the braking point: a step out
+        shortest = max(cfg.min_step_duration - elapsed, cfg.min_remaining)
+        if duration < shortest:
+            # xi(T) = p + (xi0 - p) e^{omega T} = target at T = shortest.
+            e = math.exp(adjuster.omega * shortest)
+            p_lat = (float(local[1]) * e - target) / (e - 1.0)
+            p_zmp = p_zmp + R @ np.array([0.0, p_lat - zmp_lateral])
+            duration = shortest
+        return p_zmp, min(duration, max(cfg.unload_max_duration - elapsed, shortest))
+
+    def _unloading_step(
+        self,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        xi_e: NDArray[np.float64],
+        sample: ReferenceSample,
+        plan: tuple[Side, NDArray[np.float64], float],
+    ) -> WalkReference:
+        """The far foot lifted now and put back where it is (:meth:`_unload_plan`)."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        near, p_zmp, duration = plan
+        feet = {f.side: f for f in sample.phase.footsteps}
+        swing: Side = "right" if near == "left" else "left"
+        t_td = t + adjuster.config.lift_off_delay + duration
+        adjustment = self._unload_adjustment(
+            t, swing, feet[swing].p_world_sole[:2], xi_e, p_zmp, t_td
+        )
+        T_swing = feet[swing].T_world_sole
+        out = self._lift("unload", adjustment, t, c, cd, d, feet[near], T_swing, sample, p_zmp)
+        self._unloading = out
+        return out
+
+    def _unload_adjustment(
+        self,
+        t: float,
+        swing: Side,
+        landing: NDArray[np.float64],
+        xi_e: NDArray[np.float64],
+        p_zmp: NDArray[np.float64],
+        t_touchdown: float,
+    ) -> StepAdjustment:
+        assert self.adjuster is not None
+        landing = np.array(landing, dtype=float)
+        xi_td = self.adjuster.predict(xi_e, p_zmp, t_touchdown - t)
+        return StepAdjustment(
+            t=t,
+            swing=swing,
+            p_world_landing=landing,
+            p_world_nominal=landing.copy(),
+            t_touchdown=t_touchdown,
+            t_touchdown_nominal=t_touchdown,
+            xi_touchdown=xi_td,
+            dcm_offset=xi_td - landing,
+            captured=True,
+            clamped=False,
+            timing_clamped=False,
+            status="unload",
+            solve_time=0.0,
+        )
+
+    def _unload_retarget(
+        self,
+        t: float,
+        c: NDArray[np.float64],
+        cd: NDArray[np.float64],
+        d: NDArray[np.float64],
+        xi_e: NDArray[np.float64],
+        sample: ReferenceSample,
+        reference: RecoveryStepReference,
+        remaining: float,
+    ) -> WalkReference | None:
+        """An unloading swing re-timed from the measured state once the capture
+        point is ``retarget_tolerance`` off the reference's (the push went on after
+        the lift): the same landing, the braking ZMP and the time to the target
+        again. Left as it is when the capture point passed the braking point."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        cfg = adjuster.config
+        miss = np.abs(xi_e - reference.dcm(t))
+        if remaining < cfg.min_remaining or not np.any(miss > cfg.retarget_tolerance):
+            return None
+        stance, swing = reference.stance, reference.swing_side
+        landed = reference.landed.p_world_sole[:2]
+        mid = 0.5 * (stance.p_world_sole[:2] + landed)
+        half = 0.5 * float(np.linalg.norm(stance.p_world_sole[:2] - landed))
+        found = self._unload_zmp(xi_e, stance, mid, half, t - reference.t_lift)
+        if found is None:
+            return None
+        p_zmp, duration = found
+        adjustment = self._unload_adjustment(
+            t, swing, reference.landed.p_world_sole[:2], xi_e, p_zmp, t + duration
+        )
+        T_swing = sample.T_world_foot(swing)
+        later = reference.sample(t + self.dt)
+        v_swing = (later.T_world_foot(swing)[:3, 3] - T_swing[:3, 3]) / self.dt
+        out = self._recovery(
+            "retarget",
+            adjustment,
+            t,
+            c,
+            cd,
+            d,
+            stance,
+            T_swing,
+            v_swing,
+            t,
+            sample,
+            reference,
+            p_zmp,
+        )
+        self._unloading = out
+        return out
+
     def _closing_step(
         self,
         t: float,
@@ -390,7 +704,9 @@ class Stepping:
         if not self._spread(stance, feet[swing].p_world_sole[:2]):
             return None
         u_nom = self._beside(stance)
-        adjustment, p_zmp = self._from_ground(t, xi_e, stance, swing, u_nom, closing=True)
+        adjustment, p_zmp = self._from_ground(
+            t, xi_e, stance, swing, u_nom, closing=True, p_world_swing=feet[swing].p_world_sole[:2]
+        )
         T_swing = feet[swing].T_world_sole
         return self._lift("closing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
 
@@ -415,10 +731,12 @@ class Stepping:
         swing: Side,
         u_nom: NDArray[np.float64],
         closing: bool = False,
+        p_world_swing: NDArray[np.float64] | None = None,
     ) -> tuple[StepAdjustment, NDArray[np.float64]]:
-        """The adjusted step of ``swing`` lifted from the ground now, the ZMP at the
-        ankle's point of ``stance``. A closing step keeps the offset of the capture
-        point (held by the stance sole) from its nominal landing."""
+        """The adjusted step of ``swing`` lifted from the ground now (from
+        ``p_world_swing``, default ``u_nom``), the ZMP at the ankle's point of
+        ``stance``. A closing step keeps the offset of the capture point (held by the
+        stance sole) from its nominal landing."""
         adjuster = self.adjuster
         assert adjuster is not None
         cfg = adjuster.config
@@ -436,6 +754,8 @@ class Stepping:
             (delay + cfg.min_step_duration, delay + cfg.max_step_duration),
             offset,
             p_zmp,
+            p_world_swing=u_nom if p_world_swing is None else p_world_swing,
+            swing_delay=delay,
         )
         return adjustment, p_zmp
 
@@ -500,6 +820,7 @@ class Stepping:
             zmp_shift=shift,
             convergence_ratio=cfg.dcm_convergence_ratio,
             p_world_zmp=p_zmp,
+            landing_speed=cfg.landing_speed,
         )
         entry: dict[str, Any] = {"kind": kind, **adjustment.as_dict(), "landed": None}
         # The landing keeps the swing sole's heading (RecoveryStepReference): its yaw [rad].
@@ -521,8 +842,10 @@ class Stepping:
 def stepping_summary(stepping: Stepping | None, data: dict[str, Any]) -> dict[str, Any]:
     """JSON-ready stepping figures of a run: ``enabled``, ``use_d_hat``,
     ``steps_taken``, each step (first and last plan, nominal, landed, timing
-    change, QP status, retargets), the adjuster's own time per check and the
-    controller's tick times during recoveries (from the loop's ``ctrl_time``)."""
+    change, QP status, travel bound, retargets), the steps by kind, when the walk
+    resumed after a recovery (``walk_resumed_at``), the adjuster's own time per
+    check and the controller's tick times during recoveries (from the loop's
+    ``ctrl_time``)."""
     if stepping is None or stepping.adjuster is None:
         return {"enabled": False, "steps_taken": 0, "steps": []}
     checks = np.asarray(stepping.check_times, dtype=float) * 1e3
@@ -535,6 +858,11 @@ def stepping_summary(stepping: Stepping | None, data: dict[str, Any]) -> dict[st
         "steps_taken": stepping.steps_taken,
         "adjustments": len(stepping.log),
         "steps": stepping.steps,
+        "steps_by_kind": {
+            kind: sum(1 for e in stepping.steps if e["kind"] == kind)
+            for kind in ("standing", "walking", "closing", "unload")
+        },
+        "walk_resumed_at": list(stepping.resumed_at),
         "check_ms": {
             "checks": int(checks.size),
             "p50": float(np.median(checks)) if checks.size else None,

@@ -36,6 +36,7 @@ support, commanded and achieved CoM acceleration, QP status).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -45,10 +46,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite_array
 from udewalk.control import ComController
-from udewalk.errors import InvalidParameterError, SolverError
+from udewalk.errors import InvalidParameterError, PlanningError, SolverError
 from udewalk.model import LipmParameters
 from udewalk.planning.base import ReferenceSample, WalkReference
+from udewalk.planning.footsteps import Footstep, FootstepPlan
 from udewalk.planning.placo_planner import PlacoWalkPlanner
+from udewalk.planning.recovery_reference import RecoveryStepReference, ResumedWalkReference
 from udewalk.planning.steering import (
     CommandFootsteps,
     CommandSchedule,
@@ -67,6 +70,13 @@ from udewalk.wholebody.base import WholeBodyTargets
 from udewalk.wholebody.configuration_map import ConfigurationMap
 from udewalk.wholebody.id import InverseDynamicsController, SoleRectangle, WholeBodyReference
 from udewalk.wholebody.ik import WalkIk
+
+#: After a recovery, how long both feet stay down before the walk resumes [s].
+RESUME_DELAY = 0.5
+#: ... with the capture point this close to the feet's midpoint [m] ...
+RESUME_TOLERANCE = 0.03
+#: ... and the CoM this slow [m/s].
+RESUME_SPEED = 0.05
 
 
 class WalkingController:
@@ -169,6 +179,7 @@ class WalkingController:
             self._id = self._make_inverse_dynamics()
         self._used = False  # a tick ran since the last reset
         self._nominal_reference = self._reference
+        self._first_reference = self._reference
         self.stepping: Stepping | None = None
         if config.stepping:
             foot_height = config.gait.foot_height if config.gait is not None else 0.06 * com_height
@@ -177,6 +188,12 @@ class WalkingController:
             )
         self._status: WalkingStatus | None = None
         self._failed: JointCommand | None = None
+        # A walk a recovery step interrupted (its plan and when), a command given
+        # meanwhile, and the times the walk resumed.
+        self._interrupted: tuple[WalkReference, float] | None = None
+        self._queued_command: VelocityCommand | None = None
+        self.resumed_at: list[float] = []
+        self.resume_failures: list[str] = []
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
 
     def _footsteps(
@@ -185,6 +202,7 @@ class WalkingController:
         T_world_left: ArrayLike,
         T_world_right: ArrayLike,
         first_swing: str | None = None,
+        steps: int | None = None,
     ) -> CommandFootsteps:
         gait = self.config.gait
         assert gait is not None
@@ -192,7 +210,7 @@ class WalkingController:
             schedule,
             T_world_left,
             T_world_right,
-            steps=self.config.steps,
+            steps=self.config.steps if steps is None else steps,
             step_period=gait.single_support_duration + gait.double_support_duration,
             first_lift_off=gait.startend_double_support_duration,
             feet_spacing=gait.feet_spacing,
@@ -232,8 +250,12 @@ class WalkingController:
 
     @property
     def nominal_reference(self) -> WalkReference:
-        """The plan given or made before the run (:attr:`reference` until a
-        recovery step replaces it)."""
+        """The plan given or made before the run, or by :meth:`set_command`
+        (:attr:`reference` until a recovery step replaces it; a walk resumed after
+        a recovery, :attr:`resumed_at`, is followed as :attr:`reference` and does not
+        replace this one)."""
+        if self._first_reference is not None:
+            return self._first_reference
         if self._nominal_reference is None:
             return self.reference
         return self._nominal_reference
@@ -257,6 +279,7 @@ class WalkingController:
         """Follow ``reference`` from the next tick on (same clock as :meth:`step`'s ``t``)."""
         self._reference = reference
         self._nominal_reference = reference
+        self._first_reference = reference
 
     @property
     def command_footsteps(self) -> CommandFootsteps | None:
@@ -299,9 +322,12 @@ class WalkingController:
         Returns:
             ``t_r``, or None when no step is left to steer (the walk is ending).
 
+        During a reactive recovery (:attr:`stepping`) the command is queued: the
+        walk resumes with it from the landed feet (None is returned then).
+
         Raises:
-            InvalidParameterError: A standing controller, not a command, or a
-                walk that a reactive recovery step (:attr:`stepping`) replanned.
+            InvalidParameterError: A standing controller, not a command, or a walk
+                resumed after a recovery.
             PlanningError: The replanned ZMP leaves the support polygon.
         """
         if not isinstance(command, VelocityCommand):
@@ -309,14 +335,16 @@ class WalkingController:
         if self._planner is None:
             raise InvalidParameterError("command", command, "a standing controller has no walk")
         if self._reference is not self._nominal_reference:
+            # A recovery step's plan: the command waits for the walk to resume.
+            self._queued_command = command
+            return None
+        if isinstance(self._nominal_reference, ResumedWalkReference):
             raise InvalidParameterError(
-                "command",
-                command,
-                "the walk follows a reactive recovery step's plan (stepping): a command "
-                "replans the nominal walk only",
+                "command", command, "a walk resumed after a recovery is not steered (yet)"
             )
         now = t if t is not None else (self._status.t if self._status is not None else 0.0)
-        reference = self.nominal_reference
+        reference = self._nominal_reference
+        assert reference is not None
         phases = reference.phases
         # the next double support between two steps (not the last one)
         starts = [p.t_start for p in phases[1:-2] if p.is_double and p.t_start > now + 1e-9]
@@ -346,6 +374,135 @@ class WalkingController:
         self.replan(new_reference)
         return t_replan
 
+    def _resume(self, t: float) -> None:
+        """After a recovery, both feet down for ``RESUME_DELAY`` and the measured
+        capture point within ``RESUME_TOLERANCE`` of the feet's midpoint (CoM speed
+        below ``RESUME_SPEED``): the rest of the interrupted walk (the footsteps after
+        the one the recovery replaced, moved by its landing's lateral offset, the
+        forward one fading out to the final pair: :meth:`_resumed_plan`; or, after a
+        :meth:`set_command` in the recovery, footsteps of that command) is planned
+        from the landed feet and the reference's CoM there, and followed from now
+        (:class:`~udewalk.planning.recovery_reference.ResumedWalkReference`)."""
+        reference, stepping, status = self._reference, self.stepping, self._status
+        if not isinstance(reference, RecoveryStepReference) or stepping is None or status is None:
+            return
+        phase = reference.phase_at(t)
+        if phase is not reference.phases[-1] or t - phase.t_start < RESUME_DELAY:
+            return
+        if stepping.pending:
+            return
+        c, v = status.p_world_com[:2], status.v_world_com[:2]
+        feet = {f.side: f for f in phase.footsteps}
+        g = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+        xi = c + v / self.params.omega
+        if np.linalg.norm(xi - g) > RESUME_TOLERANCE or np.linalg.norm(v) > RESUME_SPEED:
+            return
+        assert self._interrupted is not None
+        nominal, t_interrupted = self._interrupted
+        self._interrupted = None
+        try:
+            plan = self._resumed_plan(nominal, t_interrupted, feet, reference.com(t))
+        except (PlanningError, InvalidParameterError) as exc:
+            # The walk stays standing where the recovery left it (recorded).
+            self.resume_failures.append(f"t={t:.3f}: {exc}")
+            return
+        if plan is None:
+            return
+        self._reference = ResumedWalkReference(plan, t)
+        self._nominal_reference = self._reference
+        self._samples = []
+        stepping.recovery_steps = 0
+        stepping.resumed_at.append(t)
+        self.resumed_at.append(t)
+
+    def _resumed_plan(
+        self,
+        nominal: WalkReference,
+        t_interrupted: float,
+        feet: dict[Any, Footstep],
+        p_world_com: NDArray[np.float64],
+    ) -> WalkReference | None:
+        """The rest of ``nominal`` from the landed ``feet`` (None: nothing left)."""
+        planner = self._planner
+        assert planner is not None
+        plan = nominal.footstep_plan.footsteps
+        phase = nominal.phase_at(t_interrupted)
+        if phase.is_double:
+            return None  # a push in a double support: the walk's next step is unchanged
+        after = nominal.phase_at(phase.t_end + 1e-6)
+        stance = phase.footsteps[0]
+        replaced = [f for f in after.footsteps if f.side != stance.side]
+        # The phases hold their own Footstep objects: the plan's is found by place.
+        index = next(
+            (
+                k
+                for k, f in enumerate(plan)
+                if k >= 2
+                and replaced
+                and f.side == replaced[0].side
+                and np.allclose(f.T_world_sole, replaced[0].T_world_sole, atol=1e-9)
+            ),
+            None,
+        )
+        if index is None or index + 1 >= len(plan):
+            return None
+        rest = plan[index + 1 :]
+        # The last footstep brings the feet side by side: a walk of one step left
+        # (that last one) ends standing where the recovery left it.
+        if len(rest) < 2:
+            return None
+        if self._queued_command is not None:
+            command, self._queued_command = self._queued_command, None
+            commanded = self._footsteps(
+                CommandSchedule.of(command),
+                feet["left"].T_world_sole,
+                feet["right"].T_world_sole,
+                first_swing=rest[0].side,
+                steps=len(rest),
+            )
+            return planner.plan_along(commanded.plan, p_world_com=p_world_com)
+        # The landing's offset from the footstep it replaced: its forward part (in
+        # that footstep's axes) fades out over the rest (weight 1 - (k + 1) / (n - 1)
+        # on the k-th of n, none on the final pair), so the walk covers its planned
+        # distance; its lateral part stays (fading it would narrow the stance of
+        # consecutive steps and bring the legs together). If the fading asks a
+        # stride beyond twice the step limit, the whole offset stays instead.
+        R = np.asarray(plan[index].T_world_sole)[:2, :2]
+        delta = feet[plan[index].side].p_world_sole[:2] - plan[index].p_world_sole[:2]
+        forward = np.zeros(3)
+        lateral = np.zeros(3)
+        forward[:2] = R[:, 0] * float(R[:, 0] @ delta)
+        lateral[:2] = R[:, 1] * float(R[:, 1] @ delta)
+        n = len(rest)
+        weights = [max(0.0, 1.0 - (k + 1) / (n - 1)) for k in range(n)]
+        moved = self._moved(rest, forward, lateral, weights)
+        limit = self.config.gait.max_step_length if self.config.gait is not None else np.inf
+        other_side = "left" if rest[0].side == "right" else "right"
+        chain = [feet[rest[0].side], feet[other_side], *moved]
+        strides = [
+            float(np.linalg.norm(chain[k].p_world_sole[:2] - chain[k - 2].p_world_sole[:2]))
+            for k in range(2, len(chain))
+        ]
+        if max(strides) > 2.0 * limit + 1e-9:
+            moved = self._moved(rest, forward, lateral, [1.0] * n)
+        first = rest[0].side
+        other = "left" if first == "right" else "right"
+        initial = (feet[first], feet[other], *moved)
+        return planner.plan_along(
+            FootstepPlan(initial, nominal.footstep_plan.step_length), p_world_com=p_world_com
+        )
+
+    @staticmethod
+    def _moved(
+        rest: Any, forward: NDArray[np.float64], lateral: NDArray[np.float64], weights: list[float]
+    ) -> list[Footstep]:
+        out = []
+        for f, w in zip(rest, weights, strict=True):
+            T = np.array(f.T_world_sole, dtype=float)
+            T[:3, 3] += w * forward + lateral
+            out.append(Footstep(f.side, T))
+        return out
+
     # ----------------------------------------------------------------- loop
     def reset(self, q: ArrayLike, v: ArrayLike) -> None:
         """Start from the measured ``(q, v)``: CoM loop reset, standing plan made here.
@@ -364,8 +521,14 @@ class WalkingController:
             # The QP holds each stance sole where it touched down: start a fresh one.
             self._id = self._make_inverse_dynamics()
         self._used = False
+        self._interrupted = None
+        self._queued_command = None
+        self.resumed_at = []
+        self.resume_failures = []
         if self.stepping is not None:
             self.stepping.reset(q)
+            if self._first_reference is not None:
+                self._nominal_reference = self._first_reference
             self._reference = self._nominal_reference
         if not self.config.walking:
             pin.centerOfMass(model, self._pin_data, q)
@@ -381,6 +544,7 @@ class WalkingController:
                 sole.width,
             )
             self._nominal_reference = self._reference
+            self._first_reference = self._reference
         if self._ik is not None and not np.array_equal(q, self.initial_q):
             self._ik.robot.state.q = self.configuration_map.q_to_placo(q)
             self._ik.robot.update_kinematics()
@@ -414,8 +578,28 @@ class WalkingController:
                 self._sample,
             )
             if replanned is not None:
+                if (
+                    self._interrupted is None
+                    and self._planner is not None
+                    and self._reference is self._nominal_reference
+                ):
+                    self._interrupted = (self.reference, t)
                 self._reference = replanned
+            elif self._interrupted is not None:
+                self._resume(t)
         sample = self._sample(t)
+        if self.stepping is not None and not isinstance(self._reference, RecoveryStepReference):
+            # A sustained force (the estimate in the stepping's prediction): the plan's
+            # CoM leans into it, so that the plan's ZMP holds it (Stepping.lean); a
+            # recovery step's reference has its own shift.
+            lean = self.stepping.lean()
+            if lean is not None:
+                shift, rate = lean
+                sample = dataclasses.replace(
+                    sample,
+                    p_world_com=sample.p_world_com + np.array([shift[0], shift[1], 0.0]),
+                    v_world_com=sample.v_world_com + np.array([rate[0], rate[1], 0.0]),
+                )
         if self._id is not None:
             command = self._step_dynamics(t, q, v, sample)
         else:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +13,13 @@ from numpy.typing import NDArray
 from udewalk._validation import finite_array
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.base import Stance
+
+_TARGET_SHAPES: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("p_world_com", (3,)),
+    ("T_world_left", (4, 4)),
+    ("T_world_right", (4, 4)),
+    ("R_world_trunk", (3, 3)),
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,12 +41,17 @@ class WholeBodyTargets:
     stance: Stance
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "p_world_com", finite_array("p_world_com", self.p_world_com, (3,)))
-        for name, shape in (("T_world_left", (4, 4)), ("T_world_right", (4, 4))):
-            object.__setattr__(self, name, finite_array(name, getattr(self, name), shape))
-        object.__setattr__(
-            self, "R_world_trunk", finite_array("R_world_trunk", self.R_world_trunk, (3, 3))
-        )
+        for name, shape in _TARGET_SHAPES:
+            value = getattr(self, name)
+            # A float array of the shape whose sum is finite is finite (finite_array
+            # would return it as is); anything else takes the full check.
+            if not (
+                type(value) is np.ndarray
+                and value.dtype == np.float64
+                and value.shape == shape
+                and math.isfinite(value.sum())
+            ):
+                object.__setattr__(self, name, finite_array(name, value, shape))
         if self.stance not in ("double", "left", "right"):
             raise InvalidParameterError(
                 "stance", self.stance, "must be 'double', 'left' or 'right'"
@@ -64,6 +78,14 @@ class WholeBodySolution:
     com_error: float
     foot_error: float
     solve_time: float
+
+    @classmethod
+    def _unchecked(cls, **fields: Any) -> WholeBodySolution:
+        """Built without the frozen dataclass's per-field ``object.__setattr__`` (every
+        field given; the class has no checks to skip): for the per-tick caller."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
 
 
 class WholeBodySolver(ABC):

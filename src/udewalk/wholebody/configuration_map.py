@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from udewalk.errors import RobotSpecError
+from udewalk.errors import RobotSpecError, ShapeError
 
 
 class ConfigurationMap:
@@ -53,27 +53,51 @@ class ConfigurationMap:
         self._v_model = np.asarray(v_model, dtype=np.intp)
         self._q_placo = np.asarray(q_placo, dtype=np.intp)
         self._v_placo = np.asarray(v_placo, dtype=np.intp)
+        # Both models from one URDF usually keep one joint order: the maps are then
+        # copies (every shipped robot).
+        self._same = bool(
+            np.array_equal(self._q_model, self._q_placo)
+            and np.array_equal(self._q_model, np.arange(self.nq))
+            and np.array_equal(self._v_model, self._v_placo)
+            and np.array_equal(self._v_model, np.arange(self.nv))
+        )
 
     def q_from_placo(self, q_placo: ArrayLike) -> NDArray[np.float64]:
         """PlaCo's configuration in the model's layout, shape (nq,)."""
+        if self._same:
+            return _copy_of("q_placo", q_placo, self.nq)
         q = np.empty(self.nq)
         q[self._q_model] = np.asarray(q_placo, dtype=float)[self._q_placo]
         return q
 
     def v_from_placo(self, v_placo: ArrayLike) -> NDArray[np.float64]:
         """PlaCo's velocity (or acceleration) in the model's layout, shape (nv,)."""
+        if self._same:
+            return _copy_of("v_placo", v_placo, self.nv)
         v = np.empty(self.nv)
         v[self._v_model] = np.asarray(v_placo, dtype=float)[self._v_placo]
         return v
 
     def q_to_placo(self, q: ArrayLike) -> NDArray[np.float64]:
         """The model's configuration in PlaCo's layout, shape (nq,)."""
+        if self._same:
+            return _copy_of("q", q, self.nq)
         out = np.empty(self.nq)
         out[self._q_placo] = np.asarray(q, dtype=float)[self._q_model]
         return out
 
     def v_to_placo(self, v: ArrayLike) -> NDArray[np.float64]:
         """The model's velocity in PlaCo's layout, shape (nv,)."""
+        if self._same:
+            return _copy_of("v", v, self.nv)
         out = np.empty(self.nv)
         out[self._v_placo] = np.asarray(v, dtype=float)[self._v_model]
         return out
+
+
+def _copy_of(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
+    """A float copy of ``value``, shape (n,) (the maps' result when the layouts agree)."""
+    out = np.array(value, dtype=float)
+    if out.shape != (n,):
+        raise ShapeError(name, (n,), out.shape)
+    return out

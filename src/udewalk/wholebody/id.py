@@ -62,6 +62,7 @@ from udewalk._validation import finite_array, non_negative, positive
 from udewalk.control import ComCommand, ComController
 from udewalk.errors import InvalidParameterError, QpInfeasibleError, RobotSpecError
 from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.wholebody.contact_wrench import yaw_moment_excess
 
 #: Which feet carry the robot: both, or only the named one.
 Support = Literal["double", "left", "right"]
@@ -104,6 +105,16 @@ def _checked_vector(name: str, value: ArrayLike, n: int) -> NDArray[np.float64]:
     ):
         return value
     return finite_array(name, value, (n,))
+
+
+#: Yaw moment beyond a sole's bound that makes the QP solve again, as a fraction of
+#: the sole's largest yaw moment under the robot's weight, ``mu (X + Y) m g``.
+YAW_MOMENT_TOLERANCE = 1e-3
+#: A stance sole carrying less than this fraction of the robot's weight counts as
+#: unloaded: only those are re-solved (see ``_bound_yaw_moments``).
+UNLOADED_FRACTION = 0.1
+#: Factor on an offending sole's moment weight in that second solve.
+YAW_MOMENT_REWEIGHT = 1e4
 
 
 def _stance_sides(support: str) -> tuple[str, ...]:
@@ -330,6 +341,12 @@ class InverseDynamicsGains:
             velocity limits, ``-v_max <= v + dt qdd <= v_max`` (PlaCo's velocity
             limits). A joint the plant carried past its limit is brought back
             within one tick, as far as the torque limits allow.
+        yaw_moment_bound: Hold an unloaded stance sole's yaw moment within what
+            its rectangle and friction can transmit
+            (:func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`): a
+            solution that asks more is solved again with that sole's moments
+            weighted :data:`YAW_MOMENT_REWEIGHT` times more (PlaCo 0.10.2's
+            planar contact has no yaw bound).
     """
 
     com_height_kp: float = 400.0
@@ -356,6 +373,7 @@ class InverseDynamicsGains:
     joint_limit_braking: float = 1.0
     joint_limit_overshoot: float = 2e-3
     velocity_limits: bool = True
+    yaw_moment_bound: bool = True
 
     def __post_init__(self) -> None:
         for name in (
@@ -463,6 +481,15 @@ class WholeBodyCommand:
     limits_relaxed: bool = False
     braking_scale: float = 1.0
 
+    @classmethod
+    def _unchecked(cls, **fields: Any) -> WholeBodyCommand:
+        """A command of every field, for the controller's tick: the frozen
+        dataclass's ``__init__`` sets each field through ``object.__setattr__``
+        (the class has no ``__post_init__``: nothing is skipped but that)."""
+        command = object.__new__(cls)
+        command.__dict__.update(fields)
+        return command
+
 
 class InverseDynamicsController:
     """Balances a humanoid with a CoM controller and PlaCo's ``DynamicsSolver``.
@@ -517,6 +544,21 @@ class InverseDynamicsController:
         posture = finite_array("posture", posture, (model.nq,))
         self._map_joints()
         self._placo_nq, self._placo_nv = int(placo_robot.model.nq), int(placo_robot.model.nv)
+        # Both models are read from one URDF: when they keep one joint order (every
+        # shipped robot) the state is PlaCo's as measured and the maps are slices.
+        self._same_layout = (
+            np.array_equal(self._model_q_idx, np.arange(7, model.nq))
+            and np.array_equal(self._placo_q_idx, self._model_q_idx)
+            and np.array_equal(self._model_v_idx, np.arange(6, model.nv))
+            and np.array_equal(self._placo_v_idx, self._model_v_idx)
+        )
+        #: PlaCo's joint coordinates in q and v (slices when the layouts agree).
+        self._pq: slice | NDArray[np.intp] = (
+            slice(7, model.nq) if self._same_layout else self._placo_q_idx
+        )
+        self._pv: slice | NDArray[np.intp] = (
+            slice(6, model.nv) if self._same_layout else self._placo_v_idx
+        )
         g = self.gains
 
         solver = placo.DynamicsSolver(placo_robot)
@@ -612,6 +654,11 @@ class InverseDynamicsController:
             contact.weight_moments = g.moment_weight / (weight_force * sole.length / 2.0) ** 2
             self.foot_tasks[side] = task
             self.contacts[side] = contact
+        half_sum = 0.5 * (sole.length + sole.width)  # X + Y [m]
+        self._yaw_tolerance = YAW_MOMENT_TOLERANCE * g.friction * half_sum * weight_force
+        self._unloaded_force = UNLOADED_FRACTION * weight_force  # [N]
+        # The feet's position sub-tasks (PlaCo builds a wrapper at each position()).
+        self._foot_positions = {side: task.position() for side, task in self.foot_tasks.items()}
         self._support: str | None = None
         # The held stance soles (read-only: replaced, never changed in place) and
         # their version, which keys what is derived from them: the support
@@ -623,6 +670,10 @@ class InverseDynamicsController:
         self._ground_z_key = -1
         self._ground_z = math.nan
         self._J_com = np.zeros((3, model.nv))
+        self._rq = np.zeros(self._placo_nq)  # PlaCo's state of this tick (_load_state)
+        #: Ticks whose QP was solved again to bound a sole's yaw moment.
+        self.yaw_moment_resolves = 0
+        self._rv = np.zeros(self._placo_nv)
 
     def _map_joints(self) -> None:
         pm, rm = self.model, self.robot.model
@@ -718,17 +769,23 @@ class InverseDynamicsController:
         """Set PlaCo's state from ``(q, v)``; return the CoM and its velocity."""
         q = _checked_vector("q", q_in, self.model.nq)
         v = _checked_vector("v", v_in, self.model.nv)
-        rq = np.empty(self._placo_nq)
-        rv = np.empty(self._placo_nv)
-        rq[:7] = q[:7]
-        rv[:6] = v[:6]
-        rq[self._placo_q_idx] = q[self._model_q_idx]
-        rv[self._placo_v_idx] = v[self._model_v_idx]
-        self.robot.state.q = rq
-        self.robot.state.qd = rv
-        self.robot.update_kinematics()
-        self._J_com = np.asarray(self.robot.com_jacobian(), dtype=float)
-        p_com = np.asarray(self.robot.com_world(), dtype=float)
+        if self._same_layout:
+            rq, rv = q.copy(), v.copy()
+        else:
+            rq = np.empty(self._placo_nq)
+            rv = np.empty(self._placo_nv)
+            rq[:7] = q[:7]
+            rv[:6] = v[:6]
+            rq[self._placo_q_idx] = q[self._model_q_idx]
+            rv[self._placo_v_idx] = v[self._model_v_idx]
+        robot = self.robot
+        state = robot.state
+        state.q = rq  # PlaCo copies them: rq, rv are this tick's state as PlaCo holds it
+        state.qd = rv
+        self._rq, self._rv = rq, rv
+        robot.update_kinematics()
+        self._J_com = np.asarray(robot.com_jacobian(), dtype=float)
+        p_com = np.asarray(robot.com_world(), dtype=float)
         return p_com, self._J_com @ rv
 
     def step(self, q: ArrayLike, v: ArrayLike, reference: WholeBodyReference) -> WholeBodyCommand:
@@ -793,15 +850,15 @@ class InverseDynamicsController:
         or whips the light links). A joint past a position limit, which PlaCo
         makes accelerate back at ``a_j``, may do so: ``|v_j| + a_j dt``.
         """
-        v = np.abs(rv[self._placo_v_idx])
+        v = np.abs(rv[self._pv])
         step = (self.joint_braking if braking is None else braking) * self.dt
         bound = np.maximum(self.velocity_limit, v - step)
         if self.gains.joint_limits:
-            q = rq[self._placo_q_idx]
+            q = rq[self._pq]
             past = (q > self._placo_upper) | (q < self._placo_lower)
             if past.any():
                 bound = np.where(past, np.maximum(bound, v + step), bound)
-        self._placo_velocity_limit[self._placo_v_idx] = bound
+        self._placo_velocity_limit[self._pv] = bound
 
     def _set_position_limits(
         self,
@@ -901,6 +958,51 @@ class InverseDynamicsController:
             return None, str(exc)
         return (result, "") if result.success else (None, "")
 
+    def _bound_yaw_moments(self, result: Any, support: str) -> Any:
+        """``result``, or the QP solved again where it asked an unloaded sole for a yaw
+        moment beyond :func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`.
+
+        Works around PlaCo 0.10.2: ``PlanarContact`` bounds the force, the CoP and
+        the friction of a sole but not its yaw moment, so an unloaded stance sole
+        (``f_z ~ 0``) could be asked for tens of N m it cannot transmit (Talos,
+        300 N lateral push: 25 N m at ``f_z = 0``; the real sole spun 0.45 rad).
+        The bound is that of the whole sole rectangle (not the QP's ``cop_scale``
+        one). The offending soles' moments are weighted
+        :data:`YAW_MOMENT_REWEIGHT` times more (at most twice); PlaCo's API has
+        no constraint on the yaw moment alone. Only soles carrying less than
+        :data:`UNLOADED_FRACTION` of the weight are re-solved, where the CoP
+        bounds already hold the other moments near zero: on a loaded sole the
+        extra weight would also pull the CoP to the sole centre and take the
+        ankle's torque away (a 450 N forward push on Talos, whose stance CoP sits
+        at a sole corner mid-step, then fell).
+        """
+        X, Y, mu = 0.5 * self.sole.length, 0.5 * self.sole.width, self.gains.friction
+        for _ in range(2):
+            over = []
+            for side in _stance_sides(support):
+                contact = self.contacts[side]
+                wrench = np.asarray(contact.wrench, dtype=float).reshape(6)
+                if (
+                    wrench[2] < self._unloaded_force
+                    and yaw_moment_excess(wrench, X, Y, mu) > self._yaw_tolerance
+                ):
+                    over.append(contact)
+            if not over:
+                return result
+            self.yaw_moment_resolves += 1
+            weights = [c.weight_moments for c in over]
+            for c in over:
+                c.weight_moments = c.weight_moments * YAW_MOMENT_REWEIGHT
+            try:
+                again, _ = self._try_solve()
+            finally:
+                for c, w in zip(over, weights, strict=True):
+                    c.weight_moments = w
+            if again is None:
+                return result
+            result = again
+        return result
+
     def _relaxed(self, group: str, relax: bool) -> None:
         """Relax (or restore) one constraint group of the QP."""
         g, solver = self.gains, self.solver
@@ -960,7 +1062,7 @@ class InverseDynamicsController:
         start: float,
     ) -> WholeBodyCommand:
         robot = self.robot
-        rv = robot.state.qd
+        rq, rv = self._rq, self._rv  # robot.state.q, .qd (set by _load_state)
         J_com = self._J_com
         self._set_support(ref.support)
         a_raw = np.asarray(com.acceleration, dtype=float)
@@ -979,24 +1081,27 @@ class InverseDynamicsController:
         )
         a_commanded = np.array([a_xy[0], a_xy[1], a_z])
 
+        held = self._stance_targets
         for side in _SIDES:
             task = self.foot_tasks[side]
-            if side in self._stance_targets:
-                task.T_world_frame = self._stance_targets[side]
-                task.position().dtarget_world = _ZERO3  # PlaCo copies it
+            if side in held:
+                task.T_world_frame = held[side]
+                self._foot_positions[side].dtarget_world = _ZERO3  # PlaCo copies it
             else:
                 task.T_world_frame = ref.T_world_foot(side)
-                task.position().dtarget_world = ref.v_world_foot(side)
+                self._foot_positions[side].dtarget_world = ref.v_world_foot(side)
         self.trunk_task.R_world_frame = ref.R_world_trunk
 
         if self.gains.velocity_limits:
-            self._set_velocity_limits(robot.state.q, rv)
+            self._set_velocity_limits(rq, rv)
         g = self.gains
         relaxed, scale = False, 1.0
         result, broken = self._try_solve()
         if result is None and not broken and (g.joint_limits or g.velocity_limits):
-            result, scale = self._solve_relaxed(robot.state.q, rv)
+            result, scale = self._solve_relaxed(rq, rv)
             relaxed = result is not None
+        if result is not None and g.yaw_moment_bound:
+            result = self._bound_yaw_moments(result, ref.support)
         failure = self._diagnose(broken) if result is None else None
         nu = self.model.nv - 6
         if failure is not None:
@@ -1021,10 +1126,13 @@ class InverseDynamicsController:
         a_achieved = J_com @ rqdd + robot.com_jacobian_time_variation() @ rv
 
         tau_placo = np.asarray(result.tau, dtype=float)
-        tau = tau_placo[self._placo_v_idx]
-        qdd = np.empty(self.model.nv)
-        qdd[:6] = rqdd[:6]
-        qdd[self._model_v_idx] = rqdd[self._placo_v_idx]
+        if self._same_layout:
+            tau, qdd = tau_placo[6:].copy(), rqdd.copy()
+        else:
+            tau = tau_placo[self._placo_v_idx]
+            qdd = np.empty(self.model.nv)
+            qdd[:6] = rqdd[:6]
+            qdd[self._model_v_idx] = rqdd[self._placo_v_idx]
         wrenches: dict[str, NDArray[np.float64]] = {}
         cops: dict[str, NDArray[np.float64]] = {}
         for side in _stance_sides(ref.support):
@@ -1036,7 +1144,7 @@ class InverseDynamicsController:
                 cops[side] = T[:3, :3] @ np.asarray(contact.zmp(), dtype=float) + T[:3, 3]
             else:
                 cops[side] = np.full(3, np.nan)
-        return WholeBodyCommand(
+        return WholeBodyCommand._unchecked(
             success=True,
             tau=tau,
             qdd=qdd,
@@ -1049,6 +1157,7 @@ class InverseDynamicsController:
             wrenches=wrenches,
             cop_in_world=cops,
             solve_time=time.perf_counter() - start,
+            failure=None,
             limits_relaxed=relaxed,
             braking_scale=scale,
         )

@@ -188,7 +188,7 @@ class WalkIk(WholeBodySolver):
             float(np.linalg.norm(robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3])),
             float(np.linalg.norm(robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3])),
         )
-        return WholeBodySolution(
+        return WholeBodySolution._unchecked(
             q=q,
             dq=pin.difference(self.model, q_before, q) / self.dt,
             p_world_com=p_com,

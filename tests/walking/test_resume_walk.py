@@ -1,0 +1,157 @@
+"""After a recovery the walk resumes: the rest of its footsteps from the landed feet."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from udewalk.experiments.walk_tuning import default_tuning
+from udewalk.planning.footsteps import Footstep
+from udewalk.planning.recovery_reference import ResumedWalkReference
+from udewalk.planning.steering import VelocityCommand
+from udewalk.robots import load_robot
+from udewalk.walking import WalkingConfig, WalkingController
+
+
+@pytest.fixture(scope="module")
+def walk():
+    robot = load_robot("small_humanoid")
+    tuning = default_tuning(robot)
+    config = WalkingConfig(
+        mode="kinematic",
+        steps=6,
+        step_length=0.05,
+        gait=tuning.gait,
+        settling_time=tuning.settling_time,
+        stepping=True,
+    )
+    return WalkingController(robot, config)
+
+
+def _landed(controller, shift):
+    """The interrupted instant (mid second single support), the replaced footstep and
+    both feet as a recovery that moved that footstep by ``shift`` would leave them."""
+    nominal = controller.reference
+    singles = [p for p in nominal.phases if not p.is_double]
+    t_int = 0.5 * (singles[1].t_start + singles[1].t_end)
+    stance = singles[1].footsteps[0]
+    after = nominal.phase_at(singles[1].t_end + 1e-6)
+    replaced = next(f for f in after.footsteps if f.side != stance.side)
+    T = np.array(replaced.T_world_sole)
+    T[:2, 3] += shift
+    feet = {stance.side: stance, replaced.side: Footstep(replaced.side, T)}
+    return nominal, t_int, replaced, feet
+
+
+def test_the_rest_of_the_walk_is_planned_from_the_landed_feet(walk) -> None:
+    """The replaced footstep landed 3 cm out and 2 cm ahead: the remaining footsteps
+    are the nominal ones moved 3 cm out, and ahead by 2 cm fading out linearly to
+    none on the final pair, so the walk covers its planned distance;
+    the plan starts at the given CoM and ends at rest over its last feet, and on
+    the controller's clock it starts at the resume time."""
+    offset = np.array([0.02, -0.03])
+    nominal, t_int, replaced, feet = _landed(walk, offset)
+    p_com = np.array(
+        [
+            *(0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])),
+            nominal.com(0.0)[2],
+        ]
+    )
+    plan = walk._resumed_plan(nominal, t_int, feet, p_com)
+    assert plan is not None
+    nominal_steps = nominal.footstep_plan.footsteps
+    index = next(
+        k
+        for k, f in enumerate(nominal_steps)
+        if k >= 2 and f.side == replaced.side and np.allclose(f.T_world_sole, replaced.T_world_sole)
+    )
+    rest = nominal_steps[index + 1 :]
+    got = plan.footstep_plan.footsteps
+    assert len(got) == 2 + len(rest)
+    n = len(rest)
+    for k, (mine, theirs) in enumerate(zip(got[2:], rest, strict=True)):
+        assert mine.side == theirs.side
+        weight = max(0.0, 1.0 - (k + 1) / (n - 1))
+        np.testing.assert_allclose(
+            mine.p_world_sole[:2],
+            theirs.p_world_sole[:2] + [weight * offset[0], offset[1]],
+            atol=1e-12,
+        )
+    np.testing.assert_allclose(plan.com(0.0)[:2], p_com[:2], atol=2e-3)
+    end = plan.com(plan.t_end)[:2]
+    last = 0.5 * (got[-1].p_world_sole[:2] + got[-2].p_world_sole[:2])
+    np.testing.assert_allclose(end, last, atol=5e-3)
+    # The forward offset fades out: the walk ends as far as the nominal one (its
+    # distance), moved sideways by the lateral offset.
+    np.testing.assert_allclose(end, nominal.com(nominal.t_end)[:2] + [0.0, -0.03], atol=5e-3)
+    # Consecutive footsteps keep the nominal lateral spacing.
+    spacing = [abs(got[k].p_world_sole[1] - got[k - 1].p_world_sole[1]) for k in range(3, len(got))]
+    nominal_spacing = [
+        abs(rest[k].p_world_sole[1] - rest[k - 1].p_world_sole[1]) for k in range(1, len(rest))
+    ]
+    np.testing.assert_allclose(spacing, nominal_spacing, atol=1e-12)
+    resumed = ResumedWalkReference(plan, 7.0)
+    assert resumed.t_start == pytest.approx(7.0)
+    assert resumed.t_end == pytest.approx(7.0 + plan.t_end)
+    s = resumed.sample(7.0 + 0.4)
+    np.testing.assert_allclose(s.p_world_com, plan.sample(0.4).p_world_com)
+    assert s.phase is resumed.phase_at(7.4) and s.t == pytest.approx(7.4)
+
+
+def test_a_command_during_the_recovery_is_queued_and_walked_after(walk) -> None:
+    """A command given while a recovery step's plan is followed is not refused: it
+    is queued and the resumed walk follows it (its footsteps turn)."""
+    nominal, t_int, _, feet = _landed(walk, np.zeros(2))
+    sentinel = object.__new__(ResumedWalkReference)  # any plan but the nominal one
+    walk._reference = sentinel
+    try:
+        assert walk.set_command(VelocityCommand(vx=0.05, yaw_rate=0.3), t_int) is None
+        assert walk._queued_command is not None
+        mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+        plan = walk._resumed_plan(nominal, t_int, feet, np.array([*mid, nominal.com(0.0)[2]]))
+        assert walk._queued_command is None
+        yaw = [
+            np.arctan2(f.T_world_sole[1, 0], f.T_world_sole[0, 0])
+            for f in plan.footstep_plan.footsteps[2:]
+        ]
+        assert max(abs(y) for y in yaw) > 0.05  # the command's turn, not the straight plan
+    finally:
+        walk._reference = nominal
+        walk._queued_command = None
+
+
+@pytest.mark.slow
+def test_a_walk_pushed_into_a_recovery_step_resumes_and_covers_its_distance(tmp_path) -> None:
+    """Talos on the LIPM plant, 8 straight steps at 0.2 m/s, pushed 250 N sideways
+    for 0.1 s mid-step (the fixture of tests/experiments/test_saved_run_steps.py
+    without the turn): the step is adjusted, the walk resumes from the landed feet and
+    ends as far along x as the plan (within 2 cm)."""
+    import udewalk.experiments.walk as walk
+    from udewalk.cli import main
+
+    results = []
+    original = walk.run_walk
+
+    def run_walk(*args, **kwargs):
+        results.append(original(*args, **kwargs))
+        return results[-1]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(walk, "run_walk", run_walk)
+        status = main(
+            [
+                "walk", "--robot", "talos", "--vx", "0.2", "--steps", "8",
+                "--single-support", "0.7", "--double-support", "0.3",
+                "--push", "t=3.5,fy=250,duration=0.1", "--out", str(tmp_path / "run"),
+                "--no-plots", "--no-replay",
+            ]
+        )  # fmt: skip
+    assert status == 0
+    (result,) = results
+    stepping = result.summary["stepping"]
+    assert stepping["steps_taken"] >= 1
+    assert stepping["walk_resumed_at"]
+    assert isinstance(result.followed, ResumedWalkReference)
+    plan_end = result.reference.com(result.reference.t_end)
+    final = np.asarray(result.data["com"])[-1]
+    assert final[0] == pytest.approx(plan_end[0], abs=0.02)
