@@ -16,11 +16,11 @@ import pytest
 
 from udewalk.cli import main
 from udewalk.errors import RobotSpecError
+from udewalk.experiments.robot_check import check_spec
 from udewalk.metrics.capture_bounds import standing_push_bounds
 from udewalk.robots import BoxCollision, FootRectangle, FootSpec, RobotSpec, load_robot, load_spec
 from udewalk.robots.spec_check import (
     TYPICAL_VELOCITY_LIMITS,
-    check_spec,
     foot_findings,
     velocity_limit_findings,
 )

@@ -13,9 +13,9 @@ import pytest
 
 from udewalk.cli import main
 from udewalk.errors import RobotSpecError
+from udewalk.experiments.robot_check import check_spec
 from udewalk.robots import load_robot, load_spec
 from udewalk.robots._urdf import REPAIR_DENSITY, _rpy_matrix
-from udewalk.robots.spec_check import check_spec
 from udewalk.robots.spec_init import DEFAULT_HEIGHT_RATIO, starter_spec
 
 sys.path.insert(0, str(Path(__file__).parent))

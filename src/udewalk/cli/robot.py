@@ -2,7 +2,7 @@
 
 ``init`` writes a starter spec guessed from the URDF alone
 (:func:`udewalk.robots.spec_init.starter_spec`); ``check`` builds every model
-from a spec and stands the robot in MuJoCo (:func:`udewalk.robots.spec_check.check_spec`).
+from a spec and stands the robot in MuJoCo (:func:`udewalk.experiments.robot_check.check_spec`).
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def run_init(args: argparse.Namespace) -> int:
 
 def run_check(args: argparse.Namespace) -> int:
     """Print the findings; exit 0 when everything builds and the robot stands."""
-    from udewalk.robots.spec_check import check_spec
+    from udewalk.experiments.robot_check import check_spec
 
     report = check_spec(args.spec, stand=not args.no_stand)
     if args.json:

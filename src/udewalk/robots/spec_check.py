@@ -1,43 +1,36 @@
-"""``udewalk robot check SPEC``: every model of a spec built, each problem reported with its fix.
+"""The checks of a robot spec that need only its models: findings with their fixes.
 
-In order: the spec is read; the generated URDFs are written (inertias repaired,
-Collada meshes converted for MuJoCo: :mod:`udewalk.robots._urdf`); Pinocchio
-loads the model (masses against the URDF, the initial posture's soles parallel,
-level and mirrored within :data:`~udewalk.robots.robot.SOLE_ANGLE_TOLERANCE` and
-:data:`~udewalk.robots.robot.SOLE_POSITION_TOLERANCE`); the trunk must stand
-upright over the flat soles (within :data:`TRUNK_TILT_TOLERANCE`) with the CoM
-inside their support polygon (each foot's own rectangle); the feet's rectangles
-are reported, with a warning when the one rectangle centred on the sole frames
-that PlaCo's planner and the whole-body QP's contacts take is smaller than a
-foot's own (an offset, or feet that differ); every joint needs effort and
-velocity limits, and a velocity limit outside :data:`TYPICAL_VELOCITY_LIMITS`
-is a warning that says what the whole-body QP's velocity rows will do with it;
-PlaCo and MuJoCo load the model (MuJoCo's mass equal to Pinocchio's); last, the
-robot stands :data:`STAND_TIME` in MuJoCo under the whole-body controller with
-no push, both soles in contact and flat (:data:`FOOT_TILT_TOLERANCE`) at the
-end. The report is ``ok`` only when nothing is an error.
+What :func:`model_findings` reports of a loaded robot: the URDF repairs made in
+the cache (inertias, Collada meshes converted for MuJoCo:
+:mod:`udewalk.robots._urdf`); the initial posture's soles parallel, level and
+mirrored within :data:`~udewalk.robots.robot.SOLE_ANGLE_TOLERANCE` and
+:data:`~udewalk.robots.robot.SOLE_POSITION_TOLERANCE`; the trunk upright over the
+flat soles (within :data:`TRUNK_TILT_TOLERANCE`) with the CoM inside their support
+polygon (each foot's own rectangle); the feet's rectangles, with a warning when the
+one rectangle centred on the sole frames that PlaCo's planner and the whole-body
+QP's contacts take is smaller than a foot's own (an offset, or feet that differ);
+effort and velocity limits on every joint, a velocity limit outside
+:data:`TYPICAL_VELOCITY_LIMITS` being a warning that says what the whole-body QP's
+velocity rows will do with it.
+
+``udewalk robot check`` (:func:`udewalk.experiments.robot_check.check_spec`) adds
+what needs a simulation: PlaCo and MuJoCo load the model, and the robot stands in
+MuJoCo under the walking controller.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from udewalk.errors import UdewalkError
 from udewalk.robots.spec import FootSpec
 
 #: Largest tilt [rad] of the trunk's z axis from the vertical when the soles lie flat at q0.
 TRUNK_TILT_TOLERANCE = 0.05
-#: How long [s] the robot must stand balanced in MuJoCo.
-STAND_TIME = 2.0
-#: Largest sole tilt [rad] at the end of the stand for the feet to count as flat.
-FOOT_TILT_TOLERANCE = 0.02
-#: Relative tolerance of MuJoCo's total mass against Pinocchio's.
-MASS_RTOL = 1e-6
 #: Joint velocity limits [rad/s] of humanoid actuators: Talos' URDF has 1 to 7,
 #: Unitree G1's 20 to 37 (the fastest electric humanoid joints, ~35-40 rad/s at the
 #: joint). A limit outside is a warning: a unit slip (deg/s, rpm) or a placeholder
@@ -70,101 +63,13 @@ class Finding:
         return f"{self.level:>8}: {self.what}{where}{fix}"
 
 
-@dataclass
-class CheckReport:
-    """Findings of :func:`check_spec`.
-
-    Attributes:
-        spec: The spec checked.
-        findings: Every finding, in order.
-        stood: Whether the robot stood :data:`STAND_TIME` in MuJoCo (None: not run).
-        timings: Seconds per stage.
-    """
-
-    spec: str
-    findings: list[Finding] = field(default_factory=list)
-    stood: bool | None = None
-    timings: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """No error and the stand (when run) succeeded."""
-        return not any(f.level == "error" for f in self.findings) and self.stood is not False
-
-    def count(self, level: str) -> int:
-        """Number of findings of ``level``."""
-        return sum(f.level == level for f in self.findings)
-
-    def summary(self) -> str:
-        """The last line: pass or fail, and the counts."""
-        state = "PASS" if self.ok else "FAIL"
-        stand = {True: "stood", False: "did not stand", None: "stand not run"}[self.stood]
-        return (
-            f"robot check {self.spec}: {state} ({self.count('error')} errors, "
-            f"{self.count('repaired')} repaired in the cache, {stand})"
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return {
-            "spec": self.spec,
-            "ok": self.ok,
-            "stood": self.stood,
-            "errors": self.count("error"),
-            "repaired": self.count("repaired"),
-            "findings": [asdict(f) for f in self.findings],
-            "timings_s": self.timings,
-        }
-
-
-def check_spec(name_or_path: str | Path, *, stand: bool = True) -> CheckReport:
-    """Build every model of a spec and report what is wrong, what was repaired and how.
-
-    Args:
-        name_or_path: A spec file's path or a shipped robot's name.
-        stand: Also stand the robot :data:`STAND_TIME` in MuJoCo.
-    """
-    import time
-
-    from udewalk.robots.loader import load_robot, load_spec
-
-    report = CheckReport(spec=str(name_or_path))
-    add = report.findings.append
-    clock = time.perf_counter()
-
-    def lap(stage: str) -> None:
-        nonlocal clock
-        now = time.perf_counter()
-        report.timings[stage] = round(now - clock, 3)
-        clock = now
-
-    try:
-        spec = load_spec(name_or_path)
-    except UdewalkError as exc:
-        add(Finding("error", str(exc), str(name_or_path), "fix the field the message names"))
-        return report
-    try:
-        robot = load_robot(spec)
-    except UdewalkError as exc:
-        add(Finding("error", f"Pinocchio model: {exc}", str(spec.source or spec.name), _hint(exc)))
-        lap("pinocchio")
-        return report
-    lap("pinocchio")
-    _report_repairs(robot, add)
-    _check_posture(robot, add)
-    _check_limits(robot, add)
-    try:
-        robot.make_placo_robot()
-        add(Finding("ok", "PlaCo HumanoidRobot loads the generated URDF"))
-    except UdewalkError as exc:
-        add(Finding("error", f"PlaCo: {exc}", str(robot.urdf_path), _hint(exc)))
-    lap("placo")
-    mujoco_ok = _check_mujoco(robot, add)
-    lap("mujoco")
-    if stand and mujoco_ok and not any(f.level == "error" for f in report.findings):
-        report.stood = _stand(spec, robot, add)
-        lap("stand")
-    return report
+def model_findings(robot: Any) -> list[Finding]:
+    """What the loaded models of ``robot`` show: repairs, posture, feet and limits."""
+    findings: list[Finding] = []
+    _report_repairs(robot, findings.append)
+    _check_posture(robot, findings.append)
+    _check_limits(robot, findings.append)
+    return findings
 
 
 def _report_repairs(robot: Any, add: Any) -> None:
@@ -194,7 +99,8 @@ def _report_repairs(robot: Any, add: Any) -> None:
         )
 
 
-def _hint(exc: Exception) -> str:
+def fix_hint(exc: Exception) -> str:
+    """The fix to suggest for an error of the models' loading."""
     text = str(exc)
     if "initial_posture" in text:
         return "change initial_posture (`udewalk robot init` solves one by IK)"
@@ -417,81 +323,3 @@ def _check_limits(robot: Any, add: Any) -> None:
         )
     for finding in velocity_limit_findings(robot.joint_names, robot.velocity_limit):
         add(finding)
-
-
-def _check_mujoco(robot: Any, add: Any) -> bool:
-    try:
-        from udewalk.plants.mujoco_plant import MujocoPlant
-
-        plant = MujocoPlant(robot)
-    except UdewalkError as exc:
-        add(Finding("error", f"MuJoCo: {exc}", str(robot.mujoco_urdf_path), _hint(exc)))
-        return False
-    mass = float(np.sum(plant.model.body_mass))
-    if not math.isclose(mass, robot.mass, rel_tol=MASS_RTOL):
-        add(
-            Finding(
-                "error",
-                f"MuJoCo's model has {mass:.6f} kg, Pinocchio's {robot.mass:.6f} kg",
-                str(robot.mujoco_urdf_path),
-                "give every moving link an <inertial> in the URDF",
-            )
-        )
-    else:
-        add(Finding("ok", f"MuJoCo model builds: {mass:.4f} kg as in Pinocchio, nu = {plant.nu}"))
-    return True
-
-
-def _stand(spec: Any, robot: Any, add: Any) -> bool:
-    """Stand with no push: balance held :data:`STAND_TIME`, both soles flat at the end.
-
-    The standing loop of ``udewalk push`` (the walking controller with zero steps,
-    whole-body inverse dynamics, the run loop's balance decision) on MuJoCo.
-    """
-    from udewalk.experiments.push import STANDING_SETTLING_TIME
-    from udewalk.metrics.balance import BalanceCriteria
-    from udewalk.plants.mujoco_plant import MujocoPlant
-    from udewalk.runner import Scenario, run
-    from udewalk.walking import WalkingConfig, WalkingController
-
-    try:
-        controller = WalkingController(
-            robot,
-            WalkingConfig(
-                mode="dynamics",
-                steps=0,
-                settling_time=STANDING_SETTLING_TIME,
-                com_height=robot.com_height,
-                dt=1e-3,
-            ),
-        )
-        plant = MujocoPlant(robot)
-        criteria = BalanceCriteria(hold_time=STAND_TIME, horizon=STAND_TIME + 1.0)
-        result = run(controller, plant, Scenario(duration=0.1, balance_from=0.1, criteria=criteria))
-    except UdewalkError as exc:
-        add(Finding("error", f"standing in MuJoCo: {exc}", spec.name, _hint(exc)))
-        return False
-    truth = plant.truth()
-    tilts = [
-        math.acos(max(-1.0, min(1.0, float(T[2, 2])))) for T in np.asarray(truth.T_world_soles)
-    ]
-    detail = (
-        f"outcome {result.outcome} at t = {truth.t:.2f} s, base tilt {truth.base_tilt:.4f} rad, "
-        f"sole tilts {tilts[0]:.4f} and {tilts[1]:.4f} rad, feet in contact "
-        f"{[bool(c) for c in truth.feet_in_contact]}"
-    )
-    flat = all(truth.feet_in_contact) and max(tilts) <= FOOT_TILT_TOLERANCE
-    if result.outcome != "recovered" or not flat:
-        failure = f" ({result.failure['message']})" if result.failure else ""
-        add(
-            Finding(
-                "error",
-                f"the robot did not stand {STAND_TIME:g} s in MuJoCo with its feet flat "
-                f"(tilt <= {FOOT_TILT_TOLERANCE:g} rad): {detail}{failure}",
-                spec.name,
-                "check the foot rectangle and collision, the posture and the effort limits",
-            )
-        )
-        return False
-    add(Finding("ok", f"stood {STAND_TIME:g} s in MuJoCo with no push: {detail}"))
-    return True
