@@ -36,7 +36,7 @@ def register(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the bench and print its figures."""
     from udewalk.errors import InvalidParameterError
-    from udewalk.runner.benchmark import run_bench
+    from udewalk.experiments.bench import run_bench
 
     if args.steps < 1:
         raise InvalidParameterError("steps", args.steps, "must be >= 1")

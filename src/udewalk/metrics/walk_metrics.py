@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +35,20 @@ from numpy.typing import NDArray
 from udewalk.errors import ShapeError
 from udewalk.planning.base import STANCE_CODES, WalkReference
 from udewalk.planning.steering import CommandSchedule
-from udewalk.plants.push import Push
+
+
+class Push(Protocol):
+    """What the metrics read of a push (:class:`udewalk.plants.push.Push`): its window [s].
+
+    A protocol, so that the metrics need not import the plants that apply the pushes.
+    """
+
+    @property
+    def start(self) -> float: ...
+
+    @property
+    def end(self) -> float: ...
+
 
 #: Feet, in the order of the per-foot arrays.
 FEET: tuple[str, str] = ("left", "right")

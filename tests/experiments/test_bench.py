@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from udewalk.cli.bench import format_bench
+from udewalk.experiments.bench import CallTimer, bench_ratios, run_bench
 from udewalk.io import dumps_strict
-from udewalk.runner.benchmark import CallTimer, bench_ratios, run_bench
 
 
 def test_ratios_of_constructed_figures():
@@ -92,9 +92,9 @@ def _short_walk(variants: bool) -> tuple[object, dict]:
     """The first 0.3 s of a small-humanoid MuJoCo walk, with or without QP variants."""
     import placo
 
+    from udewalk.experiments.bench import QpVariants
     from udewalk.experiments.walk import WalkConfig, prepare_walk
     from udewalk.metrics.balance import BalanceCriteria
-    from udewalk.runner.benchmark import QpVariants
     from udewalk.runner.loop import run
     from udewalk.runner.scenario import Scenario
 

@@ -39,9 +39,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from udewalk.runner.loop import run
+from udewalk.runner import Scenario, run
 from udewalk.runner.recorder import Recorder
-from udewalk.runner.scenario import Scenario
 
 #: Seconds of walk whose recorder size :func:`run_bench` reports.
 RECORD_SECONDS = 60.0
