@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array
 from udewalk.control.axis_controller import AxisController, Feedforward
 from udewalk.control.dcm_pi import DcmPiAxis
@@ -42,14 +43,6 @@ class ComCommand:
     zmp: NDArray[np.float64]
     ankle_torque: NDArray[np.float64]
     d_hat: NDArray[np.float64]
-
-    @classmethod
-    def _unchecked(cls, **fields: Any) -> ComCommand:
-        """Built without the frozen dataclass's per-field ``object.__setattr__`` (every
-        field given; the class has no checks to skip): for the per-tick caller."""
-        obj = object.__new__(cls)
-        obj.__dict__.update(fields)
-        return obj
 
 
 class ComController:
@@ -162,7 +155,8 @@ class ComController:
         out_y = self.axes[1]._advance(y, vy, y_ref, vy_ref, ay_ref)
         acceleration = np.array([out_x.acceleration, out_y.acceleration])
         params = self.params
-        return ComCommand._unchecked(
+        return unchecked(
+            ComCommand,
             nu=np.array([out_x.nu, out_y.nu]),
             acceleration=acceleration,
             zmp=c - acceleration / params.a,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -101,12 +100,3 @@ class PlantTruth:
     min_leg_distance: float = float("nan")
     self_penetration: float = 0.0
     leg_contact: bool = False
-
-    @classmethod
-    def _unchecked(cls, **fields: Any) -> PlantTruth:
-        """A truth of every field, for a plant's tick: the frozen dataclass's
-        ``__init__`` sets each field through ``object.__setattr__`` (the class has
-        no ``__post_init__``: nothing is skipped but that)."""
-        truth = object.__new__(cls)
-        truth.__dict__.update(fields)
-        return truth

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array, positive
 from udewalk.errors import ShapeError
 from udewalk.model.lipm_parameters import LipmParameters
@@ -200,7 +201,8 @@ class KinematicPlant(Plant):
         floor, height = self.floor_height, self.contact_height
         touching = np.array([T[2, 3] - floor <= height for T in soles])
         unknown = np.full((2, 3), np.nan)  # forces and CoPs are not modelled
-        return PlantTruth._unchecked(
+        return unchecked(
+            PlantTruth,
             t=self.t,
             p_world_com=p_world_com,
             v_world_com=v_world_com,

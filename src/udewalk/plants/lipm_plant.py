@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array, positive
 from udewalk.model.lipm_parameters import LipmParameters
 from udewalk.planning.support_polygon import SupportPolygon
@@ -39,14 +39,6 @@ class LipmStep:
     clamped: bool
     acceleration_applied: NDArray[np.float64]
     push_acceleration: NDArray[np.float64]
-
-    @classmethod
-    def _unchecked(cls, **fields: Any) -> LipmStep:
-        """Built without the frozen dataclass's per-field ``object.__setattr__`` (every
-        field given; the class has no checks to skip): for the per-tick caller."""
-        obj = object.__new__(cls)
-        obj.__dict__.update(fields)
-        return obj
 
 
 class LipmPlant(Plant):
@@ -163,7 +155,8 @@ class LipmPlant(Plant):
         self._ticks += 1
         mdt, dt = m * self._dt, self._dt
         ax, ay = ix / mdt, iy / mdt
-        return LipmStep._unchecked(
+        return unchecked(
+            LipmStep,
             t=t0,
             zmp_commanded=p_cmd,
             zmp_applied=p,

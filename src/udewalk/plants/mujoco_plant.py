@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, RobotSpecError
 from udewalk.plants.base import ComMeasurement, Plant, PlantTruth
@@ -969,7 +970,8 @@ class MujocoPlant(Plant):
         base = self._base_body
         # Every field given, from MuJoCo's arrays: built without the frozen
         # dataclass's per-field __setattr__ (PlantTruth has no checks to skip).
-        return PlantTruth._unchecked(
+        return unchecked(
+            PlantTruth,
             t=float(d.time),
             p_world_com=d.subtree_com[0].copy(),
             v_world_com=d.subtree_linvel[0].copy(),

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,14 +77,6 @@ class WholeBodySolution:
     com_error: float
     foot_error: float
     solve_time: float
-
-    @classmethod
-    def _unchecked(cls, **fields: Any) -> WholeBodySolution:
-        """Built without the frozen dataclass's per-field ``object.__setattr__`` (every
-        field given; the class has no checks to skip): for the per-tick caller."""
-        obj = object.__new__(cls)
-        obj.__dict__.update(fields)
-        return obj
 
 
 class WholeBodySolver(ABC):

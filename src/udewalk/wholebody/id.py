@@ -58,6 +58,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.control import ComCommand, ComController
 from udewalk.errors import InvalidParameterError, QpInfeasibleError, RobotSpecError
@@ -480,15 +481,6 @@ class WholeBodyCommand:
     failure: QpInfeasibleError | None = None
     limits_relaxed: bool = False
     braking_scale: float = 1.0
-
-    @classmethod
-    def _unchecked(cls, **fields: Any) -> WholeBodyCommand:
-        """A command of every field, for the controller's tick: the frozen
-        dataclass's ``__init__`` sets each field through ``object.__setattr__``
-        (the class has no ``__post_init__``: nothing is skipped but that)."""
-        command = object.__new__(cls)
-        command.__dict__.update(fields)
-        return command
 
 
 class InverseDynamicsController:
@@ -1144,7 +1136,8 @@ class InverseDynamicsController:
                 cops[side] = T[:3, :3] @ np.asarray(contact.zmp(), dtype=float) + T[:3, 3]
             else:
                 cops[side] = np.full(3, np.nan)
-        return WholeBodyCommand._unchecked(
+        return unchecked(
+            WholeBodyCommand,
             success=True,
             tau=tau,
             qdd=qdd,

@@ -11,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite, finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError, SolverError
 from udewalk.wholebody.base import WholeBodySolution, WholeBodySolver, WholeBodyTargets
@@ -188,7 +189,8 @@ class WalkIk(WholeBodySolver):
             float(np.linalg.norm(robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3])),
             float(np.linalg.norm(robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3])),
         )
-        return WholeBodySolution._unchecked(
+        return unchecked(
+            WholeBodySolution,
             q=q,
             dq=pin.difference(self.model, q_before, q) / self.dt,
             p_world_com=p_com,
