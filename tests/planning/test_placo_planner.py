@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from udewalk.errors import InvalidParameterError, PlanningError
-from udewalk.planning import GaitParameters, PlacoWalkPlanner
+from udewalk.planning import GaitParameters, PlacoWalkPlanner, WindowedTrajectory
 
 STEPS = 6
 LENGTH = 0.06  # [m]
@@ -143,3 +143,150 @@ def test_sample_zmp_is_placos_bit_for_bit(reference):
         tc = min(max(float(t), reference.t_start), reference.t_end - 1e-9)
         placo_zmp = np.asarray(reference.trajectory_at(tc).get_p_world_ZMP(tc, reference.omega))
         assert np.array_equal(s.p_world_zmp, placo_zmp), t
+
+
+# --- gait timing per command segment ------------------------------------------------
+
+T_FAST = 2.5  # [s] the small humanoid's fourth step (lift-off 2.82 s) is the first fast one
+
+
+@pytest.fixture(scope="module")
+def timed(small_start):
+    """The small humanoid, 10 steps: 0.05 m/s (row 0.09: 0.47 / 0.235 s, 21 mm swing)
+    until T_FAST, then 0.12 m/s (row 0.13: 0.45 / 0.2 s, 12 mm swing); the walk's gait
+    the fastest command's row, as ``prepare_walk`` makes it."""
+    import placo
+
+    from udewalk.experiments.walk import command_gaits
+    from udewalk.experiments.walk_tuning import default_tuning
+    from udewalk.planning import (
+        CommandSchedule,
+        StepLimits,
+        VelocityCommand,
+        footsteps_from_command,
+    )
+    from udewalk.robots.spec import GaitOverrides
+
+    robot, _, placo_robot = small_start
+    gait = default_tuning(robot, speed=0.12).gait
+    table = command_gaits(robot, GaitOverrides(), gait.com_height)
+    schedule = CommandSchedule((0.0, T_FAST), (VelocityCommand(vx=0.05), VelocityCommand(vx=0.12)))
+    footsteps = footsteps_from_command(
+        schedule,
+        placo.flatten_on_floor(placo_robot.get_T_world_left()),
+        placo.flatten_on_floor(placo_robot.get_T_world_right()),
+        steps=10,
+        step_period=gait.single_support_duration + gait.double_support_duration,
+        first_lift_off=gait.startend_double_support_duration,
+        feet_spacing=gait.feet_spacing,
+        limits=StepLimits(gait.max_step_length, gait.max_lateral_step, gait.max_step_turn),
+        sole=(gait.foot_length, gait.foot_width),
+        gaits=table,
+    )
+    planner = PlacoWalkPlanner(placo_robot, gait)
+    return gait, table, footsteps, planner.plan_along(footsteps.plan, timing=footsteps.timing)
+
+
+def test_each_step_of_a_schedule_walks_its_segments_row(timed):
+    gait, table, footsteps, reference = timed
+    slow, fast = table.timings[0], table.timings[2]
+    assert (slow.single_support_duration, slow.double_support_duration) == (0.47, 0.235)
+    assert (fast.single_support_duration, fast.double_support_duration) == (0.45, 0.2)
+    assert (slow.swing_height, fast.swing_height) == (0.021, 0.012)
+    assert footsteps.timing.rows == (0,) * 3 + (2,) * 7
+    phases = reference.phases
+    singles = [p.duration for p in phases if not p.is_double]
+    doubles = [p.duration for p in phases[2:-1:2]]
+    np.testing.assert_allclose(singles, [0.47] * 3 + [0.45] * 7, atol=1e-9)
+    np.testing.assert_allclose(doubles, [0.235] * 3 + [0.2] * 6, atol=1e-9)
+    np.testing.assert_allclose(phases[0].duration, 1.5 * 0.47, atol=1e-9)
+    np.testing.assert_allclose(phases[-1].duration, 1.5 * 0.45, atol=1e-9)
+    assert reference.t_end == pytest.approx(footsteps.timing.duration, abs=1e-9)
+    # each step moves v x its own period
+    np.testing.assert_allclose(
+        footsteps.increments[:-1, 0], [0.05 * 0.705] * 3 + [0.12 * 0.65] * 6, atol=1e-12
+    )
+    # the swing apex is the row's (PlaCo's swing plateau), the swing lands on its footstep
+    plan = reference.footstep_plan.footsteps
+    for k, phase in enumerate(p for p in phases if not p.is_double):
+        side = plan[k + 2].side
+        name = f"T_world_{side}"
+        z = [
+            getattr(reference.sample(t), name)[2, 3]
+            for t in np.linspace(phase.t_start, phase.t_end, 201)
+        ]
+        assert max(z) == pytest.approx(footsteps.timing.swing_heights[k], abs=1e-9)
+        landed = getattr(reference.sample(phase.t_end - 1e-9), name)
+        np.testing.assert_allclose(landed[:3, 3], plan[k + 2].T_world_sole[:3, 3], atol=1e-6)
+
+
+def test_the_references_flow_on_across_the_change_of_timing(timed):
+    """At every phase boundary and window start: the CoM position and velocity are
+    continuous. For a C^2 path of jerk at most J, p(t+e) - p(t-e) = 2 e v(t) + r with
+    |r| <= J e^3 / 3 and v(t+e) - v(t-e) = 2 e a(t) + r' with |r'| <= J e^2; a velocity
+    (acceleration) jump d would add e d. The swing foot's jump is at most 2 e V, V the
+    fastest speed of PlaCo's rest-to-rest cubic swing: 1.5 x distance over duration
+    (horizontally; vertically the apex over the rise, (1 - rise ratio) / 2 of it)."""
+    gait, table, footsteps, reference = timed
+    trajectory = reference.trajectory
+    assert isinstance(trajectory, WindowedTrajectory)
+    change = reference.phases[6].t_start  # the double support before the first fast step
+    assert any(abs(s - change) < 1e-9 for s in trajectory.starts)  # its swing height's window
+    ts = np.arange(reference.t_start, reference.t_end, 1e-3)
+    J = max(np.abs(reference.trajectory_at(t).get_j_world_CoM(t)[:2]).max() for t in ts)
+    e = 1e-5
+    shortest = min(p.duration for p in reference.phases if not p.is_double)
+    plan = reference.footstep_plan.footsteps
+    distance = max(
+        np.linalg.norm(plan[k].p_world_sole - plan[k - 2].p_world_sole) for k in range(2, len(plan))
+    )
+    V = (
+        1.5
+        * max(distance, 2.0 * max(footsteps.timing.swing_heights) / (1 - gait.foot_rise_ratio))
+        / shortest
+    )
+    times = sorted({p.t_start for p in reference.phases[1:]} | set(trajectory.starts[1:]))
+    for t in times:
+        before, at, after = reference.sample(t - e), reference.sample(t), reference.sample(t + e)
+        r = after.p_world_com - before.p_world_com - 2 * e * at.v_world_com
+        assert np.abs(r).max() <= J * e**3 / 3 + 1e-12, t
+        r = after.v_world_com - before.v_world_com - 2 * e * at.a_world_com
+        assert np.abs(r).max() <= J * e**2 + 1e-12, t
+        for name in ("T_world_left", "T_world_right"):
+            jump = getattr(after, name)[:3, 3] - getattr(before, name)[:3, 3]
+            assert np.linalg.norm(jump) <= 2 * e * V + 1e-12, (t, name)
+
+
+def test_a_timing_of_the_gaits_own_durations_changes_nothing(small_start):
+    """One row, the walk's own: the plan is bit for bit the one without a timing."""
+    from udewalk.planning.steering import WalkTiming
+
+    _, gait, placo_robot = small_start
+    planner = PlacoWalkPlanner(placo_robot, gait)
+    plain = planner.plan(4, LENGTH)
+    steps = plain.footstep_plan.steps
+    durations = [gait.startend_double_support_duration]
+    for _ in range(steps):
+        durations += [gait.single_support_duration, gait.double_support_duration]
+    durations[-1] = gait.startend_double_support_duration
+    timing = WalkTiming(tuple(durations), (gait.foot_height,) * steps)
+    timed = planner.plan_along(plain.footstep_plan, timing=timing)
+    for t in np.linspace(0.0, plain.t_end, 57):
+        a, b = plain.sample(t), timed.sample(t)
+        for name in ("p_world_com", "v_world_com", "a_world_com", "T_world_left", "T_world_right"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_array_equal(
+        plain.zmps(np.linspace(0, plain.t_end, 301)), timed.zmps(np.linspace(0, plain.t_end, 301))
+    )
+    with pytest.raises(InvalidParameterError, match="timing"):
+        planner.plan_along(
+            plain.footstep_plan, timing=WalkTiming(tuple(durations[:-2]), (0.02,) * (steps - 1))
+        )
+
+
+def test_the_zmp_of_stretched_supports_is_placos(timed):
+    """``zmps`` on each phase's own samples equals PlaCo's ZMP at every time."""
+    _, _, _, reference = timed
+    ts = np.linspace(reference.t_start, reference.t_end - 1e-6, 997)
+    expected = np.array([reference.zmp(t) for t in ts])
+    np.testing.assert_allclose(reference.zmps(ts), expected, atol=1e-9)

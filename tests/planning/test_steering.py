@@ -19,6 +19,7 @@ from udewalk.planning import (
     footsteps_from_command,
     placo_planner,
 )
+from udewalk.planning.steering import GaitTable, GaitTiming, WalkTiming
 
 SPACING = 0.2
 PERIOD = 0.5
@@ -404,3 +405,77 @@ def test_the_swing_envelope_scales_only_the_command_that_leaves_it() -> None:
     assert np.all(result.increments[turning, 2] < 0.3)
     assert np.all(result.swing_gaps >= SWING_GAP - 1e-9)
     assert len(result.warnings) == 1 and "yaw_rate=0.3 rad/s" in result.warnings[0]
+
+
+# --- gait timing per step (a GaitTable) ---------------------------------------------
+
+SLOW = GaitTiming(0.7, 0.3, 1.05, 0.05)  # 1.0 s steps
+FAST = GaitTiming(0.6, 0.2, 0.9, 0.03)  # 0.8 s steps
+TABLE = GaitTable((0.25, 0.35), (SLOW, FAST))
+
+
+def test_a_gait_table_serves_the_first_row_reaching_the_speed() -> None:
+    assert [TABLE.row_for(v) for v in (0.0, 0.2, 0.25, 0.26, 0.35, 1.0)] == [0, 0, 0, 1, 1, 1]
+    assert TABLE.for_speed(0.3) is FAST
+    assert FAST.step_period == pytest.approx(0.8)
+    with pytest.raises(InvalidParameterError, match=r"speeds\[1\]"):
+        GaitTable((0.3, 0.2), (SLOW, FAST))
+    with pytest.raises(InvalidParameterError, match="speeds"):
+        GaitTable((0.3,), (SLOW, FAST))
+    with pytest.raises(InvalidParameterError, match=r"timings\[0\]"):
+        GaitTable((0.3,), ((0.7, 0.3, 1.05, 0.05),))  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="single_support_duration"):
+        GaitTiming(0.0, 0.3, 1.0, 0.05)
+    with pytest.raises(InvalidParameterError, match="support_durations"):
+        WalkTiming((1.0, 0.7), (0.05,))
+
+
+def test_each_step_walks_the_row_of_its_command() -> None:
+    """Slow (0.2 m/s, row 0: 1.0 s steps) then fast (0.3 m/s, row 1: 0.8 s steps) from
+    t = 3.5 s: steps lift off at 1.05, 2.05, 3.05, 4.05 (the first fast one), 4.85, ...;
+    each moves v x its own period: 0.2 m slow, 0.24 m fast."""
+    schedule = CommandSchedule((0.0, 3.5), (VelocityCommand(vx=0.2), VelocityCommand(vx=0.3)))
+    out = _plan(schedule, steps=7, gaits=TABLE)
+    timing = out.timing
+    assert timing is not None
+    assert timing.rows == (0, 0, 0, 1, 1, 1, 1)
+    np.testing.assert_allclose(timing.lift_offs, [1.05, 2.05, 3.05, 4.05, 4.85, 5.65, 6.45])
+    expected = [1.05] + [0.7, 0.3] * 3 + [0.6, 0.2] * 3 + [0.6, 0.9]
+    np.testing.assert_allclose(timing.support_durations, expected, atol=1e-12)
+    assert timing.swing_heights == (0.05,) * 3 + (0.03,) * 4
+    assert timing.duration == pytest.approx(sum(expected))
+    np.testing.assert_allclose(out.increments[:, 0], [0.2] * 3 + [0.24] * 3 + [0.0], atol=1e-12)
+    xs = [f.p_world_sole[0] for f in out.plan.footsteps]
+    np.testing.assert_allclose(np.diff(xs[1:-1]), [0.2] * 3 + [0.24] * 3, atol=1e-12)
+
+
+def test_the_first_double_support_is_the_row_of_the_command_at_the_start() -> None:
+    """Standing (row 0) until 0.5 s, then fast: the first double support is row 0's
+    1.05 s, and every step (lifting off from 1.05 s) row 1's."""
+    schedule = CommandSchedule((0.5,), (VelocityCommand(vx=0.3),))
+    timing = _plan(schedule, steps=3, gaits=TABLE).timing
+    assert timing is not None
+    np.testing.assert_allclose(timing.support_durations, [1.05, 0.6, 0.2, 0.6, 0.2, 0.6, 0.9])
+    assert timing.rows == (1, 1, 1)
+
+
+def test_a_one_row_walk_is_the_walk_of_that_step_period() -> None:
+    """A constant command with a table: the footsteps of the row's one step period."""
+    command = VelocityCommand(vx=0.3, yaw_rate=0.2)
+    timed = _plan(command, steps=6, gaits=TABLE)
+    left, right = _soles()
+    plain = footsteps_from_command(
+        command,
+        left,
+        right,
+        steps=6,
+        step_period=FAST.step_period,
+        first_lift_off=FAST.startend_double_support_duration,
+        feet_spacing=SPACING,
+        limits=LIMITS,
+    )
+    for a, b in zip(timed.plan.footsteps, plain.plan.footsteps, strict=True):
+        np.testing.assert_array_equal(a.T_world_sole, b.T_world_sole)
+    assert plain.timing is None
+    with pytest.raises(InvalidParameterError, match="gaits"):
+        _plan(command, steps=2, gaits=(SLOW,))

@@ -25,6 +25,7 @@ The pipeline of ``udewalk walk``, in four places:
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -62,7 +63,7 @@ from udewalk.metrics.walk_metrics import (
     walk_velocity,
 )
 from udewalk.planning.base import WalkReference
-from udewalk.planning.steering import CommandSchedule, VelocityCommand
+from udewalk.planning.steering import CommandSchedule, GaitTable, GaitTiming, VelocityCommand
 from udewalk.plants.kinematic_plant import KinematicPlant
 from udewalk.plants.mujoco_plant import MujocoPlant
 from udewalk.plants.push import Push, PushSchedule
@@ -109,11 +110,13 @@ class WalkConfig:
             takes two thirds of the robot's step-length limit (without a command).
         command: A velocity command (:class:`~udewalk.planning.steering.VelocityCommand`)
             or a schedule of them: the footsteps follow it within the robot's
-            step limits (clamping is reported in the summary's ``warnings``), the
-            gait timing from the spec's ``[[walking.gait_by_speed]]`` row of its
-            fastest speed, a faster command than the last row's clamped to that
-            speed (only a warning when ``gait`` overrides one of
-            :data:`GAIT_TIMING_FIELDS`); None walks straight steps of ``step_length``.
+            step limits (clamping is reported in the summary's ``warnings``), each
+            step the gait timing of the spec's ``[[walking.gait_by_speed]]`` row of
+            its own command (:func:`command_gaits`; the CoM height the row of the
+            fastest command's), a faster command than the last row's clamped to
+            that speed (only a warning, and one timing, when ``gait`` overrides
+            one of :data:`GAIT_TIMING_FIELDS`); None walks straight steps of
+            ``step_length``.
         pushes: Pushes on the robot (on the CoM for the LIPM plant).
         plant: ``"lipm"`` or ``"mujoco"``.
         dt: Control, plant and IK period [s].
@@ -238,6 +241,8 @@ class PreparedWalk:
         step_length: Step length used [m].
         controller: The walking controller (its plan in ``controller.reference``).
         pushes: The pushes, as the plant applies them.
+        gaits: The gait timing per speed a command walk's steps take
+            (:func:`command_gaits`); None: one timing, ``tuning.gait``'s.
     """
 
     config: WalkConfig
@@ -246,6 +251,7 @@ class PreparedWalk:
     step_length: float
     controller: WalkingController
     pushes: PushSchedule
+    gaits: GaitTable | None = None
 
     @property
     def reference(self) -> WalkReference:
@@ -282,6 +288,35 @@ def load_walk_robot(name: str) -> Robot:
     return load_robot(name)
 
 
+def command_gaits(robot: Robot, overrides: GaitOverrides, com_height: float) -> GaitTable | None:
+    """The timing of each of the spec's ``[[walking.gait_by_speed]]`` rows at the walk's
+    CoM height ``com_height`` [m] (a row's own ``com_height`` is not used: the CoM
+    height cannot change within a walk, PlaCo's generator plans one), each as
+    :func:`~udewalk.experiments.walk_tuning.default_tuning` gives it with the
+    walk's ``overrides``.
+
+    Returns:
+        The table; None when the spec has no rows or ``overrides`` sets one of
+        :data:`GAIT_TIMING_FIELDS` (the walk then has one timing).
+    """
+    rows = robot.spec.gait.gait_by_speed
+    if not rows or any(getattr(overrides, f, None) is not None for f in GAIT_TIMING_FIELDS):
+        return None
+    given = dataclasses.replace(overrides, com_height=com_height)
+    timings = []
+    for row in rows:
+        gait = default_tuning(robot, given, speed=row.speed).gait
+        timings.append(
+            GaitTiming(
+                gait.single_support_duration,
+                gait.double_support_duration,
+                gait.startend_double_support_duration,
+                gait.foot_height,
+            )
+        )
+    return GaitTable(tuple(row.speed for row in rows), tuple(timings))
+
+
 def prepare_walk(config: WalkConfig) -> PreparedWalk:
     """Validate ``config`` against the robot, and build the plan, IK and controller.
 
@@ -309,14 +344,18 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             f"longer than {robot.name}'s step-length limit of {gait.max_step_length} m "
             "(walking.max_step_length of its spec)",
         )
+    gaits = None if schedule is None else command_gaits(robot, config.gait, gait.com_height)
     duration = gait.walk_duration(config.steps)
+    if gaits is not None:  # at most the slowest row's (the plan's own is checked below)
+        duration = max(duration, *(_walk_duration(t, config.steps) for t in gaits.timings))
     if not duration <= MAX_RUN_DURATION:  # the logs are preallocated per tick
         raise InvalidParameterError(
             "steps",
             config.steps,
             f"the walk would last {duration:g} s, more than {MAX_RUN_DURATION:g} s",
         )
-    PushSchedule.of(config.pushes).check_within(duration)
+    if gaits is None:
+        PushSchedule.of(config.pushes).check_within(duration)
     tuning = WalkTuning(
         gait,
         tuning.settling_time if config.settling_time is None else config.settling_time,
@@ -348,9 +387,50 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
     )
     if controller.command_footsteps is not None:
         step_length = controller.command_footsteps.plan.step_length
+    if gaits is not None:  # the plan's duration, its steps each at its own timing
+        reference = controller.nominal_reference
+        PushSchedule.of(config.pushes).check_within(reference.t_end - reference.t_start)
     return PreparedWalk(
-        config, robot, tuning, step_length, controller, PushSchedule.of(config.pushes)
+        config, robot, tuning, step_length, controller, PushSchedule.of(config.pushes), gaits
     )
+
+
+def _walk_duration(timing: GaitTiming, steps: int) -> float:
+    """Duration [s] of a walk of ``steps`` steps all of ``timing``."""
+    return (
+        2.0 * timing.startend_double_support_duration
+        + steps * timing.single_support_duration
+        + max(steps - 1, 0) * timing.double_support_duration
+    )
+
+
+def gait_segments(prepared: PreparedWalk) -> list[dict[str, Any]] | None:
+    """The runs of consecutive steps that walk one ``[[walking.gait_by_speed]]`` row
+    (steps numbered from 1), each with its row's speed and timing; None for a walk
+    of one timing."""
+    footsteps = prepared.controller.command_footsteps
+    timing = None if footsteps is None else footsteps.timing
+    gaits = prepared.gaits
+    if timing is None or gaits is None:
+        return None
+    out: list[dict[str, Any]] = []
+    for k, row in enumerate(timing.rows):
+        if out and out[-1]["row"] == row:
+            out[-1]["last_step"] = k + 1
+            continue
+        gait = gaits.timings[row]
+        out.append(
+            {
+                "first_step": k + 1,
+                "last_step": k + 1,
+                "row": row,
+                "row_speed_m_s": gaits.speeds[row],
+                "single_support_s": gait.single_support_duration,
+                "double_support_s": gait.double_support_duration,
+                "swing_height_m": gait.swing_height,
+            }
+        )
+    return out
 
 
 def run_walk(
@@ -462,6 +542,7 @@ def _summary_header(prepared: PreparedWalk) -> dict[str, Any]:
         "planned_distance_m": reference.footstep_plan.distance,
         "planned_zmp_min_margin_m": None if check is None else check.min_margin,
         "command": None if config.command is None else CommandSchedule.of(config.command).as_list(),
+        "gait_segments": gait_segments(prepared),
         "warnings": list(prepared.controller.warnings),
     }
 
@@ -490,6 +571,7 @@ def _finish(
             sole=(SoleGeometry(*left), SoleGeometry(*right)),
         )
     summary = dict(header)
+    summary["gait_segments"] = gait_segments(prepared)  # after any set_command
     summary["outcome"] = outcome
     summary["failure"] = failure
     summary.update(

@@ -21,6 +21,7 @@ from udewalk.planning.dynamics_filter import (
 )
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side, plan_footsteps, to_footsteps
 from udewalk.planning.gait import GaitParameters
+from udewalk.planning.steering import WalkTiming
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.planning.zmp_check import DEFAULT_CHECK_DT, ZmpSupportCheck, require_zmp_in_support
 
@@ -41,6 +42,10 @@ WINDOW_STEPS = 4
 #: Four steps are many pendulum time constants: a preview of 3 moved the CoM
 #: 1.3 um (Talos) to 11 um (G1) from the single QP's, 4 moves it 0.3-0.5 um.
 PREVIEW_STEPS = 4
+#: Relative difference below which a support's duration is its gait's default one
+#: (PlaCo's ``double_support_duration()`` is a whole number of samples, ours a ratio
+#: times the single support: they differ by rounding).
+SAME_DURATION = 1e-9
 
 
 class WindowedTrajectory:
@@ -122,6 +127,7 @@ class PlacoWalkReference(WalkReference):
         self.zmp_check: ZmpSupportCheck | None = None
         self.filter_result: DynamicsFilterResult | None = None
         self._inv_omega2 = 1.0 / (self.omega * self.omega)  # PlaCo's ZMP: c - c'' (1 / omega^2)
+        self._grid = _sample_grid(self.phases, gait)
 
     def _clamp(self, t: float) -> float:
         return min(max(t, self.t_start), self.t_end - 1e-9)
@@ -146,7 +152,9 @@ class PlacoWalkReference(WalkReference):
         """ZMP [m] at each time of ``t`` [s] (held at the ends), shape (n, 2).
 
         The generator's CoM jerk is constant over each of its samples (``sample_dt``
-        from the start of each PlaCo trajectory), so the ZMP ``c - c'' / omega^2`` is
+        from the start of each PlaCo trajectory; a support given its own duration,
+        :class:`~udewalk.planning.steering.WalkTiming`, has its gait's number of
+        samples over it, from its start), so the ZMP ``c - c'' / omega^2`` is
         a cubic there: it is evaluated from the CoM position, velocity,
         acceleration and jerk in the middle of each sample interval holding a
         time, four PlaCo calls per interval instead of one per time.
@@ -154,6 +162,8 @@ class PlacoWalkReference(WalkReference):
         times = np.minimum(
             np.maximum(np.asarray(t, dtype=float).reshape(-1), self.t_start), self.t_end - 1e-9
         )
+        if self._grid is not None:
+            return self._zmps_on(times, *self._grid)
         out = np.empty((len(times), 2))
         trajectory = self.trajectory
         starts, segments = (
@@ -184,6 +194,29 @@ class PlacoWalkReference(WalkReference):
             out[rows] = com - (a + tau * j) / self.omega**2
         return out
 
+    def _zmps_on(
+        self, times: NDArray[np.float64], starts: NDArray[np.float64], dts: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """:meth:`zmps` at ``times`` (in the walk) on the samples of each phase
+        (``starts``, ``dts``: each phase's start and sample period [s])."""
+        ends = np.append(starts[1:], self.t_end)
+        phase = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+        t0, h, t1 = starts[phase], dts[phase], ends[phase]
+        interval = np.floor((times - t0) / h)
+        middles = np.minimum(t0 + (interval + 0.5) * h, 0.5 * (t0 + interval * h + t1))
+        unique, where = np.unique(middles, return_inverse=True)
+        p, v, a, j = (np.empty((len(unique), 2)) for _ in range(4))
+        for i, m in enumerate(unique):
+            traj = self.trajectory_at(float(m))
+            p[i] = traj.get_p_world_CoM(float(m))[:2]
+            v[i] = traj.get_v_world_CoM(float(m))[:2]
+            a[i] = traj.get_a_world_CoM(float(m))[:2]
+            j[i] = traj.get_j_world_CoM(float(m))[:2]
+        tau = (times - unique[where])[:, None]
+        p, v, a, j = p[where], v[where], a[where], j[where]
+        com = p + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
+        return np.asarray(com - (a + tau * j) / self.omega**2)
+
     def sample(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)
@@ -203,6 +236,32 @@ class PlacoWalkReference(WalkReference):
             R_world_trunk=np.asarray(traj.get_R_world_trunk(tc)),
             phase=self.phase_at(tc),
         )
+
+
+def _sample_grid(
+    phases: tuple[SupportPhase, ...], gait: GaitParameters
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Each phase's start and sample period [s] when some phase lasts other than
+    its gait's default (a :class:`~udewalk.planning.steering.WalkTiming`); None
+    when all samples are ``gait.dt`` from the walk's start."""
+    n = gait.single_support_timesteps
+    counts = [
+        n
+        if not p.is_double
+        else round(
+            (
+                gait.startend_double_support_ratio
+                if k in (0, len(phases) - 1)
+                else gait.double_support_ratio
+            )
+            * n
+        )
+        for k, p in enumerate(phases)
+    ]
+    dts = np.array([p.duration / c for p, c in zip(phases, counts, strict=True)])
+    if np.all(np.abs(dts - gait.dt) <= SAME_DURATION * gait.dt):
+        return None
+    return np.array([p.t_start for p in phases]), dts
 
 
 def _phases_of(
@@ -316,7 +375,11 @@ class PlacoWalkPlanner:
         return self._plan_supports(plan, placo_steps, parameters, p_world_com)
 
     def plan_along(
-        self, footstep_plan: FootstepPlan, *, p_world_com: ArrayLike | None = None
+        self,
+        footstep_plan: FootstepPlan,
+        *,
+        p_world_com: ArrayLike | None = None,
+        timing: WalkTiming | None = None,
     ) -> PlacoWalkReference | CorrectedWalkReference:
         """Plan the CoM/ZMP along given footsteps (e.g. :func:`footsteps_from_command`'s).
 
@@ -324,8 +387,16 @@ class PlacoWalkPlanner:
             footstep_plan: The two initial soles (flying foot first), then one
                 footstep per step, alternating sides.
             p_world_com: Initial CoM [m] (default: the robot's), shape (3,).
+            timing: Each support's duration and each step's swing height (a
+                command walk's per-segment gait, :class:`CommandFootsteps.timing
+                <udewalk.planning.steering.CommandFootsteps>`); None: the gait's.
+                PlaCo's generator gives each support its duration (its
+                ``Support.time_ratio``: the gait's samples, stretched) in one QP, so
+                the CoM and the swings flow on across a change of timing; a
+                change of swing height starts a new window (:func:`_generate`).
 
         Raises:
+            InvalidParameterError: ``timing`` of another number of steps.
             PlanningError: Two successive footsteps on one side, PlaCo fails, or
                 the ZMP leaves the support polygon.
             SolverError: The IK diverges on the dynamics filter's pass.
@@ -334,26 +405,35 @@ class PlacoWalkPlanner:
         for i in range(1, len(footsteps)):
             if footsteps[i].side == footsteps[i - 1].side:
                 raise PlanningError(f"footstep {i} is on the same side as footstep {i - 1}")
+        _check_timing(timing, footstep_plan.steps)
         parameters = self.gait.to_placo(planned_timesteps=self._horizon(footstep_plan.steps))
         placo_steps = to_placo_footsteps(footsteps, self.gait)
-        return self._plan_supports(footstep_plan, placo_steps, parameters, p_world_com)
+        return self._plan_supports(footstep_plan, placo_steps, parameters, p_world_com, timing)
 
     def replan_along(
-        self, reference: WalkReference, footstep_plan: FootstepPlan, t_replan: float
+        self,
+        reference: WalkReference,
+        footstep_plan: FootstepPlan,
+        t_replan: float,
+        *,
+        timing: WalkTiming | None = None,
     ) -> PlacoWalkReference | CorrectedWalkReference:
         """``reference`` until ``t_replan``, then replanned along ``footstep_plan``.
 
         ``t_replan`` is the start of a double support of ``reference``, whose
-        footsteps up to it are ``footstep_plan``'s. The generator replans from
+        footsteps up to it are ``footstep_plan``'s (and, given ``timing``, whose
+        supports up to it last ``timing``'s durations). The generator replans from
         ``reference``'s PlaCo CoM position, velocity and acceleration there, in
-        windows to the end; a dynamics filter's correction of the old plan fades
+        windows to the end, each support the duration of ``timing`` (None: the
+        gait's); a dynamics filter's correction of the old plan fades
         out over :data:`CORRECTION_FADE` s after ``t_replan`` (the filter's
         whole-body pass is not run again). Nothing jumps at ``t_replan``: both
         feet stand on the same footsteps in both plans.
 
         Raises:
             InvalidParameterError: ``reference`` is not PlaCo's (or its corrected
-                form), or ``t_replan`` is not the start of a double support.
+                form), ``t_replan`` is not the start of a double support, or
+                ``timing`` is of another number of steps.
             PlanningError: PlaCo fails, or the ZMP leaves the support polygon.
         """
         import placo
@@ -372,6 +452,7 @@ class PlacoWalkPlanner:
                 "t_replan", t_replan, "must be the start of a double support between steps"
             )
         gait = self.gait
+        _check_timing(timing, footstep_plan.steps)
         parameters = gait.to_placo(planned_timesteps=self._horizon(footstep_plan.steps))
         placo_steps = to_placo_footsteps(footstep_plan.footsteps, gait)
         try:
@@ -383,6 +464,7 @@ class PlacoWalkPlanner:
                     "footstep_plan", footstep_plan.steps, f"needs {base.footstep_plan.steps} steps"
                 )
             generator = placo.WalkPatternGenerator(self.robot, parameters)
+            heights = _apply_timing(generator, parameters, supports, timing)
             old = base.trajectory
             starts, trajectories = (
                 (old.starts, old.trajectories)
@@ -401,6 +483,7 @@ class PlacoWalkPlanner:
                     base.trajectory_at(t_replan),
                     t_replan,
                 ),
+                swing=None if heights is None else (parameters, heights),
             )
         except RuntimeError as exc:
             raise PlanningError(f"PlaCo's walk pattern generator failed: {exc}") from exc
@@ -428,6 +511,7 @@ class PlacoWalkPlanner:
         placo_steps: object,
         parameters: placo.HumanoidParameters,
         p_world_com: ArrayLike | None,
+        timing: WalkTiming | None = None,
     ) -> PlacoWalkReference | CorrectedWalkReference:
         import placo
 
@@ -440,13 +524,16 @@ class PlacoWalkPlanner:
                 placo_steps, 0.0, True, parameters.has_double_support(), True
             )
             generator = placo.WalkPatternGenerator(self.robot, parameters)
-            trajectory = _generate(generator, supports, com)
+            heights = _apply_timing(generator, parameters, supports, timing)
+            trajectory = _generate(
+                generator, supports, com, swing=None if heights is None else (parameters, heights)
+            )
         except RuntimeError as exc:
             raise PlanningError(f"PlaCo's walk pattern generator failed: {exc}") from exc
         reference = PlacoWalkReference(
             trajectory, gait, plan, keep_alive=(parameters, generator, supports, placo_steps)
         )
-        expected = gait.walk_duration(plan.steps)
+        expected = gait.walk_duration(plan.steps) if timing is None else timing.duration
         if abs(reference.t_end - expected) > 1e-6:
             raise PlanningError(
                 f"PlaCo planned {reference.t_end:.3f} s of walk, expected {expected:.3f} s"
@@ -488,6 +575,53 @@ def to_placo_footsteps(footsteps: tuple[Footstep, ...], gait: GaitParameters) ->
     return out
 
 
+def _check_timing(timing: WalkTiming | None, steps: int) -> None:
+    if timing is None:
+        return
+    if not isinstance(timing, WalkTiming):
+        raise InvalidParameterError("timing", timing, "must be a WalkTiming or None")
+    if timing.steps != steps:
+        raise InvalidParameterError(
+            "timing", timing.steps, f"has its steps, not the plan's {steps}"
+        )
+
+
+def _apply_timing(
+    generator: placo.WalkPatternGenerator,
+    parameters: placo.HumanoidParameters,
+    supports: placo.Supports,
+    timing: WalkTiming | None,
+) -> list[float] | None:
+    """Give each of ``supports`` its ``timing`` duration: PlaCo stretches a support's
+    default duration and its samples by ``Support.time_ratio`` (placo 0.10.2,
+    ``WalkPatternGenerator::plan_com``: duration = default x time_ratio, the same
+    number of samples; the swing of a single support over that duration). A
+    support of its default duration is left alone (bit for bit the gait's walk).
+
+    Returns:
+        The swing height of each support (that of its step; a double support the
+        next step's) when the steps' heights differ, else None (the gait's, or
+        the one height of ``timing``, set on the generator's ``parameters``).
+    """
+    if timing is None:
+        return None
+    items = list(supports)
+    if len(items) != len(timing.support_durations):
+        raise InvalidParameterError(
+            "timing", len(timing.support_durations), f"needs {len(items)} supports"
+        )
+    for support, duration in zip(items, timing.support_durations, strict=True):
+        default = float(generator.support_default_duration(support))
+        if abs(duration - default) > SAME_DURATION * default:
+            support.time_ratio = duration / default
+    heights = timing.swing_heights
+    if len(set(heights)) == 1:
+        if heights[0] != parameters.walk_foot_height:
+            parameters.walk_foot_height = heights[0]
+        return None
+    return [heights[min(i // 2, len(heights) - 1)] for i in range(len(items))]
+
+
 def _window(supports: placo.Supports, first: int, count: int) -> placo.Supports:
     import placo
 
@@ -505,6 +639,7 @@ def _generate(
     first: int = 0,
     previous: tuple[list[float], list[placo.WPGTrajectory], placo.WPGTrajectory, float]
     | None = None,
+    swing: tuple[placo.HumanoidParameters, list[float]] | None = None,
 ) -> placo.WPGTrajectory | WindowedTrajectory:
     """The generator's trajectory along ``supports``, in windows when they are many
     (:class:`WindowedTrajectory`); one QP when one window holds the walk.
@@ -519,26 +654,54 @@ def _generate(
         first: Index of the support to start from (a replan: a double support).
         previous: A replan's kept segments (starts, trajectories), the trajectory
             to replan from and the time ``supports[first]`` starts.
+        swing: The generator's parameters and each support's swing height, when
+            the steps' heights differ: PlaCo draws every swing of one call at the
+            parameters' ``walk_foot_height``, so a window keeps only steps of one
+            height (the next window starts at the double support before the
+            first other one) and is planned with it.
     """
     n = len(supports)
     span = 2 * (WINDOW_STEPS + PREVIEW_STEPS) + 1  # ends in a double support
+    heights = None if swing is None else swing[1]
+
+    def kept(first: int) -> int:
+        """Supports the window from ``first`` keeps (up to WINDOW_STEPS steps)."""
+        steps = 1
+        while steps < WINDOW_STEPS and (
+            heights is None
+            or (first + 2 * steps + 1 < n and heights[first + 2 * steps + 1] == heights[first + 1])
+        ):
+            steps += 1
+        return 2 * steps
+
+    def last(first: int) -> bool:
+        """Whether the window from ``first`` holds the rest of the walk."""
+        return first + span >= n and (heights is None or len(set(heights[first + 1 : n : 2])) <= 1)
+
+    def height(first: int) -> None:
+        if swing is not None:
+            swing[0].walk_foot_height = swing[1][first + 1]
+
+    height(first)
     if previous is None:
         assert com is not None
-        if n <= span:
+        if n <= span and last(0):
             return generator.plan(supports, com, 0.0)
         trajectory = generator.plan(_window(supports, 0, span), com, 0.0)
         starts, trajectories = [0.0], [trajectory]
     else:
-        kept_starts, kept, old, t_replan = previous
+        kept_starts, kept_trajectories, old, t_replan = previous
         trajectory = generator.replan(_window(supports, first, span), old, t_replan)
         if not trajectory.replan_success:
             raise PlanningError(f"PlaCo's walk pattern generator failed to replan at t={t_replan}")
-        starts, trajectories = [*kept_starts, t_replan], [*kept, trajectory]
-    while first + span < n:
+        starts, trajectories = [*kept_starts, t_replan], [*kept_trajectories, trajectory]
+    while not last(first):
         t = starts[-1]
-        for _ in range(2 * WINDOW_STEPS):  # to the double support after the kept steps
+        keep = kept(first)
+        for _ in range(keep):  # to the double support after the kept steps
             t = float(trajectory.get_part_t_end(t + 1e-6))
-        first += 2 * WINDOW_STEPS
+        first += keep
+        height(first)
         trajectory = generator.replan(_window(supports, first, span), trajectory, t)
         if not trajectory.replan_success:
             raise PlanningError(f"PlaCo's walk pattern generator failed to replan at t={t:.3f} s")

@@ -36,6 +36,16 @@ The last step brings the feet
 side by side, the feet spacing beside the last footstep, as the straight
 planner does: ``N`` steps move the heading by ``N - 1`` increments (a side-stepping
 walk ends ``dy / 2`` further when its last increment opened the feet).
+
+**Gait timing per step.** Given a :class:`GaitTable` (the spec's
+``walking.gait_by_speed`` rows), each step takes the row of its own command's
+planar speed (after the speed clamp): its single support, the double support
+after it and its swing height, and ``T`` above is that row's step period. The
+first double support is the row of the command in force at ``t = 0``, the last
+one that of the last step. Step ``k + 1`` lifts off ``T_k`` after step ``k``, so a
+schedule's slow segments walk slow steps and its fast ones fast steps
+(:class:`WalkTiming`, which PlaCo's generator follows support by support). The
+CoM height is the walk's, whatever the rows.
 """
 
 from __future__ import annotations
@@ -71,6 +81,17 @@ SWING_SAMPLES = 401
 #: Bisection steps of the factor that scales a command's steps down to keep the
 #: swing clearance (the factor to 2**-14).
 _SCALE_BISECTIONS = 14
+
+
+def _increasing(name: str, values: Sequence[float], word: str) -> tuple[float, ...]:
+    """``values`` checked finite, >= 0 and increasing (errors name ``name[i]``)."""
+    checked = tuple(non_negative(f"{name}[{i}]", v) for i, v in enumerate(values))
+    for i in range(1, len(checked)):
+        if checked[i] <= checked[i - 1]:
+            raise InvalidParameterError(
+                f"{name}[{i}]", checked[i], f"must be {word} {name}[{i - 1}]={checked[i - 1]}"
+            )
+    return checked
 
 
 @dataclass(frozen=True)
@@ -130,12 +151,7 @@ class CommandSchedule:
             raise InvalidParameterError(
                 "times", len(times), f"needs one time per command ({len(commands)})"
             )
-        checked = tuple(non_negative(f"times[{i}]", t) for i, t in enumerate(times))
-        for i in range(1, len(checked)):
-            if checked[i] <= checked[i - 1]:
-                raise InvalidParameterError(
-                    f"times[{i}]", checked[i], f"must be after times[{i - 1}]={checked[i - 1]}"
-                )
+        checked = _increasing("times", times, "after")
         for i, command in enumerate(commands):
             if not isinstance(command, VelocityCommand):
                 raise InvalidParameterError(f"commands[{i}]", command, "must be a VelocityCommand")
@@ -277,6 +293,139 @@ class StepLimits:
             raise InvalidParameterError("clamp_speed", self.clamp_speed, "must be a bool")
 
 
+@dataclass(frozen=True)
+class GaitTiming:
+    """The timing of one gait: what a ``walking.gait_by_speed`` row sets.
+
+    Attributes:
+        single_support_duration: Single support [s].
+        double_support_duration: Double support between two steps [s].
+        startend_double_support_duration: First and last double support [s].
+        swing_height: Apex of the swing foot [m].
+    """
+
+    single_support_duration: float
+    double_support_duration: float
+    startend_double_support_duration: float
+    swing_height: float
+
+    def __post_init__(self) -> None:
+        for name in (
+            "single_support_duration",
+            "double_support_duration",
+            "startend_double_support_duration",
+        ):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, "swing_height", non_negative("swing_height", self.swing_height))
+
+    @property
+    def step_period(self) -> float:
+        """Single plus double support [s]."""
+        return self.single_support_duration + self.double_support_duration
+
+
+@dataclass(frozen=True)
+class GaitTable:
+    """Gait timing per commanded planar speed: a step takes the first row whose
+    ``speed`` reaches its command's ``|(vx, vy)|``, the last row beyond them.
+
+    Attributes:
+        speeds: Each row's speed [m/s], increasing.
+        timings: Each row's timing.
+    """
+
+    speeds: tuple[float, ...]
+    timings: tuple[GaitTiming, ...]
+
+    def __post_init__(self) -> None:
+        speeds, timings = tuple(self.speeds), tuple(self.timings)
+        if not speeds or len(speeds) != len(timings):
+            raise InvalidParameterError(
+                "speeds", speeds, f"needs one speed per timing ({len(timings)}), at least one"
+            )
+        checked = _increasing("speeds", speeds, "above")
+        for i, timing in enumerate(timings):
+            if not isinstance(timing, GaitTiming):
+                raise InvalidParameterError(f"timings[{i}]", timing, "must be a GaitTiming")
+        object.__setattr__(self, "speeds", checked)
+        object.__setattr__(self, "timings", timings)
+
+    def row_for(self, speed: float) -> int:
+        """Index of the row serving planar speed ``speed`` [m/s]."""
+        v = finite("speed", speed)
+        for i, limit in enumerate(self.speeds):
+            if v <= limit * (1.0 + 1e-12):
+                return i
+        return len(self.speeds) - 1
+
+    def for_speed(self, speed: float) -> GaitTiming:
+        """The timing of the row serving ``speed`` [m/s]."""
+        return self.timings[self.row_for(speed)]
+
+
+@dataclass(frozen=True)
+class WalkTiming:
+    """The duration of every support of a walk and the swing height of every step.
+
+    Attributes:
+        support_durations: The ``2 N + 1`` supports of ``N`` steps [s]: the first
+            double support, then each step's single support and the double
+            support after it (the last one the walk's final double support).
+        swing_heights: Each step's swing apex [m], shape (N,).
+        rows: Each step's row of the :class:`GaitTable`.
+    """
+
+    support_durations: tuple[float, ...]
+    swing_heights: tuple[float, ...]
+    rows: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        durations = tuple(
+            positive(f"support_durations[{i}]", d) for i, d in enumerate(self.support_durations)
+        )
+        heights = tuple(
+            non_negative(f"swing_heights[{i}]", h) for i, h in enumerate(self.swing_heights)
+        )
+        if len(durations) != 2 * len(heights) + 1 or not heights:
+            raise InvalidParameterError(
+                "support_durations",
+                len(durations),
+                f"needs 2 N + 1 supports for N = {len(heights)} steps (N > 0)",
+            )
+        if self.rows and len(self.rows) != len(heights):
+            raise InvalidParameterError(
+                "rows", self.rows, f"needs one row per step ({len(heights)})"
+            )
+        object.__setattr__(self, "support_durations", durations)
+        object.__setattr__(self, "swing_heights", heights)
+        object.__setattr__(self, "rows", tuple(int(r) for r in self.rows))
+
+    @property
+    def steps(self) -> int:
+        """Number of steps."""
+        return len(self.swing_heights)
+
+    @property
+    def duration(self) -> float:
+        """Duration of the walk [s]."""
+        return float(sum(self.support_durations))
+
+    @property
+    def single_support_durations(self) -> tuple[float, ...]:
+        """Each step's single support [s]."""
+        return self.support_durations[1::2]
+
+    @property
+    def lift_offs(self) -> tuple[float, ...]:
+        """Each step's lift-off time [s] (the walk starting at 0)."""
+        out, t = [], 0.0
+        for k in range(self.steps):
+            t += self.support_durations[2 * k]
+            out.append(t)
+            t += self.support_durations[2 * k + 1]
+        return tuple(out)
+
+
 @dataclass(frozen=True, eq=False)
 class CommandFootsteps:
     """Footsteps of a commanded walk, with what the command asked for and got.
@@ -291,6 +440,8 @@ class CommandFootsteps:
         warnings: One line per command that the step limits clamped.
         swing_gaps: Each step's :func:`swing_clearance` [m], shape (steps,); empty
             when the soles were not given (``sole=None``).
+        timing: Each support's duration and each step's swing height, from the
+            :class:`GaitTable` given (None: every step the one ``step_period``).
     """
 
     plan: FootstepPlan
@@ -299,6 +450,7 @@ class CommandFootsteps:
     commands: tuple[VelocityCommand, ...]
     warnings: tuple[str, ...]
     swing_gaps: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros(0))
+    timing: WalkTiming | None = None
 
 
 def _se2(x: float, y: float, theta: float) -> NDArray[np.float64]:
@@ -349,6 +501,7 @@ def footsteps_from_command(
     sole: tuple[float, float] | None = None,
     min_gap: float = SOLE_GAP,
     min_swing_gap: float = SWING_GAP,
+    gaits: GaitTable | None = None,
 ) -> CommandFootsteps:
     """``steps`` footsteps following ``command`` (module docstring), clamped to ``limits``
     and, given the soles, to the swing clearance.
@@ -375,6 +528,9 @@ def footsteps_from_command(
         min_gap: Smallest distance between the two soles of a double support [m].
         min_swing_gap: Smallest distance between the swing sole, on its way, and
             the stance sole [m] (:func:`swing_clearance`).
+        gaits: Gait timing per speed: each step walks its command's row (module
+            docstring; ``step_period`` and ``first_lift_off`` are then not used) and
+            the result's ``timing`` says so; None: every step ``step_period``.
 
     Raises:
         InvalidParameterError: Bad ``steps``, ``step_period``, ``first_swing`` or
@@ -389,11 +545,29 @@ def footsteps_from_command(
     schedule = CommandSchedule.of(command)
     T_left = finite_array("T_world_left", T_world_left, (4, 4))
     T_right = finite_array("T_world_right", T_world_right, (4, 4))
-    commands = tuple(schedule.at(t0 + k * period) for k in range(steps))
+    if gaits is not None and not isinstance(gaits, GaitTable):
+        raise InvalidParameterError("gaits", gaits, "must be a GaitTable or None")
+    timing = None
+    if gaits is None:
+        commands = tuple(schedule.at(t0 + k * period) for k in range(steps))
+        periods = [period] * steps
+        last_lift_off = t0 + (steps - 2) * period  # the last step that moves the heading
+    else:
+        commands, timing = _timed_commands(schedule, gaits, steps)
+        periods = [
+            d + e
+            for d, e in zip(
+                timing.support_durations[1::2], timing.support_durations[2::2], strict=True
+            )
+        ]
+        lift_offs = timing.lift_offs
+        t0 = lift_offs[0]
+        last_lift_off = lift_offs[-2] if steps > 1 else t0 - periods[0]
     boxed = np.zeros((steps, 3))  # within the speed and the per-axis limits
     warnings: list[str] = []
     reported: set[VelocityCommand] = set()
     for k, c in enumerate(commands[: steps - 1]):
+        period = periods[k]
         walked, speed_warning = _within_speed(c, limits, robot_name)
         asked = (walked.vx * period, walked.vy * period, walked.yaw_rate * period)
         got = (
@@ -409,7 +583,6 @@ def footsteps_from_command(
             clamped = walked != c or got != asked
             head = "command clamped: " if clamped else "command beyond the measured gaits: "
             warnings.append(head + "; ".join(parts))
-    last_lift_off = t0 + (steps - 2) * period  # the last step that moves the heading
     for start in schedule.times:
         if start > last_lift_off + 1e-9:
             warnings.append(
@@ -446,11 +619,41 @@ def footsteps_from_command(
         footsteps, headings = layout.place(increments)
         gaps = layout.swing_gaps(footsteps)
     for c, worst in before.items():
+        period = periods[commands.index(c)]
         warnings.append(
             _swing_warning(c, worst, scales[c], boxed, commands, period, swing_gap, robot_name)
         )
     plan = FootstepPlan(tuple(footsteps), float(increments[0, 0]))
-    return CommandFootsteps(plan, increments, np.stack(headings), commands, tuple(warnings), gaps)
+    return CommandFootsteps(
+        plan, increments, np.stack(headings), commands, tuple(warnings), gaps, timing
+    )
+
+
+def _timed_commands(
+    schedule: CommandSchedule, gaits: GaitTable, steps: int
+) -> tuple[tuple[VelocityCommand, ...], WalkTiming]:
+    """Each step's command (in force at its lift-off) and the walk's timing: the
+    first double support the row of the command at ``t = 0``, each step its
+    command's row (its single support and the double support after it; the last
+    step's the final double support)."""
+    start = gaits.for_speed(schedule.at(0.0).speed)
+    durations = [start.startend_double_support_duration]
+    commands: list[VelocityCommand] = []
+    heights: list[float] = []
+    rows: list[int] = []
+    t = durations[0]
+    for k in range(steps):
+        command = schedule.at(t)
+        row = gaits.row_for(command.speed)
+        gait = gaits.timings[row]
+        last = k == steps - 1
+        after = gait.startend_double_support_duration if last else gait.double_support_duration
+        durations += [gait.single_support_duration, after]
+        commands.append(command)
+        heights.append(gait.swing_height)
+        rows.append(row)
+        t += gait.step_period
+    return tuple(commands), WalkTiming(tuple(durations), tuple(heights), tuple(rows))
 
 
 class _Layout:
