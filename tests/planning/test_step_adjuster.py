@@ -8,11 +8,13 @@ at the landed sole afterwards.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
 from udewalk.errors import InvalidParameterError
+from udewalk.planning import step_adjuster
 from udewalk.planning.step_adjuster import StepAdjuster, StepAdjusterConfig
 
 Z_C = 0.88
@@ -286,3 +288,73 @@ def test_the_swing_travel_bound_holds_and_a_clamped_step_is_not_delayed() -> Non
         0.0, xi, _stance(0.0), "left", [0.2, 0.2], 0.25, (0.2, 0.3), p_world_swing=[-2.0, 0.2]
     )
     assert lost.status == "optimal" and not lost.travel_clamped
+
+
+# ---------------------------------------------------------------- the solver call
+def _qpsolvers_solution(P, q, G, h, A, b, lb, ub):
+    """qpsolvers' ProxQP (the problem :func:`solve_proxqp` poses without it)."""
+    qpsolvers = pytest.importorskip("qpsolvers")
+    return qpsolvers.solve_qp(P, q, G=G, h=h, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
+
+
+def test_the_direct_proxqp_call_matches_qpsolvers_on_random_feasible_problems() -> None:
+    rng = np.random.default_rng(10)
+    for k in range(200):
+        n = 5
+        P = np.diag(rng.uniform(0.01, 1e4, n))
+        q = rng.normal(0.0, 10.0, n)
+        lb = -rng.uniform(0.1, 2.0, n)
+        ub = rng.uniform(0.1, 2.0, n)
+        if k % 4 == 0:
+            lb[3:], ub[3:] = -np.inf, np.inf  # the adjuster's free offset
+        x0 = rng.uniform(np.maximum(lb, -2.0), np.minimum(ub, 2.0))  # a feasible point
+        A = rng.normal(size=(2, n))
+        b = A @ x0
+        G = h = None
+        if k % 2 == 0:
+            G = rng.normal(size=(8, n))
+            h = G @ x0 + rng.uniform(0.0, 0.5, 8)
+        ours = step_adjuster.solve_proxqp(P, q, G, h, A, b, lb, ub)
+        theirs = _qpsolvers_solution(P, q, G, h, A, b, lb, ub)
+        assert ours is not None and theirs is not None
+        np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-8)
+
+
+def test_the_direct_proxqp_call_reports_an_infeasible_problem_as_none() -> None:
+    n = 5
+    lb, ub = np.full(n, -1.0), np.full(n, 1.0)
+    A, b = np.ones((1, n)), np.array([10.0])  # sum(x) = 10 outside the box
+    P, q = np.eye(n), np.zeros(n)
+    assert step_adjuster.solve_proxqp(P, q, None, None, A, b, lb, ub) is None
+    assert _qpsolvers_solution(P, q, None, None, A, b, lb, ub) is None
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        test_impulse_lands_on_the_analytic_capture_point,
+        test_sustained_force_shifts_the_step_by_the_analytic_amount,
+        test_a_step_beyond_the_reach_is_clamped_and_recorded,
+        test_no_crossing_the_lateral_reach_holds,
+        test_the_ankle_zmp_shortens_the_step_by_the_analytic_amount,
+        test_the_swing_travel_bound_holds_and_a_clamped_step_is_not_delayed,
+    ],
+)
+def test_the_direct_proxqp_call_matches_qpsolvers_on_the_cases(
+    case: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    problems: list[tuple[Any, ...]] = []
+    solve = step_adjuster.solve_proxqp
+
+    def spy(*problem: Any) -> Any:
+        problems.append(problem)
+        return solve(*problem)
+
+    monkeypatch.setattr(step_adjuster, "solve_proxqp", spy)
+    case()
+    assert problems
+    for problem in problems:
+        ours, theirs = solve(*problem), _qpsolvers_solution(*problem)
+        assert (ours is None) == (theirs is None)
+        if ours is not None:
+            np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-8)

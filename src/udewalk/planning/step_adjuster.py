@@ -29,8 +29,9 @@ the force) when ``xi_e(T) = u``. With the DCM offset ``b = xi_e(T) - u``
 
     u + b - r \\sigma = p, \\qquad r = \\xi_e(0) - p,
 
-and :meth:`StepAdjuster.adjust` solves the QP (``qpsolvers``, solver
-``"proxqp"``) in the stance sole's frame:
+and :meth:`StepAdjuster.adjust` solves the QP (ProxQP's dense solver, the
+problem ``qpsolvers.solve_qp(..., solver="proxqp")`` poses: :func:`solve_proxqp`)
+in the stance sole's frame:
 
 .. math::
 
@@ -62,7 +63,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -380,9 +380,9 @@ class StepAdjuster:
         foot_width: float,
     ) -> None:
         try:
-            import qpsolvers  # noqa: F401
+            from proxsuite import proxqp  # noqa: F401
         except ImportError as exc:  # pragma: no cover - declared dependency
-            raise MissingOptionalDependencyError("qpsolvers", "step adjustment") from exc
+            raise MissingOptionalDependencyError("proxsuite", "step adjustment") from exc
         self.omega = positive("omega", omega)
         self.config = config
         self.foot_length = positive("foot_length", foot_length)
@@ -505,8 +505,6 @@ class StepAdjuster:
             swing_delay: Time [s] before the swing sole starts to move (a
                 standing step's lift-off delay).
         """
-        import qpsolvers
-
         cfg = self.config
         w = self.omega
         T = finite_array("T_world_stance", T_world_stance, (4, 4))
@@ -555,11 +553,11 @@ class StepAdjuster:
                 G[:, 2] = -v * k
                 h = normals @ s_now + v * (t_lo - k * s_lo - delay)
         start = time.perf_counter()
-        z_sol = self._solve(qpsolvers, P, q, G, h, A, b, lb, ub)
+        z_sol = solve_proxqp(P, q, G, h, A, b, lb, ub)
         solve_time = time.perf_counter() - start
         status = "optimal"
         if z_sol is None and G is not None:
-            z_sol = self._solve(qpsolvers, P, q, None, None, A, b, lb, ub)
+            z_sol = solve_proxqp(P, q, None, None, A, b, lb, ub)
             G = h = None
         if z_sol is None:
             status = "failed"
@@ -582,7 +580,7 @@ class StepAdjuster:
         if status == "optimal" and (clamped or travel) and not captured and x[2] > s_nom + 1e-9:
             ub2 = ub.copy()
             ub2[2] = max(s_nom, s_lo)
-            again = self._solve(qpsolvers, P, q, G, h, A, b, lb, ub2)
+            again = solve_proxqp(P, q, G, h, A, b, lb, ub2)
             if again is not None:
                 x = np.asarray(again)
                 clamped, timing_clamped, travel, captured = limits(x)
@@ -607,23 +605,46 @@ class StepAdjuster:
             travel_clamped=travel,
         )
 
-    @staticmethod
-    def _solve(
-        qpsolvers: Any,
-        P: NDArray[np.float64],
-        q: NDArray[np.float64],
-        G: NDArray[np.float64] | None,
-        h: NDArray[np.float64] | None,
-        A: NDArray[np.float64],
-        b: NDArray[np.float64],
-        lb: NDArray[np.float64],
-        ub: NDArray[np.float64],
-    ) -> NDArray[np.float64] | None:
-        """proxqp's solution, or None (any solver failure is recorded, not raised)."""
-        try:
-            x = qpsolvers.solve_qp(P, q, G=G, h=h, A=A, b=b, lb=lb, ub=ub, solver="proxqp")
-        except Exception:  # noqa: BLE001
-            return None
-        if x is None or not np.all(np.isfinite(x)):
-            return None
-        return np.asarray(x)
+
+def solve_proxqp(
+    P: NDArray[np.float64],
+    q: NDArray[np.float64],
+    G: NDArray[np.float64] | None,
+    h: NDArray[np.float64] | None,
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    lb: NDArray[np.float64],
+    ub: NDArray[np.float64],
+) -> NDArray[np.float64] | None:
+    """The solution of ``min x'Px/2 + q'x`` s.t. ``Gx <= h``, ``Ax = b``,
+    ``lb <= x <= ub`` by ProxQP's dense solver, or None (any solver failure is
+    recorded by the caller, not raised).
+
+    This is the call ``qpsolvers.solve_qp(P, q, G, h, A, b, lb, ub, solver="proxqp")``
+    makes (qpsolvers 4.13: ``G`` and the box stacked as ``l <= C x <= u``, then
+    ``proxqp.dense.solve`` with ProxQP's default settings), without qpsolvers' own
+    layers (problem object, checks, conversions): on Talos' recovery ticks they
+    were most of the 0.2-0.3 ms a call cost inside the control loop, for a QP of
+    five variables. The same arrays reach the same solver, so the solution is the
+    same (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on
+    random feasible problems and on the tests' cases).
+    """
+    from proxsuite import proxqp
+
+    n = q.shape[0]
+    if G is None or h is None:
+        C, lower, upper = np.eye(n), lb, ub
+    else:
+        C = np.vstack((G, np.eye(n)))
+        lower = np.hstack((np.full(h.shape, -np.inf), lb))
+        upper = np.hstack((h, ub))
+    try:
+        result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
+    except Exception:  # noqa: BLE001
+        return None
+    if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+        return None
+    x = np.asarray(result.x)
+    if not np.isfinite(x).all():
+        return None
+    return x
