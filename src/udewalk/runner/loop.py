@@ -7,14 +7,25 @@ measured state, the controller's internals and the plant's ground truth. The
 ground truth goes to the recorder and the balance watch, never back to the
 controller. The loop's wall time is split into the controller's and the
 plant's share per tick (``ctrl_time``, ``plant_time``).
+
+Python's garbage collector stops the loop while it runs: a collection of the
+older generations walks every container object the process holds (a loaded
+robot and its plans are tens of thousands), a millisecond or more on Talos. The
+loop therefore collects once after the set-up and freezes what is left
+(``gc.freeze()``: moved out of the collector's sight), so that a collection
+inside a tick walks only what the run itself made; the freeze is undone when
+the run ends (:func:`frozen_setup`). A program that runs the controller in its
+own real-time loop should do the same: ``gc.collect(); gc.freeze()`` after
+building the controller and the plant, before the first tick.
 """
 
 from __future__ import annotations
 
 import contextlib
+import gc
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -88,6 +99,23 @@ class RunResult:
     initial_base_height: float
 
 
+@contextlib.contextmanager
+def frozen_setup() -> Iterator[None]:
+    """Collect the garbage once, then freeze every object alive (``gc.freeze()``) for
+    the block: the collections inside it walk only the objects made in it. The
+    freeze is undone at the end (``gc.unfreeze()``, the frozen objects go back to the
+    oldest generation) unless the caller had frozen objects before: that freeze is
+    the caller's to undo."""
+    gc.collect()
+    own = gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        yield
+    finally:
+        if own:
+            gc.unfreeze()
+
+
 def run(
     controller: WalkingController,
     plant: JointPlant,
@@ -146,80 +174,82 @@ def run(
     clock = time.perf_counter
     measure, step, apply, truth = plant.measure, controller.step, plant.apply, plant.truth
     add = recorder.add
-    wall_start = clock()
-    try:
-        for k in range(capacity):
-            tick_start = clock()
-            state = measure()
-            measured = clock()
-            command = step(state.t, state.q, state.v)
-            commanded = clock()
-            status = controller.status
-            if not command.ok or status is None:
-                outcome = command.failure or "qp_failed"
-                failure = {
-                    "t": state.t,
-                    "message": command.message,
-                    "constraint_group": command.constraint_group,
-                }
-                break
-            apply(command)
-            plant_time = (measured - tick_start) + (clock() - commanded)
-            after = truth()
-            margin = math.nan
-            if watch is not None and after.t >= balance_from - 1e-9:
-                touching = tuple(after.feet_in_contact.tolist())
-                contact = in_contact.get(touching)
-                if contact is None:
-                    contact = in_contact[touching] = [k for k, c in enumerate(touching) if c]
-                margin = soles_dcm_margin(
-                    soles, after.p_world_com, after.v_world_com, after.T_world_soles, contact
-                )
-            add(
-                t=state.t,
-                q=state.q,
-                com=before.p_world_com,
-                status=status,
-                command=command,
-                before=before,
-                after=after,
-                mass=mass,
-                dcm_margin=margin,
-                ctrl_time=commanded - measured,
-                plant_time=plant_time,
-            )
-            before = after
-            if on_tick is not None:
-                on_tick(state.t, state.q, after)
-            if progress is not None and k % progress_every == 0:
-                progress(Progress(state.t, scenario.duration, clock() - wall_start))
-            if fall is not None and fall.fallen:
-                outcome, failure = "fell", {"t": fall.t, "message": fall.reason}
-                break
-            if watch is not None:
-                decision = watch.update(
-                    after.t,
-                    after.base_height,
-                    after.base_tilt,
-                    math.hypot(after.v_world_com[0], after.v_world_com[1]),
-                    margin,
-                    after.non_foot_contact,
-                )
-                if decision == "fell":
-                    decided = watch.outcome
-                    outcome = "fell"
+    # The set-up's objects frozen out of the collector's walks (module docstring).
+    with frozen_setup():
+        wall_start = clock()
+        try:
+            for k in range(capacity):
+                tick_start = clock()
+                state = measure()
+                measured = clock()
+                command = step(state.t, state.q, state.v)
+                commanded = clock()
+                status = controller.status
+                if not command.ok or status is None:
+                    outcome = command.failure or "qp_failed"
                     failure = {
-                        "t": after.t,
-                        "message": decided.fall_reason if decided else "fell",
+                        "t": state.t,
+                        "message": command.message,
+                        "constraint_group": command.constraint_group,
                     }
                     break
-                if decision is not None and k + 1 >= n_duration:
-                    outcome = decision
+                apply(command)
+                plant_time = (measured - tick_start) + (clock() - commanded)
+                after = truth()
+                margin = math.nan
+                if watch is not None and after.t >= balance_from - 1e-9:
+                    touching = tuple(after.feet_in_contact.tolist())
+                    contact = in_contact.get(touching)
+                    if contact is None:
+                        contact = in_contact[touching] = [k for k, c in enumerate(touching) if c]
+                    margin = soles_dcm_margin(
+                        soles, after.p_world_com, after.v_world_com, after.T_world_soles, contact
+                    )
+                add(
+                    t=state.t,
+                    q=state.q,
+                    com=before.p_world_com,
+                    status=status,
+                    command=command,
+                    before=before,
+                    after=after,
+                    mass=mass,
+                    dcm_margin=margin,
+                    ctrl_time=commanded - measured,
+                    plant_time=plant_time,
+                )
+                before = after
+                if on_tick is not None:
+                    on_tick(state.t, state.q, after)
+                if progress is not None and k % progress_every == 0:
+                    progress(Progress(state.t, scenario.duration, clock() - wall_start))
+                if fall is not None and fall.fallen:
+                    outcome, failure = "fell", {"t": fall.t, "message": fall.reason}
                     break
-            elif k + 1 >= n_duration:
-                break
-    except KeyboardInterrupt:
-        outcome = "interrupted"
+                if watch is not None:
+                    decision = watch.update(
+                        after.t,
+                        after.base_height,
+                        after.base_tilt,
+                        math.hypot(after.v_world_com[0], after.v_world_com[1]),
+                        margin,
+                        after.non_foot_contact,
+                    )
+                    if decision == "fell":
+                        decided = watch.outcome
+                        outcome = "fell"
+                        failure = {
+                            "t": after.t,
+                            "message": decided.fall_reason if decided else "fell",
+                        }
+                        break
+                    if decision is not None and k + 1 >= n_duration:
+                        outcome = decision
+                        break
+                elif k + 1 >= n_duration:
+                    break
+        except KeyboardInterrupt:
+            outcome = "interrupted"
     wall = time.perf_counter() - wall_start
     if progress is not None and recorder.n and outcome != "interrupted":
         with contextlib.suppress(KeyboardInterrupt):  # a second interrupt: the run has ended
