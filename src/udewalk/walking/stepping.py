@@ -439,23 +439,8 @@ class Stepping:
             p_zmp,
             p_world_swing=T_swing[:2, 3],
         )
-        later = reference.sample(t + self.dt)
-        v_swing = (later.T_world_foot(swing)[:3, 3] - T_swing[:3, 3]) / self.dt
-        return self._recovery(
-            "walking" if not isinstance(reference, RecoveryStepReference) else "retarget",
-            adjustment,
-            t,
-            c,
-            cd,
-            d,
-            stance,
-            T_swing,
-            v_swing,
-            t,
-            sample,
-            reference,
-            p_zmp,
-        )
+        kind = "walking" if not isinstance(reference, RecoveryStepReference) else "retarget"
+        return self._lift(kind, adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp, reference)
 
     def _persists(self, triggered: bool) -> bool:
         """Whether the trigger held for ``confirm_checks`` checks in a row."""
@@ -662,22 +647,8 @@ class Stepping:
             t, swing, reference.landed.p_world_sole[:2], xi_e, p_zmp, t + duration
         )
         T_swing = sample.T_world_foot(swing)
-        later = reference.sample(t + self.dt)
-        v_swing = (later.T_world_foot(swing)[:3, 3] - T_swing[:3, 3]) / self.dt
-        out = self._recovery(
-            "retarget",
-            adjustment,
-            t,
-            c,
-            cd,
-            d,
-            stance,
-            T_swing,
-            v_swing,
-            t,
-            sample,
-            reference,
-            p_zmp,
+        out = self._lift(
+            "retarget", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp, reference
         )
         self._unloading = out
         return out
@@ -771,12 +742,21 @@ class Stepping:
         T_swing: NDArray[np.float64],
         sample: ReferenceSample,
         p_zmp: NDArray[np.float64],
+        in_air: WalkReference | None = None,
     ) -> WalkReference:
-        """A recovery step whose swing foot starts at rest on the ground."""
+        """A recovery step whose swing foot starts at rest on the ground, or, with
+        ``in_air``, goes on from where it is in the air on that reference: its pose
+        ``T_swing`` now and its velocity there (a finite difference over one tick),
+        lifted now (no jump)."""
         assert self.adjuster is not None
-        t_lift = t + self.adjuster.config.lift_off_delay
+        if in_air is None:
+            t_lift, v_swing = t + self.adjuster.config.lift_off_delay, np.zeros(3)
+        else:
+            later = in_air.sample(t + self.dt)
+            t_lift = t
+            v_swing = (later.T_world_foot(adjustment.swing)[:3, 3] - T_swing[:3, 3]) / self.dt
         return self._recovery(
-            kind, adjustment, t, c, cd, d, stance, T_swing, np.zeros(3), t_lift, sample, None, p_zmp
+            kind, adjustment, t, c, cd, d, stance, T_swing, v_swing, t_lift, sample, in_air, p_zmp
         )
 
     def _recovery(
