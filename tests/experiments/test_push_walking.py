@@ -45,12 +45,18 @@ def test_lateral_push_while_walking_is_estimated(small):
     setup = PushSetup(
         robot="small_humanoid", phase="walking", steps=4, force=5.0, direction_deg=90.0
     )
-    result = run_push(setup, robot=small)
+    result = run_push(setup, robot=small, record=True)
     assert result.recovered, (result.outcome, result.failure)
     assert result.setup.start is not None and result.setup.start > 0.5  # mid single support
     np.testing.assert_allclose(result.force_estimate, result.push_force, atol=0.15 * 5.0)
     # The single-support bound is below the standing one (one sole, not two).
     assert result.bound.support == "single"
     assert result.bound.exact < 18.6
+    # Balance is decided once the walk has ended: it cannot have settled before the
+    # last step's end, so the time to settle counts from the push's end past it.
+    push_end = result.setup.push_start + result.setup.duration
+    walk_end = result.recording.reference.t_end
+    assert result.balance["settled_at"] >= walk_end - 1e-9
+    assert result.to_dict()["time_to_settle"] >= walk_end - push_end - 1e-9 > 0.0
     # The walk's loop timing reaches the push result.
     assert result.timing.plant_ms > 0.0 and result.timing.controller_ms > 0.0

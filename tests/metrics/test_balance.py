@@ -64,7 +64,7 @@ def test_slow_drift_with_the_capture_point_leaving_the_polygon_is_not_recovered(
     slow_fall = signals(7.0, com_speed=0.04, dcm=margin)
     out = classify(slow_fall, t_push_end=0.0)
     assert out.outcome == "not_settled"
-    assert out.time_to_settle is None
+    assert out.time_to_settle is None and out.settled_at is None
     # The same drift with the capture point kept inside would be recovered.
     assert classify(signals(7.0, com_speed=0.04), t_push_end=0.0).outcome == "recovered"
 
@@ -96,6 +96,8 @@ def test_settled_only_0p9_s_before_the_horizon_is_not_settled() -> None:
     out = classify(early, t_push_end=push_end, horizon=horizon)
     assert out.outcome == "recovered"
     assert out.time_to_settle == pytest.approx(horizon - 1.1, abs=DT + 1e-9)
+    # the held balance starts when the CoM speed drops to 0, whatever the watch started from
+    assert out.settled_at == pytest.approx(push_end + horizon - 1.1, abs=DT + 1e-9)
 
 
 def test_a_non_foot_contact_falls_at_once() -> None:

@@ -750,6 +750,11 @@ def _run_walking_push(
     )
     outcome = {"completed": "recovered"}.get(walk.outcome, walk.outcome)
     balance = walk.summary.get("balance")
+    if balance is not None and balance.get("settled_at") is not None:
+        # The walk decides its balance from its last step on: the time to settle
+        # of a push counts from the push's end, as standing.
+        push_end = max(p.end for p in setup.schedule().pushes)
+        balance = {**balance, "time_to_settle": balance["settled_at"] - push_end}
     run_result = RunResult(
         outcome=outcome,
         failure=walk.summary.get("failure"),

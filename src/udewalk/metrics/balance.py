@@ -146,6 +146,8 @@ class BalanceOutcome:
             horizon recorded: the last recorded time).
         time_to_settle: For ``recovered``: the start of the held balance minus the
             push end [s]; else None.
+        settled_at: For ``recovered``: the start of the held balance [s] (its
+            time, whatever the watch was started from); else None.
         fall_time: Time the fall criterion tripped [s], or None.
         fall_reason: Which criterion tripped (empty unless fell).
     """
@@ -155,6 +157,7 @@ class BalanceOutcome:
     time_to_settle: float | None = None
     fall_time: float | None = None
     fall_reason: str = ""
+    settled_at: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready fields."""
@@ -162,6 +165,7 @@ class BalanceOutcome:
             "outcome": self.outcome,
             "t_decided": self.t_decided,
             "time_to_settle": self.time_to_settle,
+            "settled_at": self.settled_at,
             "fall_time": self.fall_time,
             "fall_reason": self.fall_reason,
         }
@@ -244,7 +248,7 @@ class BalanceWatch:
             start = max(self._balanced_since, self.t_push_end)
             if t - start >= c.hold_time - 1e-9:
                 self._outcome = BalanceOutcome(
-                    "recovered", t, time_to_settle=start - self.t_push_end
+                    "recovered", t, time_to_settle=start - self.t_push_end, settled_at=start
                 )
                 return "recovered"
         else:
