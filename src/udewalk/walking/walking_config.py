@@ -10,7 +10,7 @@ from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.planning.footsteps import FOOTSTEP_PLANNERS
 from udewalk.planning.gait import GaitParameters
-from udewalk.planning.steering import CommandSchedule, VelocityCommand
+from udewalk.planning.steering import CommandSchedule, GaitTable, VelocityCommand
 from udewalk.planning.step_adjuster import StepAdjusterConfig
 from udewalk.wholebody.id import InverseDynamicsGains
 from udewalk.wholebody.ik import IkSettings
@@ -50,6 +50,11 @@ class WalkingConfig:
             bound (:class:`~udewalk.planning.steering.StepLimits`).
         clamp_speed: A faster command is scaled down to ``max_speed``; False: it
             is walked as asked with a warning (the walk overrides the gait timing).
+        gaits: Gait timing per commanded speed (the spec's ``walking.gait_by_speed``
+            rows at the walk's CoM height,
+            :class:`~udewalk.planning.steering.GaitTable`): each step of a command
+            walk takes its command's row (single/double support, swing height);
+            None: every step ``gait``'s.
         gait: Gait timing, feet and CoM height of the plan (required when walking).
         footstep_planner: ``"repetitive"`` or ``"naive"``.
         settling_time: 2 % settling time of the CoM tracking error [s].
@@ -78,6 +83,7 @@ class WalkingConfig:
     command: VelocityCommand | CommandSchedule | None = None
     max_speed: float | None = None
     clamp_speed: bool = True
+    gaits: GaitTable | None = None
     gait: GaitParameters | None = None
     footstep_planner: str = "repetitive"
     settling_time: float = 0.5
@@ -124,6 +130,8 @@ class WalkingConfig:
             object.__setattr__(self, "com_height", positive("com_height", self.com_height))
         if self.max_speed is not None:
             object.__setattr__(self, "max_speed", positive("max_speed", self.max_speed))
+        if self.gaits is not None and not isinstance(self.gaits, GaitTable):
+            raise InvalidParameterError("gaits", self.gaits, "must be a GaitTable")
 
     @property
     def walking(self) -> bool:

@@ -153,7 +153,9 @@ class WalkingController:
                     placo.flatten_on_floor(placo_robot.get_T_world_left()),
                     placo.flatten_on_floor(placo_robot.get_T_world_right()),
                 )
-                self._reference = planner.plan_along(self._command_footsteps.plan)
+                self._reference = planner.plan_along(
+                    self._command_footsteps.plan, timing=self._command_footsteps.timing
+                )
             elif reference is None:
                 self._reference = planner.plan(config.steps, length)
             self.initial_q = self.configuration_map.q_from_placo(placo_robot.state.q)
@@ -224,6 +226,7 @@ class WalkingController:
             first_swing=first_swing,  # type: ignore[arg-type]
             robot_name=self.robot.name,
             sole=(gait.foot_length, gait.foot_width),
+            gaits=self.config.gaits,
         )
 
     def _make_inverse_dynamics(self) -> InverseDynamicsController:
@@ -313,7 +316,8 @@ class WalkingController:
         from the plan's CoM position, velocity and acceleration at ``t_r`` (no
         jump in the CoM or the feet references), along footsteps derived from
         ``command`` (clamped to the step limits, reported in :attr:`warnings`).
-        The gait timing and the number of steps stay.
+        The number of steps stays; with ``config.gaits`` the steps from ``t_r`` on
+        walk the new command's row (the CoM height stays the walk's).
 
         Args:
             command: The new command.
@@ -364,11 +368,11 @@ class WalkingController:
             first_swing=plan[0].side,
         )
         previous = self._command_footsteps.warnings if self._command_footsteps else ()
-        new_reference = self._planner.replan_along(reference, footsteps.plan, t_replan)
-        warnings = previous + tuple(w for w in footsteps.warnings if w not in previous)
-        self._command_footsteps = CommandFootsteps(
-            footsteps.plan, footsteps.increments, footsteps.headings, footsteps.commands, warnings
+        new_reference = self._planner.replan_along(
+            reference, footsteps.plan, t_replan, timing=footsteps.timing
         )
+        warnings = previous + tuple(w for w in footsteps.warnings if w not in previous)
+        self._command_footsteps = dataclasses.replace(footsteps, warnings=warnings)
         self._schedule = schedule
         self._samples = []
         self.replan(new_reference)
@@ -460,7 +464,9 @@ class WalkingController:
                 first_swing=rest[0].side,
                 steps=len(rest),
             )
-            return planner.plan_along(commanded.plan, p_world_com=p_world_com)
+            return planner.plan_along(
+                commanded.plan, p_world_com=p_world_com, timing=commanded.timing
+            )
         # The landing's offset from the footstep it replaced: its forward part (in
         # that footstep's axes) fades out over the rest (weight 1 - (k + 1) / (n - 1)
         # on the k-th of n, none on the final pair), so the walk covers its planned
