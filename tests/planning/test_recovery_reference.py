@@ -153,3 +153,40 @@ def test_swing_lands_at_the_landing_speed_and_stays_above_the_floor(speed: float
         if 1.0 < t < 1.4 - 1e-3:
             ahead = ref.swing_pose(float(t) + h)[0][:3, 3]
             np.testing.assert_allclose((ahead - T[:3, 3]) / h, v, atol=1e-3)
+
+
+def test_the_support_polygons_are_the_soles_hulls() -> None:
+    """Each phase's polygon is the hull of its soles' rectangles: the one
+    SupportPolygon.of_feet builds (vertex for vertex), and the analytic one of a
+    single sole (its four corners)."""
+    from udewalk.planning.support_polygon import SupportPolygon
+
+    ref = _reference()
+    assert [p.stance for p in ref.phases] == ["double", "right", "double"]
+    for phase in ref.phases:
+        expected = SupportPolygon.of_feet([f.T_world_sole for f in phase.footsteps], 0.2, 0.12)
+        np.testing.assert_array_equal(phase.polygon.vertices, expected.vertices)
+    single = ref.phases[1].polygon
+    corners = np.array([[-0.1, -0.16], [0.1, -0.16], [0.1, -0.04], [-0.1, -0.04]])
+    np.testing.assert_allclose(single.vertices, corners, atol=1e-12)
+    assert single.margin(np.array([0.0, -0.1])) == pytest.approx(0.06)
+
+
+def test_a_phase_polygon_made_on_first_use_survives_copies() -> None:
+    """The phases' polygons are made when first read; a copy, a pickle or a
+    dataclasses.replace of a phase has the same polygon."""
+    import copy
+    import dataclasses
+    import pickle
+
+    phase = _reference().phases[-1]
+    assert "polygon" not in vars(phase)  # not made yet
+    for other in (
+        copy.deepcopy(phase),
+        pickle.loads(pickle.dumps(phase)),
+        dataclasses.replace(phase, t_start=phase.t_start + 1.0),
+    ):
+        np.testing.assert_array_equal(other.polygon.vertices, phase.polygon.vertices)
+    assert vars(phase)["polygon"] is phase.polygon  # made once, kept
+    with pytest.raises(AttributeError):
+        _ = phase.no_such_field

@@ -25,15 +25,16 @@ exponentials per sample (no QP): PlaCo's ``WalkPatternGenerator.replan`` costs
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.errors import InvalidParameterError
-from udewalk.planning.base import ReferenceSample, SupportPhase, WalkReference
+from udewalk.planning.base import ReferenceSample, Stance, SupportPhase, WalkReference
 from udewalk.planning.footsteps import Footstep, FootstepPlan, Side
-from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.planning.support_polygon import SoleRectangles, SupportPolygon
 
 
 def _quintic(
@@ -52,6 +53,66 @@ def _quintic(
         d1 = np.asarray(v1, dtype=float) * duration
         coeffs = coeffs + np.stack([0.0 * d1, 0.0 * d1, 0.0 * d1, -4.0 * d1, 7.0 * d1, -3.0 * d1])
     return coeffs
+
+
+_RECTANGLES: dict[tuple[float, float, float, float], SoleRectangles] = {}
+
+
+def _sole_rectangles(length: float, width: float, offset: ArrayLike) -> SoleRectangles:
+    """Both soles' rectangles (the same for each), made once per size: the polygons
+    of a recovery reference are built in the tick that plans it, and
+    :meth:`SoleRectangles.of` gives :meth:`SupportPolygon.of_feet`'s polygon without
+    its checks of each sole's size and of the hull's convexity (the hull is convex
+    by construction), about half of its ~0.1 ms a polygon on Talos."""
+    o = np.asarray(offset, dtype=float)
+    key = (float(length), float(width), float(o[0]), float(o[1]))
+    rectangles = _RECTANGLES.get(key)
+    if rectangles is None:
+        rectangles = _RECTANGLES[key] = SoleRectangles([length] * 2, [width] * 2, [o, o])
+    return rectangles
+
+
+class _RecoveryPhase(SupportPhase):
+    """A support phase of a recovery reference whose polygon is made when it is
+    first asked for (the hull of ``soles`` at ``transforms``, then kept).
+
+    The reference is made inside the tick that plans the step, and the polygons of
+    its phases were a third of that (0.1-0.4 ms each on a loaded machine, in a tick
+    whose code is not in the caches); the dynamics controller reads the final
+    double support's only in its checks after the touchdown, the single
+    support's not at all.
+    """
+
+    def __init__(
+        self,
+        t_start: float,
+        t_end: float,
+        stance: Stance,
+        footsteps: tuple[Footstep, ...],
+        polygon: SupportPolygon | SoleRectangles,
+    ) -> None:
+        # ``polygon``: the soles' rectangles to make it from, or made (a copy).
+        lazy = isinstance(polygon, SoleRectangles)
+        for name, value in (
+            ("t_start", t_start),
+            ("t_end", t_end),
+            ("stance", stance),
+            ("footsteps", footsteps),
+            ("_soles" if lazy else "polygon", polygon),
+        ):
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
+    def __getattr__(self, name: str) -> Any:
+        # Reached only for what is not set: the polygon before its first use.
+        if name != "polygon" or "_soles" not in self.__dict__:
+            raise AttributeError(name)
+        footsteps = self.__dict__["footsteps"]
+        polygon = self.__dict__["_soles"].of(
+            [f.T_world_sole for f in footsteps], tuple(range(len(footsteps)))
+        )
+        object.__setattr__(self, "polygon", polygon)
+        return polygon
 
 
 def _eval(coeffs: NDArray, s: float) -> tuple[NDArray, NDArray]:
@@ -179,22 +240,15 @@ class RecoveryStepReference(WalkReference):
         self._bump = max(0.0, float(foot_height) - (z0 - ground))
         self._R_trunk = finite_array("R_world_trunk", R_world_trunk, (3, 3)).copy()
         # Phases.
-        offset = np.asarray(foot_offset, dtype=float)
+        soles = _sole_rectangles(foot_length, foot_width, foot_offset)
         swing_foot = Footstep(swing_side, swing_start)
         pair = (stance, swing_foot) if stance.side == "left" else (swing_foot, stance)
         phases: list[SupportPhase] = []
         if t_lift > t0:
-            hull = SupportPolygon.of_feet(
-                [f.T_world_sole for f in pair], foot_length, foot_width, offset
-            )
-            phases.append(SupportPhase(t0, t_lift, "double", pair, hull))
-        single = SupportPolygon.of_feet([stance.T_world_sole], foot_length, foot_width, offset)
-        phases.append(SupportPhase(t_lift, t_touchdown, stance.side, (stance,), single))
+            phases.append(_RecoveryPhase(t0, t_lift, "double", pair, soles))
+        phases.append(_RecoveryPhase(t_lift, t_touchdown, stance.side, (stance,), soles))
         landed = (stance, self.landed) if stance.side == "left" else (self.landed, stance)
-        both = SupportPolygon.of_feet(
-            [f.T_world_sole for f in landed], foot_length, foot_width, offset
-        )
-        phases.append(SupportPhase(t_touchdown, math.inf, "double", landed, both))
+        phases.append(_RecoveryPhase(t_touchdown, math.inf, "double", landed, soles))
         super().__init__(
             tuple(phases),
             FootstepPlan((swing_foot, stance, self.landed), 0.0),
