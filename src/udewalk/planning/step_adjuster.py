@@ -387,6 +387,14 @@ class StepAdjuster:
         self.config = config
         self.foot_length = positive("foot_length", foot_length)
         self.foot_width = positive("foot_width", foot_width)
+        # Made once (the adjuster runs inside a control tick): the QP's weights, the
+        # unit normals of the swing-travel octagon, the capture region.
+        self._weights = np.array(
+            [config.position_weight] * 2 + [config.timing_weight] + [config.offset_weight] * 2
+        )
+        angles = np.arange(8) * (math.pi / 4)
+        self._octagon = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        self._region = self.capture_region()
 
     # ------------------------------------------------------------ prediction
     def effective_dcm(self, c: ArrayLike, v: ArrayLike, d_hat: ArrayLike) -> NDArray[np.float64]:
@@ -416,7 +424,7 @@ class StepAdjuster:
         instant) than a sole can hold, in the axes of ``R_world_sole``."""
         R = np.asarray(R_world_sole, dtype=float)[:2, :2]
         delta = R.T @ (np.asarray(xi_e)[:2] - np.asarray(xi_nominal)[:2])
-        return bool(np.any(np.abs(delta) > self.capture_region()))
+        return bool(np.any(np.abs(delta) > self._region))
 
     def standing_needs_step(
         self, xi_e: ArrayLike, polygon: SupportPolygon, outside_only: bool = False
@@ -528,9 +536,7 @@ class StepAdjuster:
         ub = np.array([cfg.max_step_length, y_hi, s_hi, np.inf, np.inf])
         # sigma is scaled by 1 / s_nom so that its weight does not depend on omega T.
         scale = np.array([1.0, 1.0, 1.0 / s_nom, 1.0, 1.0])
-        weights = np.array(
-            [cfg.position_weight] * 2 + [cfg.timing_weight] + [cfg.offset_weight] * 2
-        )
+        weights = self._weights
         z_nom = np.array([u_nom[0], u_nom[1], s_nom, b_nom[0], b_nom[1]])
         P = np.diag(2.0 * weights * scale**2)
         q = -2.0 * weights * scale**2 * z_nom
@@ -546,8 +552,7 @@ class StepAdjuster:
             k = (t_hi - t_lo) / (s_hi - s_lo) if s_hi > s_lo else 0.0
             nearest = np.clip(s_now, lb[:2], ub[:2])
             if float(np.linalg.norm(nearest - s_now)) <= v * max(t_hi - delay, 0.0):
-                angles = np.arange(8) * (math.pi / 4)
-                normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+                normals = self._octagon
                 G = np.zeros((8, 5))
                 G[:, :2] = normals
                 G[:, 2] = -v * k
@@ -567,13 +572,14 @@ class StepAdjuster:
         else:
             x = np.asarray(z_sol)
         tol = 1e-5  # proxqp meets bounds to ~2e-6
+        region = self._region + 1e-9
 
         def limits(x: NDArray[np.float64]) -> tuple[bool, bool, bool, bool]:
             at = (x[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
                 x[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
             )
             travel = G is not None and h is not None and bool(np.any(G @ x >= h - tol))
-            held = bool(np.all(np.abs(x[3:]) <= self.capture_region() + 1e-9))
+            held = bool(np.all(np.abs(x[3:]) <= region))
             return bool(np.any(at[:2])), bool(at[2]) and s_hi > s_lo, travel, held
 
         clamped, timing_clamped, travel, captured = limits(x)
