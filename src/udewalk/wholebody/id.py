@@ -62,7 +62,7 @@ from udewalk._records import unchecked
 from udewalk._validation import finite_array, non_negative, positive
 from udewalk.control import ComCommand, ComController
 from udewalk.errors import InvalidParameterError, QpInfeasibleError, RobotSpecError
-from udewalk.planning.support_polygon import SupportPolygon
+from udewalk.planning.support_polygon import SoleRectangles, SupportPolygon
 from udewalk.wholebody.contact_wrench import yaw_moment_excess
 
 #: Which feet carry the robot: both, or only the named one.
@@ -659,6 +659,7 @@ class InverseDynamicsController:
         self._stance_version = 0
         self._polygon: SupportPolygon | None = None
         self._polygon_key: tuple[Any, ...] | None = None
+        self._rectangles: tuple[float, SoleRectangles] | None = None  # (cop_scale, rectangles)
         self._ground_z_key = -1
         self._ground_z = math.nan
         self._J_com = np.zeros((3, model.nv))
@@ -725,11 +726,15 @@ class InverseDynamicsController:
         """Scaled hull of the stance soles where they are held (cached per support)."""
         key = (sides, self._stance_version)
         if self._polygon is None or self._polygon_key != key:
+            # SupportPolygon.of_feet's vertices bit for bit, the rectangles checked once:
+            # this runs on the tick a support changes (a recovery step's lift-off).
             scale = self.gains.cop_scale
-            self._polygon = SupportPolygon.of_feet(
-                [self._stance_targets[s] for s in sides],
-                scale * self.sole.length,
-                scale * self.sole.width,
+            if self._rectangles is None or self._rectangles[0] != scale:
+                length, width = scale * self.sole.length, scale * self.sole.width
+                rectangles = SoleRectangles([length] * 2, [width] * 2, [(0.0, 0.0)] * 2)
+                self._rectangles = (scale, rectangles)
+            self._polygon = self._rectangles[1].of(
+                [self._stance_targets[s] for s in sides], [0] * len(sides)
             )
             self._polygon_key = key
         return self._polygon
