@@ -2,6 +2,8 @@
 summary's velocities against the command, clamping, and a MuJoCo turning walk."""
 
 import json
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -179,16 +181,17 @@ def test_a_fast_turning_command_is_clamped_to_the_swing_envelope() -> None:
     assert any("swing clearance" in w for w in footsteps.warnings)
 
 
-@pytest.mark.slow
-def test_talos_fast_turn_clamped_walks_in_mujoco(tmp_path) -> None:
-    """The clamped 0.25 m/s + 0.3 rad/s command in MuJoCo (it fell before the clamp, the
-    swing foot hitting the stance foot): completed, the legs apart, every count zero."""
+def _completed_in_mujoco(
+    tmp_path: Path, steps: int, command: VelocityCommand | CommandSchedule
+) -> dict[str, Any]:
+    """The summary of a Talos command walk in MuJoCo, checked completed with zero joint
+    position, velocity, torque, friction-cone and CoP-outside-the-foot counts."""
     result = run_walk(
         WalkConfig(
             robot="talos",
             plant="mujoco",
-            steps=3,  # the second step is the one whose swing hit the stance heel
-            command=VelocityCommand(vx=0.25, yaw_rate=0.3),
+            steps=steps,
+            command=command,
             write_plots=False,
             write_replay=False,
         ),
@@ -204,4 +207,105 @@ def test_talos_fast_turn_clamped_walks_in_mujoco(tmp_path) -> None:
         "cop_outside_sole_ticks",
     ):
         assert s[key] == 0, key
+    return s
+
+
+@pytest.mark.slow
+def test_talos_fast_turn_clamped_walks_in_mujoco(tmp_path) -> None:
+    """The clamped 0.25 m/s + 0.3 rad/s command in MuJoCo (it fell before the clamp, the
+    swing foot hitting the stance foot): completed, the legs apart, every count zero."""
+    # the second step is the one whose swing hit the stance heel
+    s = _completed_in_mujoco(tmp_path, 3, VelocityCommand(vx=0.25, yaw_rate=0.3))
     assert s["min_leg_distance_m"] > 0.005  # 8.7 mm measured over 10 steps
+
+
+# --- gait timing per command segment ------------------------------------------------
+
+
+def _singles(reference) -> list[float]:  # noqa: ANN001
+    return [round(p.duration, 9) for p in reference.phases if not p.is_double]
+
+
+def test_each_segment_of_a_schedule_walks_its_own_row() -> None:
+    """Talos, 0.2 m/s (row 0.25: 0.7 / 0.3 s) until 5 s, then 0.3 m/s (row 0.30: 0.6 /
+    0.2 s): steps 1-4 lift off at 1.05, 2.05, 3.05, 4.05 s (slow), 5.05 s on fast; the
+    CoM height is the walk's (the spec's, all Talos rows)."""
+    schedule = CommandSchedule((0.0, 5.0), (VelocityCommand(vx=0.2), VelocityCommand(vx=0.3)))
+    prepared = prepare_walk(WalkConfig(robot="talos", steps=12, command=schedule))
+    reference = prepared.reference
+    assert _singles(reference) == [0.7] * 4 + [0.6] * 8
+    doubles = [round(p.duration, 9) for p in reference.phases[2:-1:2]]
+    assert doubles == [0.3] * 4 + [0.2] * 7
+    assert reference.phases[0].duration == pytest.approx(1.05)
+    assert reference.phases[-1].duration == pytest.approx(0.9)
+    xs = [f.p_world_sole[0] for f in reference.footstep_plan.footsteps]
+    np.testing.assert_allclose(np.diff(xs[1:-1]), [0.2] * 4 + [0.24] * 7, atol=1e-9)
+    heights = {round(float(reference.com(t)[2]), 12) for t in np.linspace(0, reference.t_end, 50)}
+    assert heights == {prepared.tuning.gait.com_height}
+    from udewalk.experiments.walk import gait_segments
+
+    segments = gait_segments(prepared)
+    assert [(s["first_step"], s["last_step"], s["single_support_s"]) for s in segments] == [
+        (1, 4, 0.7),
+        (5, 12, 0.6),
+    ]
+
+
+def test_a_constant_command_walks_one_row_as_before() -> None:
+    """One command, one row: every support the row's (the walk's gait), as before the
+    per-segment timing (whose plans are bit for bit the one-timing ones)."""
+    prepared = prepare_walk(WalkConfig(robot="talos", steps=6, command=VelocityCommand(vx=0.3)))
+    gait = prepared.tuning.gait
+    assert _singles(prepared.reference) == [gait.single_support_duration] * 6
+    assert prepared.reference.t_end == pytest.approx(gait.walk_duration(6))
+
+
+def test_set_command_walks_the_new_commands_row_from_the_next_double_support() -> None:
+    """Online: 0.2 m/s (0.7 / 0.3 s), then ``set_command(vx=0.3)`` at 2.5 s: the plan is
+    the same until the next double support (2.75 s), the steps after it 0.6 / 0.2 s;
+    across it the CoM position and velocity are continuous (|p(t+e) - p(t-e) - 2 e v|
+    <= J e^3 / 3, |v(t+e) - v(t-e) - 2 e a| <= J e^2, J the largest jerk) and both feet
+    stand still."""
+    prepared = prepare_walk(WalkConfig(robot="talos", steps=10, command=VelocityCommand(vx=0.2)))
+    controller = prepared.controller
+    old = controller.reference
+    t_replan = controller.set_command(VelocityCommand(vx=0.3), t=2.5)
+    assert t_replan == pytest.approx(2.75)
+    new = controller.reference
+    assert _singles(new) == [0.7] * 2 + [0.6] * 8
+    for t in np.linspace(0.0, t_replan - 1e-3, 40):
+        np.testing.assert_array_equal(old.sample(t).p_world_com, new.sample(t).p_world_com)
+    ts = np.arange(t_replan - 0.3, t_replan + 0.3, 1e-3)
+    J = max(np.abs(new.trajectory_at(t).get_j_world_CoM(t)[:2]).max() for t in ts)
+    e = 1e-5
+    before, at, after = new.sample(t_replan - e), new.sample(t_replan), new.sample(t_replan + e)
+    r = after.p_world_com - before.p_world_com - 2 * e * at.v_world_com
+    assert np.abs(r).max() <= J * e**3 / 3 + 1e-12
+    r = after.v_world_com - before.v_world_com - 2 * e * at.a_world_com
+    assert np.abs(r).max() <= J * e**2 + 1e-12
+    for name in ("T_world_left", "T_world_right"):  # a swing lands at rest: within e of
+        # its touchdown it moves e^2 |a| / 2 at most (~1e-10 m here); a jump would be mm
+        np.testing.assert_allclose(getattr(after, name), getattr(before, name), atol=1e-8)
+    assert controller.command_footsteps.timing is not None  # kept by set_command
+
+
+@pytest.mark.slow
+def test_a_talos_schedule_of_two_speeds_is_feasible_in_mujoco(tmp_path) -> None:
+    """Talos in MuJoCo, 0.2 m/s then 0.3 m/s from 4 s (the fourth step on), each at its
+    row's timing: completed, every count zero, the multibody ZMP inside the soles in
+    contact, each segment at its speed."""
+    schedule = CommandSchedule((0.0, 4.0), (VelocityCommand(vx=0.2), VelocityCommand(vx=0.3)))
+    s = _completed_in_mujoco(tmp_path, 10, schedule)
+    assert s["zmp_multibody_outside_s"] == 0.0
+    assert [g["single_support_s"] for g in s["gait_segments"]] == [0.7, 0.6]
+    assert s["stepping"]["steps_taken"] == 0
+
+
+def test_a_walk_takes_its_balance_criteria_or_names_a_bad_one() -> None:
+    from udewalk.errors import InvalidParameterError
+    from udewalk.metrics.balance import BalanceCriteria
+
+    criteria = BalanceCriteria(hold_time=2.0)
+    assert WalkConfig(robot="talos", balance=criteria).balance is criteria
+    with pytest.raises(InvalidParameterError, match="balance"):
+        WalkConfig(robot="talos", balance=2.0)  # type: ignore[arg-type]

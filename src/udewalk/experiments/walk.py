@@ -133,6 +133,8 @@ class WalkConfig:
         write_replay: Write ``replay.html``.
         stepping: Reactive stepping (:mod:`udewalk.walking.stepping`).
         use_d_hat: The step adjuster predicts with the UDE estimate.
+        balance: How balance is decided after the walk's end (hold time,
+            horizon); None: the defaults (:class:`~udewalk.metrics.balance.BalanceCriteria`).
     """
 
     robot: str
@@ -153,6 +155,7 @@ class WalkConfig:
     write_replay: bool = True
     stepping: bool = True
     use_d_hat: bool = False
+    balance: BalanceCriteria | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.robot, os.PathLike):
@@ -161,6 +164,8 @@ class WalkConfig:
             raise InvalidParameterError("robot", self.robot, "must name a robot")
         if not isinstance(self.gait, GaitOverrides):
             raise InvalidParameterError("gait", self.gait, "must be a GaitOverrides")
+        if self.balance is not None and not isinstance(self.balance, BalanceCriteria):
+            raise InvalidParameterError("balance", self.balance, "must be a BalanceCriteria")
         if self.controller not in CONTROLLER_KINDS:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
@@ -375,6 +380,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             command=schedule,
             max_speed=max((r.speed for r in robot.spec.gait.gait_by_speed), default=None),
             clamp_speed=all(getattr(config.gait, f, None) is None for f in GAIT_TIMING_FIELDS),
+            gaits=gaits,
             gait=gait,
             footstep_planner=config.footstep_planner,
             settling_time=tuning.settling_time,
@@ -500,7 +506,9 @@ def _run_prepared(
     scenario = Scenario(
         duration=reference.t_end - reference.t_start,
         balance_from=reference.t_end,
-        criteria=BalanceCriteria(),
+        criteria=prepared.config.balance
+        if prepared.config.balance is not None
+        else BalanceCriteria(),
         name="walk",
     )
     result = run(prepared.controller, plant, scenario, progress=progress, on_tick=on_tick)
