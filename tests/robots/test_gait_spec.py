@@ -19,11 +19,12 @@ ROBOTS = ("g1", "small_humanoid", "talos")
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_shipped_specs_leave_the_gait_to_the_defaults(name: str) -> None:
-    # but their speed tables (velocity-command walks only) and G1's lateral-step limit
-    # (5 cm side steps need a planned ZMP outside its 5 cm soles: robots/g1.toml)
+    # but their speed tables (velocity-command walks only) and G1's and Talos' lateral-step
+    # limits (G1: 5 cm side steps need a planned ZMP outside its 5 cm soles; Talos: 0.1 m
+    # side steps measured feasible; robots/g1.toml, robots/talos.toml)
     gait = load_spec(name).gait
     assert gait.gait_by_speed
-    expected = {"max_lateral_step": 0.025} if name == "g1" else {}
+    expected = {"g1": {"max_lateral_step": 0.025}, "talos": {"max_lateral_step": 0.1}}.get(name, {})
     assert gait.given() == expected
     assert dataclasses.replace(gait, gait_by_speed=(), **dict.fromkeys(expected)) == GaitSpec()
 
