@@ -385,9 +385,13 @@ def _run_one(figure: WalkFigure, out: Path | None = None) -> dict[str, Any]:
 #: ``[[walking.gait_by_speed]]`` row for it (measured with :func:`measure`).
 STRAIGHT_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-forward", "talos", 12, command={"vx": 0.3}),
-    # G1's fastest row (its CoM at 0.62 m, the row's); a faster command is clamped to it
-    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.4}),
-    WalkFigure("g1-forward-0.5", "g1", 12, command={"vx": 0.5}),
+    # G1's fastest row (0.44 / 0.11 s, 25 mm apex, CoM at 0.62 m), walked 12 and 20 steps;
+    # a command between two rows takes the faster one's timing; a faster one is clamped
+    WalkFigure("g1-forward", "g1", 12, command={"vx": 0.5}),
+    WalkFigure("g1-forward-20", "g1", 20, command={"vx": 0.5}),
+    WalkFigure("g1-forward-0.45", "g1", 12, command={"vx": 0.45}),
+    WalkFigure("g1-forward-0.4", "g1", 12, command={"vx": 0.4}),
+    WalkFigure("g1-forward-0.6", "g1", 12, command={"vx": 0.6}),
     # the fastest row at the spec's CoM height (0.674 m)
     WalkFigure("g1-forward-spec-com", "g1", 12, command={"vx": 0.24}),
     WalkFigure("small_humanoid-forward", "small_humanoid", 12, command={"vx": 0.13}),
