@@ -428,6 +428,14 @@ STEERED_FIGURES: tuple[WalkFigure, ...] = (
             {"t": 19.0},
         ),
     ),
+    # two speeds: each segment walks its own gait_by_speed row (0.2 m/s: 0.7 / 0.3 s
+    # steps; 0.3 m/s: 0.6 / 0.2 s), the CoM and swing references continuous across
+    WalkFigure(
+        "talos-schedule-speeds",
+        "talos",
+        20,
+        schedule=({"t": 0.0, "vx": 0.2}, {"t": 6.0, "vx": 0.3}, {"t": 12.0, "vx": 0.2}),
+    ),
 )
 
 FIGURES = STRAIGHT_FIGURES + STEERED_FIGURES
