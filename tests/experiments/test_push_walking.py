@@ -43,7 +43,12 @@ def test_small_humanoid_walks_on_mujoco():
 
 def test_lateral_push_while_walking_is_estimated(small):
     setup = PushSetup(
-        robot="small_humanoid", phase="walking", steps=4, force=5.0, direction_deg=90.0
+        robot="small_humanoid",
+        phase="walking",
+        steps=4,
+        force=5.0,
+        direction_deg=90.0,
+        hold_time=1.5,
     )
     result = run_push(setup, robot=small, record=True)
     assert result.recovered, (result.outcome, result.failure)
@@ -58,5 +63,9 @@ def test_lateral_push_while_walking_is_estimated(small):
     walk_end = result.recording.reference.t_end
     assert result.balance["settled_at"] >= walk_end - 1e-9
     assert result.to_dict()["time_to_settle"] >= walk_end - push_end - 1e-9 > 0.0
+    # ... and held for the push's hold time (not the walk's default 1 s)
+    assert result.balance["t_decided"] - result.balance["settled_at"] == pytest.approx(
+        1.5, abs=2e-3
+    )
     # The walk's loop timing reaches the push result.
     assert result.timing.plant_ms > 0.0 and result.timing.controller_ms > 0.0

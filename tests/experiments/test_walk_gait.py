@@ -73,7 +73,9 @@ def test_shipped_robots_keep_todays_gait() -> None:
         assert gait.single_support_timesteps == samples
         assert gait.double_support_ratio == 0.5 and gait.startend_double_support_ratio == 1.5
         assert gait.foot_height == round(0.06 * gait.com_height, 3)
-        assert gait.trunk_pitch == 0.0 and gait.max_lateral_step == 0.05
+        assert gait.trunk_pitch == 0.0
+        # Talos' spec sets the 0.1 m side step measured feasible (robots/talos.toml)
+        assert gait.max_lateral_step == (0.1 if name == "talos" else 0.05)
 
 
 def test_overridden_gait_is_walked(my_bot: Path) -> None:

@@ -74,8 +74,8 @@ def register(subparsers: Any) -> None:
         "--recovery",
         type=float,
         default=5.0,
-        help="horizon after a standing push within which balance must be regained and held "
-        "(else not_settled) [s]",
+        help="horizon within which balance must be regained and held (else not_settled), "
+        "after a standing push's end, after a walking push's last step [s]",
     )
     p.add_argument(
         "--hold-time",

@@ -104,12 +104,12 @@ class PushSetup:
         phase: ``"standing"`` or ``"walking"``.
         start: Push start [s]; None: 0.5 s standing, the middle of the second
             single support walking (time into the walk).
-        recovery: Horizon after the push end [s] within which balance must be
-            regained and held for ``hold_time`` (else ``not_settled``; at least
-            ``hold_time``). Standing runs; a walking run goes to the walk's end
-            and decides its balance there.
-        hold_time: How long balance must hold to count as recovered [s].
-            runs to its end).
+        recovery: Horizon [s] within which balance must be regained and held for
+            ``hold_time`` (else ``not_settled``; at least ``hold_time``): after the
+            push's end standing; a walking run goes to the walk's end and counts
+            the horizon from there.
+        hold_time: How long balance must hold to count as recovered [s] (after
+            the walk's end for a walking run).
         steps: Number of steps of a walking run.
         settling_time: 2 % settling time of the CoM tracking error [s]; None:
             0.5 s standing, the walk's tuning of the robot walking.
@@ -558,9 +558,7 @@ def _run_push(
     scenario = Scenario(
         duration=push_end,
         balance_from=push_end,
-        criteria=BalanceCriteria(
-            hold_time=setup.hold_time, horizon=max(setup.recovery, setup.hold_time)
-        ),
+        criteria=_criteria(setup),
         name="standing push",
     )
     result = run(controller, plant, scenario, progress=progress)
@@ -707,6 +705,12 @@ def _walking_start(robot: Any) -> float:
     return gait.startend_double_support_duration + single + double + 0.5 * single
 
 
+def _criteria(setup: PushSetup) -> BalanceCriteria:
+    """How the push's balance is decided: held ``hold_time`` within ``recovery`` of
+    the push's end standing, of the walk's last step walking."""
+    return BalanceCriteria(hold_time=setup.hold_time, horizon=max(setup.recovery, setup.hold_time))
+
+
 def _run_walking_push(
     setup: PushSetup,
     robot: Any,
@@ -736,6 +740,7 @@ def _run_walking_push(
         write_replay=False,
         stepping=setup.stepping,
         use_d_hat=setup.use_d_hat,
+        balance=_criteria(setup),
     )
     walk = run_walk(config, progress=progress)
     # The bound of a walk: the stance sole of the planned support at the push.

@@ -40,8 +40,11 @@ from udewalk.planning.placo_planner import (
 from udewalk.planning.steering import (
     CommandFootsteps,
     CommandSchedule,
+    GaitTable,
+    GaitTiming,
     StepLimits,
     VelocityCommand,
+    WalkTiming,
     footsteps_from_command,
 )
 from udewalk.planning.support_polygon import SupportPolygon, convex_hull, foot_rectangle
@@ -55,8 +58,11 @@ from udewalk.planning.zmp_check import (
 __all__ = [
     "CommandFootsteps",
     "CommandSchedule",
+    "GaitTable",
+    "GaitTiming",
     "StepLimits",
     "VelocityCommand",
+    "WalkTiming",
     "WindowedTrajectory",
     "footsteps_from_command",
     "ComCorrection",
