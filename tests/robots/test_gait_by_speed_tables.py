@@ -62,6 +62,9 @@ def test_speed_table_rows_build_a_gait(name: str) -> None:
         # a row's CoM height, else the spec's
         expected = robot.spec.com_height if row.com_height is None else row.com_height
         assert gait.com_height == pytest.approx(expected)
+        # a row's swing apex (G1's 0.50 m/s row: 25 mm), else the spec's, else 6 % of the CoM height
+        apex = row.swing_height or robot.spec.gait.swing_height or round(0.06 * gait.com_height, 3)
+        assert gait.foot_height == pytest.approx(apex)
 
 
 def test_a_row_com_height_is_parsed_and_validated(tmp_path) -> None:
