@@ -389,8 +389,10 @@ class StepAdjuster:
         self.foot_width = positive("foot_width", foot_width)
         # Made once (the adjuster runs inside a control tick): the QP's weights, the
         # unit normals of the swing-travel octagon, the capture region.
-        self._weights = np.array(
-            [config.position_weight] * 2 + [config.timing_weight] + [config.offset_weight] * 2
+        self._weights_2 = (
+            2.0 * config.position_weight,
+            2.0 * config.timing_weight,
+            2.0 * config.offset_weight,
         )
         angles = np.arange(8) * (math.pi / 4)
         self._octagon = np.stack([np.cos(angles), np.sin(angles)], axis=1)
@@ -534,12 +536,15 @@ class StepAdjuster:
         y_lo, y_hi = sorted((sign * cfg.min_width, sign * cfg.max_width))
         lb = np.array([-cfg.max_step_length, y_lo, s_lo, -np.inf, -np.inf])
         ub = np.array([cfg.max_step_length, y_hi, s_hi, np.inf, np.inf])
-        # sigma is scaled by 1 / s_nom so that its weight does not depend on omega T.
-        scale = np.array([1.0, 1.0, 1.0 / s_nom, 1.0, 1.0])
-        weights = self._weights
-        z_nom = np.array([u_nom[0], u_nom[1], s_nom, b_nom[0], b_nom[1]])
-        P = np.diag(2.0 * weights * scale**2)
-        q = -2.0 * weights * scale**2 * z_nom
+        # sigma is scaled by 1 / s_nom so that its weight does not depend on omega T:
+        # the cost's diagonal is 2 w_i scale_i^2 (Python floats: the same roundings
+        # as the arrays', a few microseconds less inside a tick).
+        s_scale = 1.0 / s_nom
+        w_u, w_s, w_b = self._weights_2
+        diagonal = [w_u, w_u, w_s * (s_scale * s_scale), w_b, w_b]
+        P = np.diag(diagonal)
+        z_nom = (float(u_nom[0]), float(u_nom[1]), s_nom, float(b_nom[0]), float(b_nom[1]))
+        q = np.array([-(d * x) for d, x in zip(diagonal, z_nom, strict=True)])
         A = np.array([[1.0, 0.0, -r[0], 1.0, 0.0], [0.0, 1.0, -r[1], 0.0, 1.0]])
         b = z.copy()
         G: NDArray[np.float64] | None = None
@@ -572,15 +577,18 @@ class StepAdjuster:
         else:
             x = np.asarray(z_sol)
         tol = 1e-5  # proxqp meets bounds to ~2e-6
-        region = self._region + 1e-9
+        region = (self._region + 1e-9).tolist()
+
+        # The bounds of (u, sigma) less the tolerance, in floats.
+        near_lb = [x + tol * max(1.0, abs(x)) for x in (-cfg.max_step_length, y_lo, s_lo)]
+        near_ub = [x - tol * max(1.0, abs(x)) for x in (cfg.max_step_length, y_hi, s_hi)]
 
         def limits(x: NDArray[np.float64]) -> tuple[bool, bool, bool, bool]:
-            at = (x[:3] <= lb[:3] + tol * np.maximum(1.0, np.abs(lb[:3]))) | (
-                x[:3] >= ub[:3] - tol * np.maximum(1.0, np.abs(ub[:3]))
-            )
+            v = x.tolist()
+            at = [v[i] <= near_lb[i] or v[i] >= near_ub[i] for i in range(3)]
             travel = G is not None and h is not None and bool(np.any(G @ x >= h - tol))
-            held = bool(np.all(np.abs(x[3:]) <= region))
-            return bool(np.any(at[:2])), bool(at[2]) and s_hi > s_lo, travel, held
+            held = abs(v[3]) <= region[0] and abs(v[4]) <= region[1]
+            return at[0] or at[1], at[2] and s_hi > s_lo, travel, held
 
         clamped, timing_clamped, travel, captured = limits(x)
         if status == "optimal" and (clamped or travel) and not captured and x[2] > s_nom + 1e-9:
@@ -629,10 +637,10 @@ def solve_proxqp(
     This is the call ``qpsolvers.solve_qp(P, q, G, h, A, b, lb, ub, solver="proxqp")``
     makes (qpsolvers 4.13: ``G`` and the box stacked as ``l <= C x <= u``, then
     ``proxqp.dense.solve`` with ProxQP's default settings), without qpsolvers' own
-    layers (problem object, checks, conversions): on Talos' recovery ticks they
-    were most of the 0.2-0.3 ms a call cost inside the control loop, for a QP of
-    five variables. The same arrays reach the same solver, so the solution is the
-    same (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on
+    layers (problem object, checks, conversions): with the caches cold, as in a
+    control tick that steps, they were half of a call's ~0.24 ms (measured on
+    Talos' problem, 2 cores). The same arrays reach the same solver, so the
+    solution is the same (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on
     random feasible problems and on the tests' cases).
     """
     from proxsuite import proxqp
@@ -641,9 +649,16 @@ def solve_proxqp(
     if G is None or h is None:
         C, lower, upper = np.eye(n), lb, ub
     else:
-        C = np.vstack((G, np.eye(n)))
-        lower = np.hstack((np.full(h.shape, -np.inf), lb))
-        upper = np.hstack((h, ub))
+        m = G.shape[0]
+        C = np.zeros((m + n, n))
+        C[:m] = G
+        C[range(m, m + n), range(n)] = 1.0
+        lower = np.empty(m + n)
+        lower[:m] = -np.inf
+        lower[m:] = lb
+        upper = np.empty(m + n)
+        upper[:m] = h
+        upper[m:] = ub
     try:
         result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
     except Exception:  # noqa: BLE001
