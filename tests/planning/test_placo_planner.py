@@ -290,3 +290,56 @@ def test_the_zmp_of_stretched_supports_is_placos(timed):
     ts = np.linspace(reference.t_start, reference.t_end - 1e-6, 997)
     expected = np.array([reference.zmp(t) for t in ts])
     np.testing.assert_allclose(reference.zmps(ts), expected, atol=1e-9)
+
+
+def test_a_replan_walks_its_new_timing_and_swing_height(timed, small_start):
+    """``replan_along`` at the double support after step 6 of the timed walk, back to the
+    slow command: steps 7-10 at row 0.09 (0.47 s, 21 mm swing); the plan is unchanged
+    before, the CoM continuous across (the bound of the test above)."""
+    from udewalk.planning import CommandSchedule, StepLimits, VelocityCommand
+    from udewalk.planning import footsteps_from_command as from_command
+
+    gait, table, footsteps, reference = timed
+    _, _, placo_robot = small_start
+    t_replan = reference.phases[12].t_start  # the double support after step 6
+    slow, fast = VelocityCommand(vx=0.05), VelocityCommand(vx=0.12)
+    plan = reference.footstep_plan.footsteps
+    by_side = {plan[0].side: plan[0], plan[1].side: plan[1]}
+    new = from_command(
+        CommandSchedule((0.0, T_FAST, t_replan), (slow, fast, slow)),
+        by_side["left"].T_world_sole,
+        by_side["right"].T_world_sole,
+        steps=10,
+        step_period=1.0,
+        first_lift_off=1.0,
+        feet_spacing=gait.feet_spacing,
+        limits=StepLimits(gait.max_step_length, gait.max_lateral_step, gait.max_step_turn),
+        first_swing=plan[0].side,
+        sole=(gait.foot_length, gait.foot_width),
+        gaits=table,
+    )
+    assert new.timing.rows == (0,) * 3 + (2,) * 3 + (0,) * 4
+    replanned = PlacoWalkPlanner(placo_robot, gait).replan_along(
+        reference, new.plan, t_replan, timing=new.timing
+    )
+    singles = [p.duration for p in replanned.phases if not p.is_double]
+    np.testing.assert_allclose(singles, [0.47] * 3 + [0.45] * 3 + [0.47] * 4, atol=1e-9)
+    for t in np.linspace(0.0, t_replan - 1e-3, 30):
+        np.testing.assert_array_equal(
+            reference.sample(t).p_world_com, replanned.sample(t).p_world_com
+        )
+    e = 1e-5
+    ts = np.arange(t_replan - 0.2, t_replan + 0.2, 1e-3)
+    J = max(np.abs(replanned.trajectory_at(t).get_j_world_CoM(t)[:2]).max() for t in ts)
+    before, at, after = (replanned.sample(t_replan + d) for d in (-e, 0.0, e))
+    r = after.p_world_com - before.p_world_com - 2 * e * at.v_world_com
+    assert np.abs(r).max() <= J * e**3 / 3 + 1e-12
+    r = after.v_world_com - before.v_world_com - 2 * e * at.a_world_com
+    assert np.abs(r).max() <= J * e**2 + 1e-12
+    steps = replanned.footstep_plan.footsteps
+    apex = []
+    for k, phase in enumerate(p for p in replanned.phases if not p.is_double):
+        name = f"T_world_{steps[k + 2].side}"
+        times = np.linspace(phase.t_start, phase.t_end, 201)
+        apex.append(max(getattr(replanned.sample(t), name)[2, 3] for t in times))
+    np.testing.assert_allclose(apex, [0.021] * 3 + [0.012] * 3 + [0.021] * 4, atol=1e-9)
