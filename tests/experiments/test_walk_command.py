@@ -309,3 +309,21 @@ def test_a_walk_takes_its_balance_criteria_or_names_a_bad_one() -> None:
     assert WalkConfig(robot="talos", balance=criteria).balance is criteria
     with pytest.raises(InvalidParameterError, match="balance"):
         WalkConfig(robot="talos", balance=2.0)  # type: ignore[arg-type]
+
+
+def test_the_gait_table_is_the_specs_rows_at_the_walks_com_height() -> None:
+    """G1's rows up to 0.24 m/s keep the spec's CoM height, those above 0.62 m: at a walk's
+    0.62 m every row's swing apex is 6 % of 0.62 m (none sets its own), and each row keeps
+    its timing; a timing override gives the walk one timing (no table)."""
+    from udewalk.experiments.walk import command_gaits
+
+    robot = load_robot("g1")
+    table = command_gaits(robot, GaitOverrides(), 0.62)
+    rows = robot.spec.gait.gait_by_speed
+    assert table is not None and table.speeds == tuple(r.speed for r in rows)
+    for row, timing in zip(rows, table.timings, strict=True):
+        assert timing.single_support_duration == row.single_support_duration
+        expected = 0.037 if row.swing_height is None else row.swing_height
+        assert timing.swing_height == pytest.approx(expected)
+    assert command_gaits(robot, GaitOverrides(single_support_duration=0.5), 0.62) is None
+    assert command_gaits(robot, GaitOverrides(com_height=0.6), 0.6) is None
