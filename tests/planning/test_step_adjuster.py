@@ -299,6 +299,7 @@ def _qpsolvers_solution(P, q, G, h, A, b, lb, ub):
 
 def test_the_direct_proxqp_call_matches_qpsolvers_on_random_feasible_problems() -> None:
     rng = np.random.default_rng(10)
+    workspace = step_adjuster.ProxQPWorkspace()  # one for all: re-initialised per problem
     for k in range(200):
         n = 5
         P = np.diag(rng.uniform(0.01, 1e4, n))
@@ -314,10 +315,12 @@ def test_the_direct_proxqp_call_matches_qpsolvers_on_random_feasible_problems() 
         if k % 2 == 0:
             G = rng.normal(size=(8, n))
             h = G @ x0 + rng.uniform(0.0, 0.5, 8)
-        ours = step_adjuster.solve_proxqp(P, q, G, h, A, b, lb, ub)
+        ours = step_adjuster.solve_proxqp(P, q, G, h, A, b, lb, ub, workspace)
         theirs = _qpsolvers_solution(P, q, G, h, A, b, lb, ub)
         assert ours is not None and theirs is not None
         np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-8)
+        fresh = step_adjuster.solve_proxqp(P, q, G, h, A, b, lb, ub)
+        np.testing.assert_array_equal(ours, fresh)  # a reused workspace changes nothing
 
 
 def test_the_direct_proxqp_call_reports_an_infeasible_problem_as_none() -> None:
@@ -354,7 +357,19 @@ def test_the_direct_proxqp_call_matches_qpsolvers_on_the_cases(
     case()
     assert problems
     for problem in problems:
-        ours, theirs = solve(*problem), _qpsolvers_solution(*problem)
+        ours, theirs = solve(*problem[:8]), _qpsolvers_solution(*problem[:8])
         assert (ours is None) == (theirs is None)
         if ours is not None:
             np.testing.assert_allclose(ours, theirs, rtol=0.0, atol=1e-8)
+
+
+def test_an_adjuster_pickles_and_adjusts_the_same() -> None:
+    import pickle
+
+    adjuster = _adjuster()
+    args = (0.0, np.array([0.12, 0.05]), _stance(-0.1), "left", np.array([0.0, 0.1]), 0.4)
+    first = adjuster.adjust(*args, (0.3, 0.7), p_world_swing=np.array([0.0, 0.1]))
+    copy = pickle.loads(pickle.dumps(adjuster))
+    again = copy.adjust(*args, (0.3, 0.7), p_world_swing=np.array([0.0, 0.1]))
+    np.testing.assert_array_equal(again.p_world_landing, first.p_world_landing)
+    assert again.t_touchdown == first.t_touchdown

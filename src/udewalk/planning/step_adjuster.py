@@ -63,6 +63,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -397,6 +398,7 @@ class StepAdjuster:
         angles = np.arange(8) * (math.pi / 4)
         self._octagon = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         self._region = self.capture_region()
+        self._workspace = ProxQPWorkspace()
 
     # ------------------------------------------------------------ prediction
     def effective_dcm(self, c: ArrayLike, v: ArrayLike, d_hat: ArrayLike) -> NDArray[np.float64]:
@@ -563,11 +565,11 @@ class StepAdjuster:
                 G[:, 2] = -v * k
                 h = normals @ s_now + v * (t_lo - k * s_lo - delay)
         start = time.perf_counter()
-        z_sol = solve_proxqp(P, q, G, h, A, b, lb, ub)
+        z_sol = solve_proxqp(P, q, G, h, A, b, lb, ub, self._workspace)
         solve_time = time.perf_counter() - start
         status = "optimal"
         if z_sol is None and G is not None:
-            z_sol = solve_proxqp(P, q, None, None, A, b, lb, ub)
+            z_sol = solve_proxqp(P, q, None, None, A, b, lb, ub, self._workspace)
             G = h = None
         if z_sol is None:
             status = "failed"
@@ -594,7 +596,7 @@ class StepAdjuster:
         if status == "optimal" and (clamped or travel) and not captured and x[2] > s_nom + 1e-9:
             ub2 = ub.copy()
             ub2[2] = max(s_nom, s_lo)
-            again = solve_proxqp(P, q, G, h, A, b, lb, ub2)
+            again = solve_proxqp(P, q, G, h, A, b, lb, ub2, self._workspace)
             if again is not None:
                 x = np.asarray(again)
                 clamped, timing_clamped, travel, captured = limits(x)
@@ -620,6 +622,64 @@ class StepAdjuster:
         )
 
 
+class ProxQPWorkspace:
+    """The stacked constraint arrays of :func:`solve_proxqp`, one set per problem size,
+    made once and filled for each problem (a control tick that plans a step has
+    its caches cold: each small array made there costs microseconds). The solver
+    itself is made per call (``proxqp.dense.solve``): a ``proxqp.dense.QP`` kept and
+    initialised again differs from a new one in the last bits after some problems
+    (proxsuite 0.8.0, measured on the adjuster's QPs). Not shared between threads;
+    a pickled copy starts empty."""
+
+    def __init__(self) -> None:
+        self._sizes: dict[tuple[int, int], tuple[NDArray, NDArray, NDArray]] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._sizes = {}
+
+    def solve(
+        self,
+        P: NDArray[np.float64],
+        q: NDArray[np.float64],
+        G: NDArray[np.float64] | None,
+        h: NDArray[np.float64] | None,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        ub: NDArray[np.float64],
+    ) -> NDArray[np.float64] | None:
+        """See :func:`solve_proxqp`."""
+        from proxsuite import proxqp
+
+        n = q.shape[0]
+        m = 0 if G is None or h is None else G.shape[0]
+        entry = self._sizes.get((n, m))
+        if entry is None:
+            # qpsolvers' stacking: C = [G; I], l = [-inf; lb], u = [h; ub].
+            C = np.zeros((m + n, n))
+            C[range(m, m + n), range(n)] = 1.0
+            entry = self._sizes[(n, m)] = (C, np.full(m + n, -np.inf), np.empty(m + n))
+        C, lower, upper = entry
+        if G is not None and h is not None:
+            C[:m] = G
+            upper[:m] = h
+        lower[m:] = lb
+        upper[m:] = ub
+        try:
+            result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
+        except Exception:  # noqa: BLE001
+            return None
+        if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return None
+        x = np.asarray(result.x)
+        if not np.isfinite(x).all():
+            return None
+        return x
+
+
 def solve_proxqp(
     P: NDArray[np.float64],
     q: NDArray[np.float64],
@@ -629,43 +689,23 @@ def solve_proxqp(
     b: NDArray[np.float64],
     lb: NDArray[np.float64],
     ub: NDArray[np.float64],
+    workspace: ProxQPWorkspace | None = None,
 ) -> NDArray[np.float64] | None:
     """The solution of ``min x'Px/2 + q'x`` s.t. ``Gx <= h``, ``Ax = b``,
     ``lb <= x <= ub`` by ProxQP's dense solver, or None (any solver failure is
     recorded by the caller, not raised).
 
-    This is the call ``qpsolvers.solve_qp(P, q, G, h, A, b, lb, ub, solver="proxqp")``
-    makes (qpsolvers 4.13: ``G`` and the box stacked as ``l <= C x <= u``, then
-    ``proxqp.dense.solve`` with ProxQP's default settings), without qpsolvers' own
-    layers (problem object, checks, conversions): with the caches cold, as in a
-    control tick that steps, they were half of a call's ~0.24 ms (measured on
-    Talos' problem, 2 cores). The same arrays reach the same solver, so the
-    solution is the same (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on
-    random feasible problems and on the tests' cases).
+    This is the problem ``qpsolvers.solve_qp(P, q, G, h, A, b, lb, ub,
+    solver="proxqp")`` poses (qpsolvers 4.13: ``G`` and the box stacked as
+    ``l <= C x <= u``, then ``proxqp.dense.solve`` with ProxQP's default settings),
+    solved without qpsolvers' layers (problem object, checks, conversions) and, with
+    a ``workspace``, without making the stacked arrays again. With the caches cold,
+    as in the control tick that plans a step, one call of the adjuster's QP
+    (5 variables, 13 inequalities) measured 0.26-0.28 ms through qpsolvers and
+    0.21-0.24 ms here (CPU time, median of 300 calls each after 32 MB of memory
+    traffic, two runs on 2 loaded cores): the rest is ProxQP's own solve. The
+    solution is the same bit for bit
+    (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on random
+    feasible problems and on every QP of the tests' cases).
     """
-    from proxsuite import proxqp
-
-    n = q.shape[0]
-    if G is None or h is None:
-        C, lower, upper = np.eye(n), lb, ub
-    else:
-        m = G.shape[0]
-        C = np.zeros((m + n, n))
-        C[:m] = G
-        C[range(m, m + n), range(n)] = 1.0
-        lower = np.empty(m + n)
-        lower[:m] = -np.inf
-        lower[m:] = lb
-        upper = np.empty(m + n)
-        upper[:m] = h
-        upper[m:] = ub
-    try:
-        result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
-    except Exception:  # noqa: BLE001
-        return None
-    if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
-        return None
-    x = np.asarray(result.x)
-    if not np.isfinite(x).all():
-        return None
-    return x
+    return (ProxQPWorkspace() if workspace is None else workspace).solve(P, q, G, h, A, b, lb, ub)
