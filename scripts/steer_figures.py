@@ -407,16 +407,8 @@ STEERED_FIGURES: tuple[WalkFigure, ...] = (
     WalkFigure("talos-fast-turn", "talos", 12, command={"vx": 0.25, "yaw_rate": 0.3}),
     # G1's 5 cm lateral steps clamped to its 2.5 cm limit (a warning)
     WalkFigure("g1-side-step", "g1", 12, command={"vy": 0.05}),
-    # 0.1 m/s asks for 0.1 m lateral steps: clamped to the default 0.05 m (a warning) ...
+    # 0.1 m/s: 0.1 m lateral steps, Talos' spec limit (walking.max_lateral_step)
     WalkFigure("talos-side-step", "talos", 12, command={"vy": 0.1}),
-    # ... walked with the lateral step limit raised to 0.1 m (a gait override)
-    WalkFigure(
-        "talos-side-step-0.1",
-        "talos",
-        12,
-        gait={"max_lateral_step": 0.1},
-        command={"vy": 0.1},
-    ),
     WalkFigure(
         "talos-schedule",
         "talos",
