@@ -640,44 +640,18 @@ class ProxQPWorkspace:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self._sizes = {}
 
-    def solve(
-        self,
-        P: NDArray[np.float64],
-        q: NDArray[np.float64],
-        G: NDArray[np.float64] | None,
-        h: NDArray[np.float64] | None,
-        A: NDArray[np.float64],
-        b: NDArray[np.float64],
-        lb: NDArray[np.float64],
-        ub: NDArray[np.float64],
-    ) -> NDArray[np.float64] | None:
-        """See :func:`solve_proxqp`."""
-        from proxsuite import proxqp
-
-        n = q.shape[0]
-        m = 0 if G is None or h is None else G.shape[0]
+    def arrays(
+        self, n: int, m: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """qpsolvers' stacking for ``n`` variables and ``m`` rows of ``G``, to be
+        filled: ``C = [G; I]`` (its identity block set), ``l = [-inf; lb]`` (its first
+        ``m`` set) and ``u = [h; ub]``."""
         entry = self._sizes.get((n, m))
         if entry is None:
-            # qpsolvers' stacking: C = [G; I], l = [-inf; lb], u = [h; ub].
             C = np.zeros((m + n, n))
             C[range(m, m + n), range(n)] = 1.0
             entry = self._sizes[(n, m)] = (C, np.full(m + n, -np.inf), np.empty(m + n))
-        C, lower, upper = entry
-        if G is not None and h is not None:
-            C[:m] = G
-            upper[:m] = h
-        lower[m:] = lb
-        upper[m:] = ub
-        try:
-            result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
-        except Exception:  # noqa: BLE001
-            return None
-        if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
-            return None
-        x = np.asarray(result.x)
-        if not np.isfinite(x).all():
-            return None
-        return x
+        return entry
 
 
 def solve_proxqp(
@@ -708,4 +682,23 @@ def solve_proxqp(
     (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on random
     feasible problems and on every QP of the tests' cases).
     """
-    return (ProxQPWorkspace() if workspace is None else workspace).solve(P, q, G, h, A, b, lb, ub)
+    from proxsuite import proxqp
+
+    n = q.shape[0]
+    m = 0 if G is None or h is None else G.shape[0]
+    C, lower, upper = (ProxQPWorkspace() if workspace is None else workspace).arrays(n, m)
+    if G is not None and h is not None:
+        C[:m] = G
+        upper[:m] = h
+    lower[m:] = lb
+    upper[m:] = ub
+    try:
+        result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
+    except Exception:  # noqa: BLE001
+        return None
+    if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+        return None
+    x = np.asarray(result.x)
+    if not np.isfinite(x).all():
+        return None
+    return x
