@@ -752,9 +752,13 @@ class Stepping:
         if in_air is None:
             t_lift, v_swing = t + self.adjuster.config.lift_off_delay, np.zeros(3)
         else:
-            later = in_air.sample(t + self.dt)
             t_lift = t
-            v_swing = (later.T_world_foot(adjustment.swing)[:3, 3] - T_swing[:3, 3]) / self.dt
+            if isinstance(in_air, RecoveryStepReference) and in_air.swing_side == adjustment.swing:
+                # The pose its sample would hold, without the rest of the sample.
+                T_later = in_air.swing_pose(t + self.dt)[0]
+            else:
+                T_later = in_air.sample(t + self.dt).T_world_foot(adjustment.swing)
+            v_swing = (T_later[:3, 3] - T_swing[:3, 3]) / self.dt
         return self._recovery(
             kind, adjustment, t, c, cd, d, stance, T_swing, v_swing, t_lift, sample, in_air, p_zmp
         )
