@@ -263,7 +263,8 @@ class SupportPolygon:
             ],
             axis=0,
         )
-        return cls(convex_hull(corners))
+        # finite corners of rectangles of positive size: a strictly convex hull
+        return cls._of_hull(convex_hull(corners))
 
     @classmethod
     def of_soles(
