@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import os
 import sys
@@ -484,6 +485,72 @@ def line(r: dict[str, Any]) -> str:
     return text
 
 
+def _command_text(figure: dict[str, Any]) -> str:
+    if figure.get("schedule"):
+        return "schedule (below)"
+    command = figure.get("command") or {}
+    return ", ".join(f"{k} {v:g}" for k, v in command.items()) or "none"
+
+
+def markdown_table(results: Sequence[dict[str, Any]]) -> str:
+    """The README's table of the figures (one row each), then each schedule's segments."""
+
+    def mm(value: float | None) -> str:
+        return "null" if value is None else f"{1e3 * value:.1f}"
+
+    def vec(value: Sequence[float] | None) -> str:
+        return "null" if value is None else "[" + ", ".join(f"{x:.3f}" for x in value) + "]"
+
+    def num(value: float | None, fmt: str = ".3f") -> str:
+        return "null" if value is None else format(value, fmt)
+
+    lines = [
+        "| figure | command | outcome | mean velocity [m/s] vs commanded | yaw rate [rad/s] "
+        "vs commanded | CoM RMS [mm] | violations | multibody ZMP to the soles in contact, "
+        "min [mm] (time outside) | to the planned polygon, min [mm] (time outside) | max "
+        "torque ratio | max velocity ratio | foot yaw vs plan / slip [rad] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in results:
+        if r.get("outcome") in ("pending", "error"):
+            lines.append(f"| {r['name']} | | {r['outcome']} |" + " |" * 9)
+            continue
+        outcome = r["outcome"] + (", clamped" if r.get("warnings") else "")
+        counts = " / ".join(str(r.get(k)) for k in COUNTS)
+        lines.append(
+            f"| {r['name']} | {_command_text(r['figure'])} | {outcome} | "
+            f"{vec(r.get('mean_velocity_m_s'))} vs {vec(r.get('commanded_velocity_m_s'))} | "
+            f"{num(r.get('mean_yaw_rate_rad_s'))} vs {num(r.get('commanded_yaw_rate_rad_s'))} | "
+            f"{num(1e3 * r['com_tracking_rms_m'] if r.get('com_tracking_rms_m') else None)} | "
+            f"{counts} | {mm(r.get('zmp_contact_min_margin_m'))} "
+            f"({num(r.get('zmp_contact_outside_s'))} s) | "
+            f"{mm(r.get('zmp_multibody_min_margin_m'))} "
+            f"({num(r.get('zmp_multibody_outside_s'))} s) | "
+            f"{num(r.get('max_torque_ratio'), '.2f')} {r.get('max_torque_ratio_joint')} | "
+            f"{num(r.get('max_joint_velocity_ratio'), '.2f')} "
+            f"{r.get('max_joint_velocity_joint')} | "
+            f"{num(r.get('max_foot_yaw_error_rad'))} / {num(r.get('max_foot_yaw_slip_rad'))} |"
+        )
+    for r in results:
+        if not r.get("segments"):
+            continue
+        lines += [
+            "",
+            f"{r['name']}, each segment from one step period after its command starts:",
+            "",
+            "| segment [s] | command (vx, vy, yaw rate) | mean velocity [m/s] | yaw rate [rad/s] |",
+            "| --- | --- | --- | --- |",
+        ]
+        for segment in r["segments"]:
+            c = segment["command"]
+            v = segment.get("mean_velocity_m_s")
+            lines.append(
+                f"| {segment['t'][0]:g}-{segment['t'][1]:g} | {c['vx']:g}, {c['vy']:g}, "
+                f"{c['yaw_rate']:g} | {vec(v)} | {num(segment.get('mean_yaw_rate_rad_s'))} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 def run_figures(
     figures: Sequence[WalkFigure], jobs: int, out: Path | None = None
 ) -> list[dict[str, Any]]:
@@ -506,9 +573,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="walks at once (default 1)")
     parser.add_argument("--only", action="append", help="figure name (repeatable)")
     parser.add_argument(
-        "--out", type=Path, help="write results.json and each walk's summary and trajectory here"
+        "--out",
+        type=Path,
+        help="write results.json, table.md and each walk's summary and trajectory here",
+    )
+    parser.add_argument(
+        "--table", type=Path, help="print the Markdown table of an earlier run's results.json"
     )
     args = parser.parse_args(argv)
+    if args.table is not None:
+        print(markdown_table(json.loads(args.table.read_text())), end="")
+        return 0
     figures = [f for f in FIGURES if not args.only or f.name in args.only]
     if not figures:
         parser.error(f"no figure named {args.only}; known: {[f.name for f in FIGURES]}")
@@ -521,6 +596,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         args.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(args.out / "results.json", dumps_strict(results, indent=1) + "\n")
+        write_text_atomic(args.out / "table.md", markdown_table(results))
     done = [r for r in results if r.get("outcome") != "pending"]
     return 0 if all(r.get("feasible") for r in done) else 1
 
