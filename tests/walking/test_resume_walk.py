@@ -155,3 +155,29 @@ def test_a_walk_pushed_into_a_recovery_step_resumes_and_covers_its_distance(tmp_
     plan_end = result.reference.com(result.reference.t_end)
     final = np.asarray(result.data["com"])[-1]
     assert final[0] == pytest.approx(plan_end[0], abs=0.02)
+
+
+def test_a_resumed_command_walk_keeps_each_steps_row() -> None:
+    """A schedule of 0.13 m/s (row 0.13: 0.45 / 0.2 s steps, 12 mm apex) until 2.7 s,
+    then 0.09 m/s (row 0.09: 0.47 / 0.235 s): steps 1-4 lift off fast (0.675, 1.325,
+    1.975, 2.625 s), 5-6 slow. Resumed after a recovery in the second single support,
+    the rest of the walk keeps each step's own row, as the nominal plan has it (it
+    took the fastest command's row for every step)."""
+    from udewalk.experiments.walk import WalkConfig, prepare_walk
+    from udewalk.planning.steering import CommandSchedule
+
+    schedule = CommandSchedule((0.0, 2.7), (VelocityCommand(vx=0.13), VelocityCommand(vx=0.09)))
+    controller = prepare_walk(
+        WalkConfig(robot="small_humanoid", steps=6, command=schedule)
+    ).controller
+    nominal, t_int, _, feet = _landed(controller, np.zeros(2))
+    singles = [round(p.duration, 9) for p in nominal.phases if not p.is_double]
+    assert singles == [0.45] * 4 + [0.47] * 2
+    mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+    plan = controller._resumed_plan(nominal, t_int, feet, np.array([*mid, nominal.com(0.0)[2]]))
+    assert plan is not None
+    resumed = [round(p.duration, 9) for p in plan.phases if not p.is_double]
+    assert resumed == singles[-len(resumed) :] and 0.45 in resumed and 0.47 in resumed
+    doubles = [round(p.duration, 9) for p in plan.phases[2:-1:2]]
+    nominal_doubles = [round(p.duration, 9) for p in nominal.phases[2:-1:2]]
+    assert doubles == nominal_doubles[-len(doubles) :]

@@ -57,6 +57,7 @@ from udewalk.planning.steering import (
     CommandSchedule,
     StepLimits,
     VelocityCommand,
+    WalkTiming,
     footsteps_from_command,
 )
 from udewalk.robots import Robot
@@ -495,7 +496,24 @@ class WalkingController:
         other = "left" if first == "right" else "right"
         initial = (feet[first], feet[other], *moved)
         return planner.plan_along(
-            FootstepPlan(initial, nominal.footstep_plan.step_length), p_world_com=p_world_com
+            FootstepPlan(initial, nominal.footstep_plan.step_length),
+            p_world_com=p_world_com,
+            timing=self._rest_timing(index - 1),
+        )
+
+    def _rest_timing(self, first: int) -> WalkTiming | None:
+        """A command walk's timing of its steps from ``first`` (from 0) on: each
+        remaining step keeps its own row (its single support, the double support
+        after it, its swing height), the resumed walk starting with the walk's first
+        double support; None for a walk of one timing."""
+        footsteps = self._command_footsteps
+        timing = footsteps.timing if footsteps is not None else None
+        if timing is None or not 0 <= first < timing.steps:
+            return None
+        return WalkTiming(
+            (timing.support_durations[0], *timing.support_durations[2 * first + 1 :]),
+            timing.swing_heights[first:],
+            timing.rows[first:] if timing.rows else (),
         )
 
     @staticmethod
