@@ -83,6 +83,13 @@ SWING_SAMPLES = 401
 _SCALE_BISECTIONS = 14
 
 
+def _all_of(name: str, items: Sequence[object], kind: type) -> None:
+    """Raise unless every item of ``items`` (the parameter ``name``) is a ``kind``."""
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise InvalidParameterError(f"{name}[{i}]", item, f"must be a {kind.__name__}")
+
+
 def _increasing(name: str, values: Sequence[float], word: str) -> tuple[float, ...]:
     """``values`` checked finite, >= 0 and increasing (errors name ``name[i]``)."""
     checked = tuple(non_negative(f"{name}[{i}]", v) for i, v in enumerate(values))
@@ -152,9 +159,7 @@ class CommandSchedule:
                 "times", len(times), f"needs one time per command ({len(commands)})"
             )
         checked = _increasing("times", times, "after")
-        for i, command in enumerate(commands):
-            if not isinstance(command, VelocityCommand):
-                raise InvalidParameterError(f"commands[{i}]", command, "must be a VelocityCommand")
+        _all_of("commands", commands, VelocityCommand)
         object.__setattr__(self, "times", checked)
         object.__setattr__(self, "commands", commands)
 
@@ -344,9 +349,7 @@ class GaitTable:
                 "speeds", speeds, f"needs one speed per timing ({len(timings)}), at least one"
             )
         checked = _increasing("speeds", speeds, "above")
-        for i, timing in enumerate(timings):
-            if not isinstance(timing, GaitTiming):
-                raise InvalidParameterError(f"timings[{i}]", timing, "must be a GaitTiming")
+        _all_of("timings", timings, GaitTiming)
         object.__setattr__(self, "speeds", checked)
         object.__setattr__(self, "timings", timings)
 
