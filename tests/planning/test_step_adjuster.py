@@ -373,3 +373,29 @@ def test_an_adjuster_pickles_and_adjusts_the_same() -> None:
     again = copy.adjust(*args, (0.3, 0.7), p_world_swing=np.array([0.0, 0.1]))
     np.testing.assert_array_equal(again.p_world_landing, first.p_world_landing)
     assert again.t_touchdown == first.t_touchdown
+
+
+def test_a_qp_out_of_iterations_is_a_failed_qp_not_a_stall(monkeypatch: pytest.MonkeyPatch) -> None:
+    """ProxQP's iterations are capped (``PROXQP_MAX_ITER``): a problem that needs more is
+    reported as no solution, and the adjuster still answers with a step (recorded),
+    instead of the unbounded solve its default allows. With a cap of one iteration a
+    problem whose optimum has active inequalities is out of iterations."""
+    n = 5
+    P, q = np.eye(n), np.full(n, -10.0)  # unconstrained optimum x = 10, outside the box
+    lb, ub = np.full(n, -1.0), np.full(n, 1.0)
+    A, b = np.zeros((0, n)), np.zeros(0)
+    assert step_adjuster.solve_proxqp(P, q, None, None, A, b, lb, ub) is not None
+    monkeypatch.setattr(step_adjuster, "PROXQP_MAX_ITER", 1)
+    assert step_adjuster.solve_proxqp(P, q, None, None, A, b, lb, ub) is None
+    adjuster = _adjuster()
+    result = adjuster.adjust(
+        0.0,
+        np.array([0.12, 0.05]),
+        _stance(-0.1),
+        "left",
+        np.array([0.0, 0.1]),
+        0.4,
+        (0.3, 0.7),
+        p_world_swing=np.array([0.0, 0.1]),
+    )
+    assert result.status != "optimal" and np.isfinite(result.p_world_landing).all()

@@ -654,6 +654,14 @@ class ProxQPWorkspace:
         return entry
 
 
+#: Outer iterations ProxQP may take before giving up (its default, 10 000, let two
+#: random unphysical adjuster problems run 13 s and 116 s inside one call: a tick). The
+#: adjuster's QPs converge in at most 16 in the pushes measured (Talos 450 N, small
+#: humanoid 20 N: 12 and 16), so the cap changes no solution; a problem that hits it is a failed
+#: QP, recorded by the caller like an infeasible one.
+PROXQP_MAX_ITER = 50
+
+
 def solve_proxqp(
     P: NDArray[np.float64],
     q: NDArray[np.float64],
@@ -693,7 +701,9 @@ def solve_proxqp(
     lower[m:] = lb
     upper[m:] = ub
     try:
-        result = proxqp.dense.solve(P, q, A, b, C, lower, upper, verbose=False)
+        result = proxqp.dense.solve(
+            P, q, A, b, C, lower, upper, verbose=False, max_iter=PROXQP_MAX_ITER
+        )
     except Exception:  # noqa: BLE001
         return None
     if result.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
