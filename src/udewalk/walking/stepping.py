@@ -42,6 +42,7 @@ from udewalk.planning.base import ReferenceSample, WalkReference
 from udewalk.planning.footsteps import Footstep, Side
 from udewalk.planning.recovery_reference import RecoveryStepReference
 from udewalk.planning.step_adjuster import StepAdjuster, StepAdjusterConfig, StepAdjustment
+from udewalk.planning.support_polygon import SupportPolygon
 
 
 def default_adjuster_config(robot: Any, **changes: object) -> StepAdjusterConfig:
@@ -109,6 +110,9 @@ def leg_gap(robot: Any, q: NDArray[np.float64]) -> float | None:
     _LEG_GAPS[key] = gap
     return gap
 
+
+#: How much nearer the support's edge [m] a closing step may leave the capture point.
+CLOSING_SLACK = 0.005
 
 #: Gravity [m/s^2]: the bound of the estimate the prediction takes as a force.
 GRAVITY = 9.81
@@ -675,11 +679,39 @@ class Stepping:
         if not self._spread(stance, feet[swing].p_world_sole[:2]):
             return None
         u_nom = self._beside(stance)
+        if not self._closing_keeps_support(xi_e, stance, u_nom, sample):
+            return None
         adjustment, p_zmp = self._from_ground(
             t, xi_e, stance, swing, u_nom, closing=True, p_world_swing=feet[swing].p_world_sole[:2]
         )
         T_swing = feet[swing].T_world_sole
         return self._lift("closing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+
+    def _closing_keeps_support(
+        self,
+        xi_e: NDArray[np.float64],
+        stance: Footstep,
+        u_nom: NDArray[np.float64],
+        sample: ReferenceSample,
+    ) -> bool:
+        """Whether a closing step to ``u_nom`` leaves the capture point as well inside
+        the support as it is now (within ``CLOSING_SLACK``), or inside by the standing
+        trigger margin. A walking step that could not capture (a push towards the
+        stance foot: the swing foot cannot cross) lands ahead of the stance foot; the
+        closing step then took the landed foot back beside the other while the
+        capture point ran ahead of both, and the robot tipped forward."""
+        adjuster = self.adjuster
+        assert adjuster is not None
+        T_target = np.array(stance.T_world_sole, dtype=float)
+        T_target[:2, 3] = u_nom
+        after = SupportPolygon.of_feet(
+            [stance.T_world_sole, T_target], adjuster.foot_length, adjuster.foot_width
+        )
+        xi = np.asarray(xi_e, dtype=float)[:2]
+        margin_after = after.margin(xi)
+        if margin_after >= adjuster.config.standing_trigger_margin:
+            return True
+        return margin_after >= sample.phase.polygon.margin(xi) - CLOSING_SLACK
 
     def _beside(self, stance: Footstep) -> NDArray[np.float64]:
         """The nominal place of the other sole beside ``stance`` [m], shape (2,)."""
