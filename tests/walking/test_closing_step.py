@@ -11,6 +11,7 @@ from udewalk.planning.footsteps import Footstep
 from udewalk.planning.support_polygon import SupportPolygon
 from udewalk.robots import load_robot
 from udewalk.walking import WalkingConfig, WalkingController
+from udewalk.walking.stepping import CheckState
 
 
 def _sole(x: float, y: float) -> np.ndarray:
@@ -50,6 +51,7 @@ def test_a_closing_step_back_from_a_capture_point_ahead_is_refused() -> None:
     xi = np.array([1.1 * length, -half])
     assert now.margin(xi) > 0.0  # balanced where it stands
     back = stepping._beside(left)  # the right foot back beside the left
-    assert not stepping._closing_keeps_support(xi, left, back, sample)
+    state = CheckState(0.0, np.zeros(3), np.zeros(3), np.zeros(2), xi, sample)
+    assert not stepping._closing_keeps_support(state, left, back)
     up = stepping._beside(right)  # the left foot up beside the right
-    assert stepping._closing_keeps_support(xi, right, up, sample)
+    assert stepping._closing_keeps_support(state, right, up)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from udewalk.planning.recovery_reference import RecoveryStepReference
+from udewalk.walking.stepping import CheckState
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +71,7 @@ def test_unloading_step_reference_puts_the_foot_back_with_the_capture_point_home
     x = float(left[0, 3])
     xi = np.array([x, 0.12])
     plan = stepping._unload_plan(xi, sample)
-    out = stepping._unloading_step(0.0, xi, np.zeros(3), np.zeros(2), xi, sample, plan)
+    out = stepping._unloading_step(CheckState(0.0, xi, np.zeros(3), np.zeros(2), xi, sample), plan)
     assert isinstance(out, RecoveryStepReference)
     assert out.stance.side == "left" and out.swing_side == "right"
     # It lands where the right foot is, at the time the plan says.
@@ -102,7 +103,6 @@ def test_a_small_lean_is_brought_home_at_the_shortest_swing(talos_stepping) -> N
     assert plan[2] == pytest.approx(T)
     e = math.exp(omega * T)
     assert plan[1][1] == pytest.approx((xi0 * e - target) / (e - 1.0), abs=1e-9)
-    out = stepping._unloading_step(
-        0.0, np.array([x, xi0]), np.zeros(3), np.zeros(2), np.array([x, xi0]), sample, plan
-    )
+    xi = np.array([x, xi0])
+    out = stepping._unloading_step(CheckState(0.0, xi, np.zeros(3), np.zeros(2), xi, sample), plan)
     assert out.dcm(out.t_touchdown - 1e-9)[1] == pytest.approx(target, abs=1e-6)

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -116,6 +117,31 @@ CLOSING_SLACK = 0.005
 
 #: Gravity [m/s^2]: the bound of the estimate the prediction takes as a force.
 GRAVITY = 9.81
+
+
+@dataclass(frozen=True, eq=False)
+class CheckState:
+    """What one stepping check works from at ``t``: the measured CoM state, the
+    estimate the prediction takes as a sustained force, the effective capture
+    point they give and the followed reference's sample.
+
+    Attributes:
+        t: Time of the check [s].
+        c: Measured CoM position [m], shape (3,).
+        cd: Measured CoM velocity [m/s], shape (3,).
+        d: Disturbance estimate used by the prediction [m/s^2], shape (2,).
+        xi_e: Effective capture point
+            (:meth:`~udewalk.planning.step_adjuster.StepAdjuster.effective_dcm`)
+            [m], shape (2,).
+        sample: The followed reference at ``t``.
+    """
+
+    t: float
+    c: NDArray[np.float64]
+    cd: NDArray[np.float64]
+    d: NDArray[np.float64]
+    xi_e: NDArray[np.float64]
+    sample: ReferenceSample
 
 
 class Stepping:
@@ -328,6 +354,7 @@ class Stepping:
         d = np.asarray(d_hat, dtype=float) if np.all(np.isfinite(d_hat)) else np.zeros(2)
         xi_e = adjuster.effective_dcm(c, cd, d)
         sample: ReferenceSample = sample_at(t)
+        state = CheckState(t, c, cd, d, xi_e, sample)
         phase = sample.phase
         if phase.is_double:
             if phase is not reference.phases[-1]:
@@ -350,9 +377,9 @@ class Stepping:
             if after_step:
                 if adjuster.standing_needs_step(xi_h, phase.polygon, True):
                     if self._persists(True):
-                        return self._standing_step(t, c, cd, d, xi_e, sample)
+                        return self._standing_step(state)
                     return None
-                closing = self._closing_step(t, c, cd, d, xi_e, sample)
+                closing = self._closing_step(state)
                 if closing is not None:
                     self._armed = 0
                     return closing
@@ -363,11 +390,11 @@ class Stepping:
             unload = self._unload_plan(xi_e, sample) if cfg.unload_steps else None
             if unload is not None:
                 if self._persists(True):
-                    return self._unloading_step(t, c, cd, d, xi_e, sample, unload)
+                    return self._unloading_step(state, unload)
                 return None
             if adjuster.standing_needs_step(xi_h, phase.polygon, after_step):
                 if self._persists(True):
-                    return self._standing_step(t, c, cd, d, xi_e, sample)
+                    return self._standing_step(state)
                 return None
             self._armed = 0
             return None
@@ -386,7 +413,7 @@ class Stepping:
             and self._unloading is not None
             and self._unloading is reference
         ):
-            return self._unload_retarget(t, c, cd, d, xi_e, sample, reference, remaining)
+            return self._unload_retarget(state, reference, remaining)
         if isinstance(reference, RecoveryStepReference):
             landing = reference.landed
             xi_ref = reference.dcm(t) - reference.zmp_shift
@@ -444,7 +471,7 @@ class Stepping:
             p_world_swing=T_swing[:2, 3],
         )
         kind = "walking" if not isinstance(reference, RecoveryStepReference) else "retarget"
-        return self._lift(kind, adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp, reference)
+        return self._lift(kind, adjustment, state, stance, T_swing, p_zmp, reference)
 
     def _persists(self, triggered: bool) -> bool:
         """Whether the trigger held for ``confirm_checks`` checks in a row."""
@@ -455,15 +482,8 @@ class Stepping:
             return True
         return False
 
-    def _standing_step(
-        self,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
-        xi_e: NDArray[np.float64],
-        sample: ReferenceSample,
-    ) -> WalkReference:
+    def _standing_step(self, state: CheckState) -> WalkReference:
+        xi_e, sample = state.xi_e, state.sample
         feet = {f.side: f for f in sample.phase.footsteps}
         mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
         R = feet["left"].T_world_sole[:2, :2]
@@ -479,7 +499,7 @@ class Stepping:
             if best is not None and best[1].captured:
                 break
             stance = feet["right" if swing == "left" else "left"]
-            trial, p_zmp = self._from_ground(t, xi_e, stance, swing, feet[swing].p_world_sole[:2])
+            trial, p_zmp = self._from_ground(state, stance, swing, feet[swing].p_world_sole[:2])
             key = (
                 not trial.captured,
                 round(float(np.linalg.norm(trial.dcm_offset)), 3),
@@ -490,7 +510,7 @@ class Stepping:
         assert best is not None
         _, adjustment, stance, p_zmp = best
         T_swing = feet[adjustment.swing].T_world_sole
-        return self._lift("standing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+        return self._lift("standing", adjustment, state, stance, T_swing, p_zmp)
 
     def _unload_plan(
         self, xi_e: NDArray[np.float64], sample: ReferenceSample
@@ -566,44 +586,36 @@ class Stepping:
         return p_zmp, min(duration, max(cfg.unload_max_duration - elapsed, shortest))
 
     def _unloading_step(
-        self,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
-        xi_e: NDArray[np.float64],
-        sample: ReferenceSample,
-        plan: tuple[Side, NDArray[np.float64], float],
+        self, state: CheckState, plan: tuple[Side, NDArray[np.float64], float]
     ) -> WalkReference:
         """The far foot lifted now and put back where it is (:meth:`_unload_plan`)."""
         adjuster = self.adjuster
         assert adjuster is not None
         near, p_zmp, duration = plan
-        feet = {f.side: f for f in sample.phase.footsteps}
+        feet = {f.side: f for f in state.sample.phase.footsteps}
         swing: Side = "right" if near == "left" else "left"
-        t_td = t + adjuster.config.lift_off_delay + duration
+        t_td = state.t + adjuster.config.lift_off_delay + duration
         adjustment = self._unload_adjustment(
-            t, swing, feet[swing].p_world_sole[:2], xi_e, p_zmp, t_td
+            state, swing, feet[swing].p_world_sole[:2], p_zmp, t_td
         )
         T_swing = feet[swing].T_world_sole
-        out = self._lift("unload", adjustment, t, c, cd, d, feet[near], T_swing, sample, p_zmp)
+        out = self._lift("unload", adjustment, state, feet[near], T_swing, p_zmp)
         self._unloading = out
         return out
 
     def _unload_adjustment(
         self,
-        t: float,
+        state: CheckState,
         swing: Side,
         landing: NDArray[np.float64],
-        xi_e: NDArray[np.float64],
         p_zmp: NDArray[np.float64],
         t_touchdown: float,
     ) -> StepAdjustment:
         assert self.adjuster is not None
         landing = np.array(landing, dtype=float)
-        xi_td = self.adjuster.predict(xi_e, p_zmp, t_touchdown - t)
+        xi_td = self.adjuster.predict(state.xi_e, p_zmp, t_touchdown - state.t)
         return StepAdjustment(
-            t=t,
+            t=state.t,
             swing=swing,
             p_world_landing=landing,
             p_world_nominal=landing.copy(),
@@ -619,15 +631,7 @@ class Stepping:
         )
 
     def _unload_retarget(
-        self,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
-        xi_e: NDArray[np.float64],
-        sample: ReferenceSample,
-        reference: RecoveryStepReference,
-        remaining: float,
+        self, state: CheckState, reference: RecoveryStepReference, remaining: float
     ) -> WalkReference | None:
         """An unloading swing re-timed from the measured state once the capture
         point is ``retarget_tolerance`` off the reference's (the push went on after
@@ -636,6 +640,7 @@ class Stepping:
         adjuster = self.adjuster
         assert adjuster is not None
         cfg = adjuster.config
+        t, xi_e = state.t, state.xi_e
         miss = np.abs(xi_e - reference.dcm(t))
         if remaining < cfg.min_remaining or not np.any(miss > cfg.retarget_tolerance):
             return None
@@ -648,51 +653,38 @@ class Stepping:
             return None
         p_zmp, duration = found
         adjustment = self._unload_adjustment(
-            t, swing, reference.landed.p_world_sole[:2], xi_e, p_zmp, t + duration
+            state, swing, reference.landed.p_world_sole[:2], p_zmp, t + duration
         )
-        T_swing = sample.T_world_foot(swing)
-        out = self._lift(
-            "retarget", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp, reference
-        )
+        T_swing = state.sample.T_world_foot(swing)
+        out = self._lift("retarget", adjustment, state, stance, T_swing, p_zmp, reference)
         self._unloading = out
         return out
 
-    def _closing_step(
-        self,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
-        xi_e: NDArray[np.float64],
-        sample: ReferenceSample,
-    ) -> WalkReference | None:
+    def _closing_step(self, state: CheckState) -> WalkReference | None:
         """After a recovery step, both feet down: when they are spread beyond
         ``closing_tolerance`` of their nominal placement, the foot farther from the
         capture point steps beside the other (the nominal spacing), the adjuster
         moving it if the capture point asks."""
         adjuster = self.adjuster
         assert adjuster is not None
-        feet = {f.side: f for f in sample.phase.footsteps}
+        xi_e = state.xi_e
+        feet = {f.side: f for f in state.sample.phase.footsteps}
         far = max(feet, key=lambda side: float(np.linalg.norm(feet[side].p_world_sole[:2] - xi_e)))
         swing: Side = "left" if far == "left" else "right"
         stance = feet["right" if swing == "left" else "left"]
         if not self._spread(stance, feet[swing].p_world_sole[:2]):
             return None
         u_nom = self._beside(stance)
-        if not self._closing_keeps_support(xi_e, stance, u_nom, sample):
+        if not self._closing_keeps_support(state, stance, u_nom):
             return None
         adjustment, p_zmp = self._from_ground(
-            t, xi_e, stance, swing, u_nom, closing=True, p_world_swing=feet[swing].p_world_sole[:2]
+            state, stance, swing, u_nom, closing=True, p_world_swing=feet[swing].p_world_sole[:2]
         )
         T_swing = feet[swing].T_world_sole
-        return self._lift("closing", adjustment, t, c, cd, d, stance, T_swing, sample, p_zmp)
+        return self._lift("closing", adjustment, state, stance, T_swing, p_zmp)
 
     def _closing_keeps_support(
-        self,
-        xi_e: NDArray[np.float64],
-        stance: Footstep,
-        u_nom: NDArray[np.float64],
-        sample: ReferenceSample,
+        self, state: CheckState, stance: Footstep, u_nom: NDArray[np.float64]
     ) -> bool:
         """Whether a closing step to ``u_nom`` leaves the capture point as well inside
         the support as it is now (within ``CLOSING_SLACK``), or inside by the standing
@@ -707,11 +699,11 @@ class Stepping:
         after = SupportPolygon.of_feet(
             [stance.T_world_sole, T_target], adjuster.foot_length, adjuster.foot_width
         )
-        xi = np.asarray(xi_e, dtype=float)[:2]
+        xi = np.asarray(state.xi_e, dtype=float)[:2]
         margin_after = after.margin(xi)
         if margin_after >= adjuster.config.standing_trigger_margin:
             return True
-        return margin_after >= sample.phase.polygon.margin(xi) - CLOSING_SLACK
+        return margin_after >= state.sample.phase.polygon.margin(xi) - CLOSING_SLACK
 
     def _beside(self, stance: Footstep) -> NDArray[np.float64]:
         """The nominal place of the other sole beside ``stance`` [m], shape (2,)."""
@@ -728,8 +720,7 @@ class Stepping:
 
     def _from_ground(
         self,
-        t: float,
-        xi_e: NDArray[np.float64],
+        state: CheckState,
         stance: Footstep,
         swing: Side,
         u_nom: NDArray[np.float64],
@@ -743,6 +734,7 @@ class Stepping:
         adjuster = self.adjuster
         assert adjuster is not None
         cfg = adjuster.config
+        t, xi_e = state.t, state.xi_e
         delay = cfg.lift_off_delay
         p_zmp = adjuster.ankle_zmp(xi_e, stance.T_world_sole)
         duration = delay + cfg.step_duration
@@ -766,13 +758,9 @@ class Stepping:
         self,
         kind: str,
         adjustment: StepAdjustment,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
+        state: CheckState,
         stance: Footstep,
         T_swing: NDArray[np.float64],
-        sample: ReferenceSample,
         p_zmp: NDArray[np.float64],
         in_air: WalkReference | None = None,
     ) -> WalkReference:
@@ -781,6 +769,7 @@ class Stepping:
         ``T_swing`` now and its velocity there (a finite difference over one tick),
         lifted now (no jump)."""
         assert self.adjuster is not None
+        t = state.t
         if in_air is None:
             t_lift, v_swing = t + self.adjuster.config.lift_off_delay, np.zeros(3)
         else:
@@ -791,37 +780,31 @@ class Stepping:
             else:
                 T_later = in_air.sample(t + self.dt).T_world_foot(adjustment.swing)
             v_swing = (T_later[:3, 3] - T_swing[:3, 3]) / self.dt
-        return self._recovery(
-            kind, adjustment, t, c, cd, d, stance, T_swing, v_swing, t_lift, sample, in_air, p_zmp
-        )
+        return self._recovery(kind, adjustment, state, stance, T_swing, v_swing, t_lift, p_zmp)
 
     def _recovery(
         self,
         kind: str,
         adjustment: StepAdjustment,
-        t: float,
-        c: NDArray[np.float64],
-        cd: NDArray[np.float64],
-        d: NDArray[np.float64],
+        state: CheckState,
         stance: Footstep,
         T_swing: NDArray[np.float64],
         v_swing: NDArray[np.float64],
         t_lift: float,
-        sample: ReferenceSample,
-        previous: WalkReference | None,
         p_zmp: NDArray[np.float64] | None = None,
     ) -> WalkReference:
         adjuster = self.adjuster
         assert adjuster is not None
         cfg = adjuster.config
         w = self.omega
-        shift = -d / (w * w) if cfg.use_d_hat else np.zeros(2)
+        sample = state.sample
+        shift = -state.d / (w * w) if cfg.use_d_hat else np.zeros(2)
         t_td = max(adjustment.t_touchdown, t_lift + cfg.min_remaining)
         reference = RecoveryStepReference(
-            t0=t,
+            t0=state.t,
             omega=w,
-            p_world_com=c,
-            v_world_com=cd,
+            p_world_com=state.c,
+            v_world_com=state.cd,
             com_height=float(sample.p_world_com[2]),
             stance=stance,
             T_world_swing=T_swing,
