@@ -53,9 +53,17 @@ from udewalk.walking.joint_command import JointCommand
 SOLE_FRAMES = ("left_foot", "right_foot")
 
 
+#: The contact forces and CoPs, not modelled (shape (2, 3), read-only: one for all truths).
+_UNKNOWN = np.full((2, 3), np.nan)
+_UNKNOWN.flags.writeable = False
+
+
 def base_tilt(quaternion_xyzw: NDArray[np.float64]) -> float:
     """Angle [rad] between the base z axis and the world z axis."""
-    x, y, z, w = np.asarray(quaternion_xyzw, dtype=float).tolist()
+    return _tilt(*np.asarray(quaternion_xyzw, dtype=float).tolist())
+
+
+def _tilt(x: float, y: float, z: float, w: float) -> float:
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / (x * x + y * y + z * z + w * w)  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
@@ -95,6 +103,7 @@ class KinematicPlant(Plant):
         c, _ = self._com(q, v)
         soles = self._soles()
         self.floor_height = min(float(T[2, 3]) for T in soles)
+        touching = [T[2, 3] - self.floor_height <= self.contact_height for T in soles]
         params = LipmParameters(
             mass=float(robot.mass),
             com_height=float(c[2]) - self.floor_height,
@@ -103,7 +112,9 @@ class KinematicPlant(Plant):
         self._q, self._v = q, v
         self._polygon: SupportPolygon | None = None
         self._polygon_key: list[tuple[float, ...]] = []
-        self._truth: PlantTruth | None = self._make_truth(c, np.zeros(3), soles, c[:2], np.zeros(3))
+        self._truth: PlantTruth | None = self._make_truth(
+            c, np.zeros(3), soles, touching, c[:2], np.zeros(3)
+        )
         self._last: tuple[Any, ...] = ()
 
     @property
@@ -122,34 +133,45 @@ class KinematicPlant(Plant):
         pin.centerOfMass(self.model, self.data, q, v)  # and the joint placements
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
-    def _soles(self) -> list[NDArray[np.float64]]:
-        """The sole frames of the configuration :meth:`_com` was given (the sole frames
-        alone, not every frame: ``updateFramePlacement``'s values are
-        ``updateFramePlacements``')."""
+    def _soles(self) -> NDArray[np.float64]:
+        """The sole frames of the configuration :meth:`_com` was given, shape (2, 4, 4)
+        (the sole frames alone, not every frame: ``updateFramePlacement``'s values
+        are ``updateFramePlacements``')."""
         model, data = self.model, self.data
-        return [
-            np.asarray(pin.updateFramePlacement(model, data, i).homogeneous) for i in self._sole_ids
-        ]
+        soles = np.empty((len(self._sole_ids), 4, 4))
+        for k, i in enumerate(self._sole_ids):
+            soles[k] = pin.updateFramePlacement(model, data, i).homogeneous
+        return soles
 
-    def _support(self, soles: list[NDArray[np.float64]]) -> SupportPolygon | None:
+    def _support(self, soles: NDArray[np.float64], touching: list[bool]) -> SupportPolygon | None:
         """Polygon of the soles on the floor (rebuilt only when they move by 1 um or more)."""
-        contact = [
-            k for k, T in enumerate(soles) if T[2, 3] - self.floor_height <= self.contact_height
-        ]
+        contact = [k for k, on in enumerate(touching) if on]
         if not contact:
             return None
-        in_contact = [soles[k] for k in contact]
         key: list[tuple[float, ...]] = [
-            (float(k), T[0, 3], T[1, 3], T[0, 0], T[1, 0])
-            for k, T in zip(contact, in_contact, strict=True)
+            (
+                float(k),
+                soles.item(k, 0, 3),
+                soles.item(k, 1, 3),
+                soles.item(k, 0, 0),
+                soles.item(k, 1, 0),
+            )
+            for k in contact
         ]
         old = self._polygon_key
-        if len(old) != len(key) or any(
-            abs(a - b) >= 1e-6
-            for k, o in zip(key, old, strict=True)
-            for a, b in zip(k, o, strict=True)
-        ):
-            self._polygon = SupportPolygon.of_soles(in_contact, [self._foot[k] for k in contact])
+        moved = len(old) != len(key)
+        if not moved:
+            for new, previous in zip(key, old, strict=True):
+                for a, b in zip(new, previous, strict=True):
+                    if abs(a - b) >= 1e-6:
+                        moved = True
+                        break
+                if moved:
+                    break
+        if moved:
+            self._polygon = SupportPolygon.of_soles(
+                [soles[k] for k in contact], [self._foot[k] for k in contact]
+            )
             self._polygon_key = key
         return self._polygon
 
@@ -163,58 +185,67 @@ class KinematicPlant(Plant):
 
     def apply(self, command: JointCommand) -> None:
         """Advance one tick with ``command`` (a :class:`~udewalk.walking.JointCommand`)."""
+        model = self.model
         q_d = np.asarray(command.q, dtype=np.float64)
         v_d = np.asarray(command.v, dtype=np.float64)
         zmp = np.asarray(command.p_world_zmp, dtype=np.float64)
-        for name, arr, shape in (
-            ("q", q_d, (self.model.nq,)),
-            ("v", v_d, (self.model.nv,)),
-            ("p_world_zmp", zmp, (2,)),
-        ):
-            if arr.shape != shape:
-                raise ShapeError(f"command.{name}", shape, arr.shape)
-        c_d, cd_d = self._com(q_d, v_d)
+        if q_d.shape != (model.nq,):
+            raise ShapeError("command.q", (model.nq,), q_d.shape)
+        if v_d.shape != (model.nv,):
+            raise ShapeError("command.v", (model.nv,), v_d.shape)
+        if zmp.shape != (2,):
+            raise ShapeError("command.p_world_zmp", (2,), zmp.shape)
+        zx, zy = zmp.tolist()
+        if not (math.isfinite(zx) and math.isfinite(zy)):
+            finite_array("p_world_zmp", zmp, (2,))  # raises, naming the value
+        # The CoM of the command (and the joint placements for the soles).
+        cx_d, cy_d, cz_d = pin.centerOfMass(model, self.data, q_d, v_d).tolist()
+        vx_d, vy_d, vz_d = self.data.vcom[0].tolist()
         soles = self._soles()
-        self.lipm.set_support(self._support(soles))
-        applied = self.lipm.step(zmp)
-        c, cd = self.lipm.horizontal_state()
+        floor, height = self.floor_height, self.contact_height
+        touching = [soles.item(k, 2, 3) - floor <= height for k in range(len(soles))]
+        lipm = self.lipm
+        lipm.set_support(self._support(soles, touching))
+        t0 = lipm.t
+        p, _, _, _ = lipm._advance(zmp)
+        cx, cy, vx, vy = lipm._state
+        # Elementwise as on numpy's arrays: q[0:2] += c - c_d[:2].
+        sx, sy = cx - cx_d, cy - cy_d
         q = q_d.copy()
-        q[0:2] += c - c_d[:2]
+        q[0] += sx
+        q[1] += sy
         v = v_d.copy()
         R_world_base = pin.Quaternion(q[3:7]).toRotationMatrix()
-        v[0:3] += R_world_base.T @ np.array([cd[0] - cd_d[0], cd[1] - cd_d[1], 0.0])
+        v[0:3] += R_world_base.T @ np.array([vx - vx_d, vy - vy_d, 0.0])
         self._q, self._v = q, v
-        shift = np.array([c[0] - c_d[0], c[1] - c_d[1], 0.0])
-        for T in soles:
-            T[:3, 3] += shift
+        soles[:, :3, 3] += (sx, sy, 0.0)
         self._truth = None
-        self._last = (c, cd, c_d[2], cd_d[2], soles, applied)
+        self._last = (cx, cy, cz_d, vx, vy, vz_d, soles, touching, t0, p)
 
     def _make_truth(
         self,
         p_world_com: NDArray[np.float64],
         v_world_com: NDArray[np.float64],
-        soles: list[NDArray[np.float64]],
+        soles: NDArray[np.float64],
+        touching: list[bool],
         zmp: NDArray[np.float64],
         push: NDArray[np.float64],
     ) -> PlantTruth:
-        floor, height = self.floor_height, self.contact_height
-        touching = np.array([T[2, 3] - floor <= height for T in soles])
-        unknown = np.full((2, 3), np.nan)  # forces and CoPs are not modelled
+        x, y, z, w = self._q[3:7].tolist()
         return unchecked(
             PlantTruth,
             t=self.t,
             p_world_com=p_world_com,
             v_world_com=v_world_com,
             push_force_in_world=np.asarray(push, dtype=float),
-            feet_in_contact=touching,
-            T_world_soles=np.stack(soles),
-            foot_force_in_world=unknown,
-            cop_in_world=unknown,
+            feet_in_contact=np.array(touching),
+            T_world_soles=np.asarray(soles),
+            foot_force_in_world=_UNKNOWN,  # forces and CoPs are not modelled
+            cop_in_world=_UNKNOWN,
             p_world_zmp=np.asarray(zmp, dtype=float),
             non_foot_contact=False,
             base_height=float(self._q[2]) - self.floor_height,
-            base_tilt=base_tilt(self._q[3:7]),
+            base_tilt=_tilt(x, y, z, w),
             min_leg_distance=math.nan,
             self_penetration=0.0,
             leg_contact=False,
@@ -223,12 +254,14 @@ class KinematicPlant(Plant):
     def truth(self) -> PlantTruth:
         """Ground truth of the last tick (the state after it, the push and ZMP during it)."""
         if self._truth is None:
-            c, cd, z, zd, soles, applied = self._last
+            cx, cy, z, vx, vy, zd, soles, touching, t0, zmp = self._last
+            pushes = self.pushes
             self._truth = self._make_truth(
-                np.array([c[0], c[1], z]),
-                np.array([cd[0], cd[1], zd]),
+                np.array([cx, cy, z]),
+                np.array([vx, vy, zd]),
                 soles,
-                applied.zmp_applied,
-                self.pushes.force_at(applied.t),
+                touching,
+                zmp,
+                pushes.force_at(t0) if pushes.pushes else np.zeros(3),
             )
         return self._truth

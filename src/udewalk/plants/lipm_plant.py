@@ -80,8 +80,11 @@ class LipmPlant(Plant):
         super().__init__(pushes)
         self.params = params
         self._dt = positive("dt", dt)
-        self._c = _horizontal("p_world_com", p_world_com)
-        self._v = _horizontal("v_world_com", v_world_com)
+        # The horizontal CoM state (x, y, x', y') in Python floats.
+        self._state: tuple[float, float, float, float] = (
+            *_horizontal("p_world_com", p_world_com).tolist(),
+            *_horizontal("v_world_com", v_world_com).tolist(),
+        )
         self._ticks = 0
         self.support = support
 
@@ -106,54 +109,26 @@ class LipmPlant(Plant):
 
     def measure_com(self) -> ComMeasurement:
         """The exact CoM state (the plant has no sensor noise)."""
+        cx, cy, vx, vy = self._state
         return ComMeasurement(
             t=self.t,
-            p_world_com=np.array([self._c[0], self._c[1], self.params.com_height]),
-            v_world_com=np.array([self._v[0], self._v[1], 0.0]),
+            p_world_com=np.array([cx, cy, self.params.com_height]),
+            v_world_com=np.array([vx, vy, 0.0]),
         )
 
     def horizontal_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The horizontal CoM position [m] and velocity [m/s], shape (2,) each (the
-        plant's own arrays, replaced at each step: read them, do not write them)."""
-        return self._c, self._v
+        """The horizontal CoM position [m] and velocity [m/s], shape (2,) each."""
+        cx, cy, vx, vy = self._state
+        return np.array([cx, cy]), np.array([vx, vy])
 
     def step(self, p_world_zmp: ArrayLike) -> LipmStep:
         """Advance one tick with the commanded ZMP [m], shape (2,)."""
         p_cmd = finite_array("p_world_zmp", p_world_zmp, (2,))
-        if self.support is None:
-            p, clamped = p_cmd.copy(), False
-        else:
-            clamped = not self.support.contains(p_cmd, tolerance=0.0)
-            p = self.support.clamp(p_cmd) if clamped else p_cmd.copy()
         t0 = self.t
-        t1 = (self._ticks + 1) * self._dt
-        times = [t0, t1]
-        for push in self.pushes.pushes:
-            times += [b for b in (push.start, push.end) if t0 < b < t1]
-        times.sort()
-        w = self.params.omega
-        m = self.params.mass
-        mw2 = m * w * w
-        # Per axis on Python floats: the same operations, in the same order, as on
-        # numpy's (2,) arrays (elementwise IEEE arithmetic), without their overhead.
-        (cx, cy), (vx, vy) = self._c.tolist(), self._v.tolist()
-        vx0, vy0 = vx, vy
-        px, py = p.tolist()
-        ix = iy = 0.0  # integral of F_xy over the tick [N s]
-        for a, b in zip(times[:-1], times[1:], strict=True):
-            h = b - a
-            if h <= 0.0:
-                continue
-            fx, fy = self.pushes.force_at(a)[:2].tolist()
-            ux, uy = px - fx / mw2, py - fy / mw2
-            ch, sh = math.cosh(w * h), math.sinh(w * h)
-            cx, vx = ux + (cx - ux) * ch + vx / w * sh, (cx - ux) * w * sh + vx * ch
-            cy, vy = uy + (cy - uy) * ch + vy / w * sh, (cy - uy) * w * sh + vy * ch
-            ix += fx * h
-            iy += fy * h
-        self._c, self._v = np.array([cx, cy]), np.array([vx, vy])
-        self._ticks += 1
-        mdt, dt = m * self._dt, self._dt
+        _, _, vx0, vy0 = self._state
+        p, clamped, ix, iy = self._advance(p_cmd)
+        _, _, vx, vy = self._state
+        mdt, dt = self.params.mass * self._dt, self._dt
         ax, ay = ix / mdt, iy / mdt
         return unchecked(
             LipmStep,
@@ -164,6 +139,49 @@ class LipmPlant(Plant):
             acceleration_applied=np.array([(vx - vx0) / dt - ax, (vy - vy0) / dt - ay]),
             push_acceleration=np.array([ax, ay]),
         )
+
+    def _advance(
+        self, p_cmd: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], bool, float, float]:
+        """One tick with the (checked) ZMP command ``p_cmd``, shape (2,): the ZMP
+        applied, whether it was clamped, and the integral of the push force over the
+        tick [N s] (x, y)."""
+        support = self.support
+        if support is None:
+            p, clamped = p_cmd.copy(), False
+        else:
+            clamped = not support.contains(p_cmd, tolerance=0.0)
+            p = support.clamp(p_cmd) if clamped else p_cmd.copy()
+        t0 = self.t
+        t1 = (self._ticks + 1) * self._dt
+        pushes = self.pushes.pushes
+        times = [t0, t1]
+        for push in pushes:
+            times += [b for b in (push.start, push.end) if t0 < b < t1]
+        times.sort()
+        w = self.params.omega
+        mw2 = self.params.mass * w * w
+        # Per axis on Python floats: the same operations, in the same order, as on
+        # numpy's (2,) arrays (elementwise IEEE arithmetic), without their overhead.
+        cx, cy, vx, vy = self._state
+        px, py = p.tolist()
+        ix = iy = 0.0  # integral of F_xy over the tick [N s]
+        fx = fy = 0.0  # the force without pushes (PushSchedule.force_at's zeros)
+        for a, b in zip(times[:-1], times[1:], strict=True):
+            h = b - a
+            if h <= 0.0:
+                continue
+            if pushes:
+                fx, fy = self.pushes.force_at(a)[:2].tolist()
+            ux, uy = px - fx / mw2, py - fy / mw2
+            ch, sh = math.cosh(w * h), math.sinh(w * h)
+            cx, vx = ux + (cx - ux) * ch + vx / w * sh, (cx - ux) * w * sh + vx * ch
+            cy, vy = uy + (cy - uy) * ch + vy / w * sh, (cy - uy) * w * sh + vy * ch
+            ix += fx * h
+            iy += fy * h
+        self._state = (cx, cy, vx, vy)
+        self._ticks += 1
+        return p, clamped, ix, iy
 
 
 def _horizontal(name: str, value: ArrayLike) -> NDArray[np.float64]:

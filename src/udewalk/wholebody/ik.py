@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -168,7 +169,7 @@ class WalkIk(WholeBodySolver):
         """
         robot = self.robot
         start = time.perf_counter()
-        q_before = self.q
+        q_before = np.array(robot.state.q)
         self.tasks.update_tasks(
             targets.T_world_left, targets.T_world_right, targets.p_world_com, targets.R_world_trunk
         )
@@ -176,34 +177,38 @@ class WalkIk(WholeBodySolver):
             self.solver.solve(True)
         except RuntimeError as exc:
             raise SolverError(f"IK QP failed: {exc}") from exc
-        if targets.stance != "double":
-            if targets.stance != self._stance:
-                robot.update_support_side(targets.stance)
+        stance = targets.stance
+        if stance != "double":
+            if stance != self._stance:
+                robot.update_support_side(stance)
+            # PlaCo 0.10.2's ensure_on_floor ends with update_kinematics() (the
+            # placement it makes moves the base): the kinematics are up to date.
             robot.ensure_on_floor()
-        self._stance = targets.stance
-        robot.update_kinematics()
-        q = self.q
+        else:
+            robot.update_kinematics()
+        self._stance = stance
+        q = np.array(robot.state.q)
         p_com = np.asarray(robot.com_world())
         solve_time = time.perf_counter() - start
-        foot_error = max(
-            float(np.linalg.norm(robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3])),
-            float(np.linalg.norm(robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3])),
-        )
+        # |x| as np.linalg.norm computes it for a float vector (sqrt of x.dot(x)),
+        # without its Python dispatch.
+        d_left = robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3]
+        d_right = robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3]
+        d_com = p_com - targets.p_world_com
         return unchecked(
             WholeBodySolution,
             q=q,
-            dq=pin.difference(self.model, q_before, q) / self.dt,
+            dq=pin.difference(self.model, q_before, q) / self.settings.dt,
             p_world_com=p_com,
-            com_error=float(np.linalg.norm(p_com - targets.p_world_com)),
-            foot_error=foot_error,
+            com_error=math.sqrt(d_com.dot(d_com)),
+            foot_error=max(math.sqrt(d_left.dot(d_left)), math.sqrt(d_right.dot(d_right))),
             solve_time=solve_time,
         )
 
     def diverged(self, solution: WholeBodySolution) -> bool:
         """Whether ``solution``'s CoM or sole error exceeds the divergence threshold."""
         limit = self.settings.divergence_threshold
-        return (
-            not np.all(np.isfinite(solution.q))
-            or solution.com_error > limit
-            or solution.foot_error > limit
-        )
+        # A finite sum has every element finite; a non-finite one (or an overflow)
+        # gets the elementwise check.
+        finite_q = math.isfinite(solution.q.sum()) or bool(np.isfinite(solution.q).all())
+        return not finite_q or solution.com_error > limit or solution.foot_error > limit
