@@ -8,7 +8,8 @@ One PlaCo ``DynamicsSolver`` QP per tick over ``x = [qdd, f_1, f_2, ...]``:
   (scaled) sole rectangle, a friction pyramid (PlaCo's ``add_planar_contact``),
   with a dominant task holding the sole where it touched down. PlaCo does not
   bound the contact's yaw moment: a weight on the moments keeps the QP from
-  planning one the sole cannot hold;
+  planning one the sole cannot hold, and a solution that still asks a sole for
+  more is solved again (``_bound_yaw_moments``);
 - the CoM: horizontal acceleration equal to the CoM controller's command
   ``a = nu - d_hat`` (kp = kd = 0 on x-y, the command as target acceleration,
   so no second PD acts on top of the SFC), height with its own PD. A command
@@ -116,6 +117,37 @@ YAW_MOMENT_TOLERANCE = 1e-3
 UNLOADED_FRACTION = 0.1
 #: Factor on an offending sole's moment weight in that second solve.
 YAW_MOMENT_REWEIGHT = 1e4
+
+
+def yaw_holding_cop_scale(
+    wrench: NDArray[np.float64], half_length: float, half_width: float, mu: float
+) -> float:
+    r"""The fraction ``s`` of a sole rectangle (half-extents ``X``, ``Y``) within which
+    any CoP leaves the sole able to transmit ``wrench``'s yaw moment and tangential
+    force (friction ``mu``).
+
+    With the CoP in the ``s``-scaled rectangle, ``|tau_x| <= s Y f_z`` and
+    ``|tau_y| <= s X f_z``, so the rectangle's contact wrench cone
+    (:func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`) holds at least
+
+    .. math::
+
+        |\tau_z| \le \mu (1 - s) (X + Y) f_z - Y |f_x| - X |f_y|,
+
+    which gives
+
+    .. math::
+
+        s = 1 - \frac{|\tau_z| + Y |f_x| + X |f_y|}{\mu (X + Y) f_z}.
+
+    A sole whose CoP sits at a corner can transmit almost no yaw moment: asked for
+    one, it pivots about that corner. Returns ``-inf`` for ``f_z <= 0``.
+    """
+    fx, fy, fz, _, _, tz = (float(x) for x in wrench[:6])
+    if fz <= 0.0:
+        return -math.inf
+    X, Y = half_length, half_width
+    return 1.0 - (abs(tz) + Y * abs(fx) + X * abs(fy)) / (mu * (X + Y) * fz)
 
 
 def _stance_sides(support: str) -> tuple[str, ...]:
@@ -342,12 +374,17 @@ class InverseDynamicsGains:
             velocity limits, ``-v_max <= v + dt qdd <= v_max`` (PlaCo's velocity
             limits). A joint the plant carried past its limit is brought back
             within one tick, as far as the torque limits allow.
-        yaw_moment_bound: Hold an unloaded stance sole's yaw moment within what
-            its rectangle and friction can transmit
+        yaw_moment_bound: Hold a stance sole's yaw moment within what its
+            rectangle and friction can transmit
             (:func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`): a
-            solution that asks more is solved again with that sole's moments
-            weighted :data:`YAW_MOMENT_REWEIGHT` times more (PlaCo 0.10.2's
-            planar contact has no yaw bound).
+            solution that asks more is solved again, an unloaded sole's moments
+            weighted :data:`YAW_MOMENT_REWEIGHT` times more, a loaded sole's CoP
+            held to the part of the sole that can transmit the yaw moment
+            (:func:`yaw_holding_cop_scale`) (PlaCo 0.10.2's planar contact has
+            no yaw bound).
+        yaw_cop_scale_min: The smallest fraction of the sole rectangle a loaded
+            sole's CoP is held to for its yaw moment: a larger demand keeps this
+            much of the ankle's torque and is left partly unmet.
     """
 
     com_height_kp: float = 400.0
@@ -375,6 +412,7 @@ class InverseDynamicsGains:
     joint_limit_overshoot: float = 2e-3
     velocity_limits: bool = True
     yaw_moment_bound: bool = True
+    yaw_cop_scale_min: float = 0.5
 
     def __post_init__(self) -> None:
         for name in (
@@ -407,6 +445,12 @@ class InverseDynamicsGains:
         if scale > 1.0:
             raise InvalidParameterError("cop_scale", scale, "must be in (0, 1]")
         object.__setattr__(self, "cop_scale", scale)
+        least = positive("yaw_cop_scale_min", self.yaw_cop_scale_min)
+        if least > scale:
+            raise InvalidParameterError(
+                "yaw_cop_scale_min", least, f"must be in (0, cop_scale = {scale}]"
+            )
+        object.__setattr__(self, "yaw_cop_scale_min", least)
 
 
 @dataclass(frozen=True)
@@ -956,45 +1000,73 @@ class InverseDynamicsController:
         return (result, "") if result.success else (None, "")
 
     def _bound_yaw_moments(self, result: Any, support: str) -> Any:
-        """``result``, or the QP solved again where it asked an unloaded sole for a yaw
-        moment beyond :func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`.
+        """``result``, or the QP solved again where it asked a sole for a yaw moment
+        beyond :func:`~udewalk.wholebody.contact_wrench.yaw_moment_bounds`.
 
         Works around PlaCo 0.10.2: ``PlanarContact`` bounds the force, the CoP and
-        the friction of a sole but not its yaw moment, so an unloaded stance sole
-        (``f_z ~ 0``) could be asked for tens of N m it cannot transmit (Talos,
-        300 N lateral push: 25 N m at ``f_z = 0``; the real sole spun 0.45 rad).
-        The bound is that of the whole sole rectangle (not the QP's ``cop_scale``
-        one). The offending soles' moments are weighted
-        :data:`YAW_MOMENT_REWEIGHT` times more (at most twice); PlaCo's API has
-        no constraint on the yaw moment alone. Only soles carrying less than
-        :data:`UNLOADED_FRACTION` of the weight are re-solved, where the CoP
-        bounds already hold the other moments near zero: on a loaded sole the
-        extra weight would also pull the CoP to the sole centre and take the
-        ankle's torque away (a 450 N forward push on Talos, whose stance CoP sits
-        at a sole corner mid-step, then fell).
+        the friction of a sole but not its yaw moment (PlaCo's API has no
+        constraint on the yaw moment alone). The bound is that of the whole sole
+        rectangle (not the QP's ``cop_scale`` one). At most two more solves:
+
+        - a sole carrying less than :data:`UNLOADED_FRACTION` of the weight
+          (``f_z ~ 0``; Talos, 300 N lateral push: 25 N m asked at ``f_z = 0``, the
+          real sole spun 0.45 rad) gets its moments weighted
+          :data:`YAW_MOMENT_REWEIGHT` times more;
+        - in double support, a loaded sole gets its CoP rectangle shrunk to
+          :func:`yaw_holding_cop_scale` (not below ``yaw_cop_scale_min``), so the
+          QP keeps the CoP where the sole can transmit the yaw moment. Unbounded,
+          a CoP at a corner (a saturated CoM command clipped onto the edge of the
+          hull between two soles) was asked for 10-20 N m against a bound of
+          1-8 N m: both Talos soles pivoted about their loaded corners (0.3 and
+          0.6 rad, the right sole's centre moving 7.8 cm) after a 300 N forward
+          walking push, and the robot fell. Weighting a loaded sole's moments
+          instead pulls its CoP to the centre and takes the ankle's whole torque
+          away (a 450 N forward push on Talos then fell).
+
+        The lone sole of a single support is left alone: the QP asks it for the
+        reaction of a fast recovery swing (Talos, 625 N backward standing push:
+        25-110 N m at the whole weight, where the sole transmits at most
+        ``mu (X + Y) m g`` = 125 N m with its CoP at the centre), no other contact
+        can take it over, and shrinking the rectangle only took the ankle's
+        torque away (that push then fell).
         """
-        X, Y, mu = 0.5 * self.sole.length, 0.5 * self.sole.width, self.gains.friction
+        g = self.gains
+        X, Y, mu = 0.5 * self.sole.length, 0.5 * self.sole.width, g.friction
+        scales: dict[str, float] = {}
         for _ in range(2):
-            over = []
+            light, shrink = [], {}
             for side in _stance_sides(support):
                 contact = self.contacts[side]
                 wrench = np.asarray(contact.wrench, dtype=float).reshape(6)
-                if (
-                    wrench[2] < self._unloaded_force
-                    and yaw_moment_excess(wrench, X, Y, mu) > self._yaw_tolerance
-                ):
-                    over.append(contact)
-            if not over:
+                if yaw_moment_excess(wrench, X, Y, mu) <= self._yaw_tolerance:
+                    continue
+                if wrench[2] < self._unloaded_force:
+                    light.append(contact)
+                    continue
+                if support != "double":
+                    continue  # the lone sole: see the docstring
+                now = scales.get(side, g.cop_scale)
+                wanted = max(g.yaw_cop_scale_min, yaw_holding_cop_scale(wrench, X, Y, mu))
+                if wanted < now:
+                    shrink[side] = wanted
+            if not light and not shrink:
                 return result
             self.yaw_moment_resolves += 1
-            weights = [c.weight_moments for c in over]
-            for c in over:
+            scales.update(shrink)
+            weights = [c.weight_moments for c in light]
+            for c in light:
                 c.weight_moments = c.weight_moments * YAW_MOMENT_REWEIGHT
+            for side, scale in scales.items():
+                self.contacts[side].length = scale * self.sole.length
+                self.contacts[side].width = scale * self.sole.width
             try:
                 again, _ = self._try_solve()
             finally:
-                for c, w in zip(over, weights, strict=True):
+                for c, w in zip(light, weights, strict=True):
                     c.weight_moments = w
+                for side in scales:
+                    self.contacts[side].length = g.cop_scale * self.sole.length
+                    self.contacts[side].width = g.cop_scale * self.sole.width
             if again is None:
                 return result
             result = again
