@@ -20,6 +20,9 @@ from udewalk.errors import InvalidParameterError
 from udewalk.model.lipm import _TORQUE_SIGN, Lipm
 from udewalk.model.lipm_parameters import LipmParameters
 
+#: _TORQUE_SIGN's entries (x, y) as floats.
+_SIGN_X, _SIGN_Y = (float(s) for s in _TORQUE_SIGN)
+
 ControllerKind = Literal["sfc", "ude-sfc", "dcm-pi"]
 #: The controller kinds :meth:`ComController.create` accepts.
 CONTROLLER_KINDS: tuple[str, ...] = ("sfc", "ude-sfc", "dcm-pi")
@@ -149,19 +152,26 @@ class ComController:
             ):
                 finite_array(name, value, (2,))
             raise AssertionError("unreachable: the per-argument checks raise")  # pragma: no cover
-        c, o = inputs[0], inputs[5]
-        (x, y), (vx, vy), (x_ref, y_ref), (vx_ref, vy_ref), (ax_ref, ay_ref), _ = inputs.tolist()
+        (x, y), (vx, vy), (x_ref, y_ref), (vx_ref, vy_ref), (ax_ref, ay_ref), (ox, oy) = (
+            inputs.tolist()
+        )
         out_x = self.axes[0]._advance(x, vx, x_ref, vx_ref, ax_ref)
         out_y = self.axes[1]._advance(y, vy, y_ref, vy_ref, ay_ref)
-        acceleration = np.array([out_x.acceleration, out_y.acceleration])
+        acc_x, acc_y = out_x.acceleration, out_y.acceleration
         params = self.params
+        a, b = params.a, params.b
+        # Per axis on Python floats: numpy's elementwise operations on the (2,) arrays,
+        # in the same order, without their overhead.
         return unchecked(
             ComCommand,
             nu=np.array([out_x.nu, out_y.nu]),
-            acceleration=acceleration,
-            zmp=c - acceleration / params.a,
-            # Lipm.torque_from_acceleration, eqs. (2)-(3), on the inputs checked above.
-            ankle_torque=_TORQUE_SIGN * (acceleration - params.a * (c - o)) / params.b,
+            acceleration=np.array([acc_x, acc_y]),
+            zmp=np.array([x - acc_x / a, y - acc_y / a]),
+            # Lipm.torque_from_acceleration, eqs. (2)-(3), on the inputs checked above:
+            # _TORQUE_SIGN * (acceleration - a (c - o)) / b.
+            ankle_torque=np.array(
+                [_SIGN_X * (acc_x - a * (x - ox)) / b, _SIGN_Y * (acc_y - a * (y - oy)) / b]
+            ),
             d_hat=np.array([out_x.d_hat, out_y.d_hat]),
         )
 
