@@ -11,6 +11,13 @@ from udewalk.planning.recovery_reference import ResumedWalkReference
 from udewalk.planning.steering import VelocityCommand
 from udewalk.robots import load_robot
 from udewalk.walking import WalkingConfig, WalkingController
+from udewalk.walking.resume_planning import (
+    InlineResumePlanner,
+    PlacoRobotState,
+    PlannerSetup,
+    ProcessResumePlanner,
+    ResumeRequest,
+)
 
 
 @pytest.fixture(scope="module")
@@ -181,3 +188,122 @@ def test_a_resumed_command_walk_keeps_each_steps_row() -> None:
     doubles = [round(p.duration, 9) for p in plan.phases[2:-1:2]]
     nominal_doubles = [round(p.duration, 9) for p in nominal.phases[2:-1:2]]
     assert doubles == nominal_doubles[-len(doubles) :]
+
+
+def _request(controller, shift=(0.01, -0.02)):
+    """The resume request of a recovery that moved the second step by ``shift``."""
+    nominal, t_int, _, feet = _landed(controller, np.array(shift))
+    footstep_plan, timing = controller._resume_request(nominal, t_int, feet)
+    mid = 0.5 * (feet["left"].p_world_sole[:2] + feet["right"].p_world_sole[:2])
+    return ResumeRequest(
+        footstep_plan,
+        np.array([*mid, nominal.com(0.0)[2]]),
+        timing,
+        PlacoRobotState.of(controller._planner.robot),
+        controller.dt,
+    )
+
+
+def _inline(controller, request):
+    """``request`` planned in the tick."""
+    inline = InlineResumePlanner(controller._planner)
+    inline.submit(request)
+    return inline.result()
+
+
+def _child(controller):
+    """A child-process planner of ``controller``'s planner."""
+    return ProcessResumePlanner(PlannerSetup.of(controller.robot.spec, controller._planner))
+
+
+def _assert_same_plan(a, b) -> None:
+    assert a.t_end == b.t_end and len(a.phases) == len(b.phases)
+    for t in np.arange(0.0, a.t_end + 0.01, 0.0137):
+        sa, sb = a.sample(float(t)), b.sample(float(t))
+        for name in ("p_world_com", "v_world_com", "a_world_com", "T_world_left", "R_world_trunk"):
+            np.testing.assert_array_equal(getattr(sa, name), getattr(sb, name))
+
+
+def test_the_child_process_plans_the_resumed_walk_bit_for_bit_as_the_tick(walk) -> None:
+    """The same request planned in the tick and in the child process (its own
+    robot, put in the request's state) gives the same plan to the last bit, and the
+    plan is the PlaCo plan the controller makes itself (CoM to 1e-12 m, feet exact
+    on the grid); the child exits when closed and leaves no file."""
+    import os
+
+    request = _request(walk)
+    here, child = _inline(walk, request), _child(walk)
+    try:
+        child.submit(request)
+        process = child._process
+        folder = child._folder
+        there = child.result()
+    finally:
+        child.close()
+    assert here.error is None and there.error is None, (here.error, there.error)
+    _assert_same_plan(here.reference, there.reference)
+    plan = walk._planner.plan_along(
+        request.footstep_plan, p_world_com=request.p_world_com, timing=request.timing
+    )
+    for k in range(0, here.reference.samples - 1, 11):
+        a, b = plan.sample(k * walk.dt), there.reference.sample(k * walk.dt)
+        np.testing.assert_allclose(b.p_world_com, a.p_world_com, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(b.T_world_right, a.T_world_right)
+    assert process.poll() is not None  # exited
+    assert not os.path.exists(folder)
+
+
+def test_a_failed_plan_or_a_dead_child_is_a_result_not_an_exception(walk) -> None:
+    """Footsteps PlaCo cannot walk (two on one side) fail the same way in the tick and
+    in the child: an error in the result; a child killed before it answers is one
+    too ("exited"), and the next request starts a new child."""
+    import dataclasses
+
+    from udewalk.planning.footsteps import FootstepPlan
+
+    good = _request(walk)
+    steps = good.footstep_plan.footsteps
+    bad = dataclasses.replace(
+        good,
+        footstep_plan=FootstepPlan(
+            (steps[0], steps[0], *steps[2:]), good.footstep_plan.step_length
+        ),
+    )
+    here, child = _inline(walk, bad), _child(walk)
+    try:
+        child.submit(bad)
+        there = child.result()
+        assert here.reference is None and there.reference is None
+        assert here.error == there.error and "same side" in here.error
+        child.submit(good)
+        child._process.kill()
+        dead = child.result()
+        assert dead.reference is None and "exited" in dead.error
+        child.submit(good)
+        assert child.result().error is None
+    finally:
+        child.close()
+
+
+def test_auto_plans_in_the_tick_inside_a_daemonic_worker(walk, monkeypatch) -> None:
+    """``resume_planning="auto"`` plans in a child process, except in a daemonic
+    process (a Dask worker): there in the tick; a bad mode is refused."""
+    import multiprocessing
+
+    from udewalk.errors import InvalidParameterError
+
+    assert walk.resume_planning == "auto"
+    walk._resume_planner = None
+    assert isinstance(walk._resumer(), ProcessResumePlanner)
+
+    class Daemon:
+        daemon = True
+
+    walk._resume_planner = None
+    monkeypatch.setattr(multiprocessing, "current_process", lambda: Daemon())
+    try:
+        assert isinstance(walk._resumer(), InlineResumePlanner)
+    finally:
+        walk._resume_planner = None
+    with pytest.raises(InvalidParameterError, match="resume_planning"):
+        WalkingController(walk.robot, walk.config, resume_planning="thread")

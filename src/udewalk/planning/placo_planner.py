@@ -217,6 +217,58 @@ class PlacoWalkReference(WalkReference):
         com = p + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
         return np.asarray(com - (a + tau * j) / self.omega**2)
 
+    def com_pieces(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The CoM as the generator made it: its jerk is constant over each of its
+        samples (:meth:`zmps`), so over each it is the cubic of its position,
+        velocity, acceleration and jerk at the sample's middle.
+
+        Returns:
+            The samples' starts [s], shape (n,), their middles [s], shape (n,), and
+            the CoM's position, velocity, acceleration and jerk at the middles,
+            shape (n, 4, 3).
+        """
+        if self._grid is not None:
+            phase_starts, dts = self._grid
+            segments = list(zip(phase_starts, [*phase_starts[1:], self.t_end], dts, strict=True))
+        else:
+            trajectory = self.trajectory
+            starts = (
+                trajectory.starts if isinstance(trajectory, WindowedTrajectory) else [self.t_start]
+            )
+            ends = [*starts[1:], self.t_end]
+            segments = [(a, b, self.sample_dt) for a, b in zip(starts, ends, strict=True)]
+        begins: list[float] = []
+        middles: list[float] = []
+        for t0, t1, h in segments:
+            for i in range(math.ceil((t1 - t0) / h - 1e-9)):
+                begins.append(t0 + i * h)
+                middles.append(min(t0 + (i + 0.5) * h, 0.5 * (t0 + i * h + t1)))
+        pvaj = np.empty((len(middles), 4, 3))
+        for k, m in enumerate(middles):
+            traj = self.trajectory_at(m)
+            pvaj[k] = (
+                traj.get_p_world_CoM(m),
+                traj.get_v_world_CoM(m),
+                traj.get_a_world_CoM(m),
+                traj.get_j_world_CoM(m),
+            )
+        return np.array(begins), np.array(middles), pvaj
+
+    def poses(self, times: ArrayLike) -> NDArray[np.float64]:
+        """The left and right soles and the trunk at each of ``times`` [s] (held at
+        the ends), shape (n, 41): each row the left sole's 4 x 4, the right's and
+        the trunk's 3 x 3, raveled (row-major)."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        out = np.empty((len(times), 41))
+        for k, t in enumerate(times):
+            tc = self._clamp(float(t))
+            traj = self.trajectory_at(tc)
+            row = out[k]
+            row[:16] = traj.get_T_world_left(tc).ravel()
+            row[16:32] = traj.get_T_world_right(tc).ravel()
+            row[32:] = traj.get_R_world_trunk(tc).ravel()
+        return out
+
     def sample(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (held at the ends outside the walk)."""
         tc = self._clamp(t)

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import multiprocessing
 from typing import Any
 
 import numpy as np
@@ -62,6 +63,14 @@ from udewalk.planning.steering import (
 )
 from udewalk.robots import Robot
 from udewalk.walking.joint_command import JointCommand
+from udewalk.walking.resume_planning import (
+    InlineResumePlanner,
+    PlacoRobotState,
+    PlannerSetup,
+    ProcessResumePlanner,
+    ResumePlanner,
+    ResumeRequest,
+)
 from udewalk.walking.standing_reference import StandingReference
 from udewalk.walking.stepping import Stepping
 from udewalk.walking.walking_config import WalkingConfig
@@ -78,6 +87,25 @@ RESUME_DELAY = 0.5
 RESUME_TOLERANCE = 0.03
 #: ... and the CoM this slow [m/s].
 RESUME_SPEED = 0.05
+#: From the tick that finds the robot ready to resume to the tick that follows the
+#: resumed plan [s] (simulated time; meanwhile the robot stands on the recovery's
+#: plan, at rest): the plan is asked for then and made off the tick
+#: (:mod:`udewalk.walking.resume_planning`). About 5 control periods of Talos'
+#: resume plan's CPU time (60-70 ms here), loaded, run at the simulator's pace.
+RESUME_LATENCY = 0.25
+#: The resume planners a controller is built with (``resume_planning``).
+RESUME_PLANNING = ("auto", "inline", "process")
+
+
+@dataclasses.dataclass(eq=False)
+class _PendingResume:
+    """A resumed walk asked for at ``t_request``, followed from ``t_switch`` on, if
+    the robot still stands on ``recovery`` then."""
+
+    recovery: RecoveryStepReference
+    t_request: float
+    t_switch: float
+    queued: VelocityCommand | None  # the command the plan took (given back if cancelled)
 
 
 class WalkingController:
@@ -94,6 +122,13 @@ class WalkingController:
         config: Reference, CoM loop and whole-body settings.
         reference: A plan to follow instead of planning one (its start pose
             must be the robot's, e.g. a replanned walk).
+        resume_planning: Where the walk resumed after a recovery is planned:
+            ``"process"`` in a child process, off the tick (started at the first
+            recovery step, stopped once the walk resumed), ``"inline"`` in the tick
+            that asks for it; both give the same plan bit for bit
+            (:mod:`udewalk.walking.resume_planning`). ``"auto"``: ``"process"``,
+            except in a daemonic process (a Dask or multiprocessing worker, whose
+            runs are measured by outcome, not by tick time): ``"inline"``.
 
     Raises:
         InvalidParameterError: A step longer than the robot's limit.
@@ -102,10 +137,19 @@ class WalkingController:
     """
 
     def __init__(
-        self, robot: Robot, config: WalkingConfig, *, reference: WalkReference | None = None
+        self,
+        robot: Robot,
+        config: WalkingConfig,
+        *,
+        reference: WalkReference | None = None,
+        resume_planning: str = "auto",
     ) -> None:
         import placo
 
+        if resume_planning not in RESUME_PLANNING:
+            raise InvalidParameterError(
+                "resume_planning", resume_planning, f"must be one of {RESUME_PLANNING}"
+            )
         self.robot = robot
         self.config = config
         self.dt = config.dt
@@ -197,6 +241,11 @@ class WalkingController:
         self._queued_command: VelocityCommand | None = None
         self.resumed_at: list[float] = []
         self.resume_failures: list[str] = []
+        self.resume_log: list[dict[str, Any]] = []
+        self._pending_resume: _PendingResume | None = None
+        self._resume_planner: ResumePlanner | None = None
+        self._resumer_prepared = False
+        self.resume_planning = resume_planning
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
 
     def _footsteps(
@@ -384,13 +433,29 @@ class WalkingController:
         capture point within ``RESUME_TOLERANCE`` of the feet's midpoint (CoM speed
         below ``RESUME_SPEED``): the rest of the interrupted walk (the footsteps after
         the one the recovery replaced, moved by its landing's lateral offset, the
-        forward one fading out to the final pair: :meth:`_resumed_plan`; or, after a
-        :meth:`set_command` in the recovery, footsteps of that command) is planned
-        from the landed feet and the reference's CoM there, and followed from now
-        (:class:`~udewalk.planning.recovery_reference.ResumedWalkReference`)."""
+        forward one fading out to the final pair: :meth:`_resume_request`; or, after a
+        :meth:`set_command` in the recovery, footsteps of that command) is asked for,
+        planned from the landed feet and the recovery reference's CoM
+        ``RESUME_LATENCY`` later, and followed from then on
+        (:class:`~udewalk.planning.recovery_reference.ResumedWalkReference`); the
+        robot stands on the recovery's plan meanwhile. A recovery step in between
+        drops the request (asked again once the robot is at rest)."""
         reference, stepping, status = self._reference, self.stepping, self._status
         if not isinstance(reference, RecoveryStepReference) or stepping is None or status is None:
             return
+        pending = self._pending_resume
+        if pending is not None:
+            if pending.recovery is reference:
+                if t >= pending.t_switch - 1e-9:
+                    self._switch(t, pending)
+                else:
+                    self._resume_planner.advance()  # type: ignore[union-attr]
+                return
+            self._cancel_resume()
+        resumer = self._resumer()
+        if not self._resumer_prepared:
+            resumer.prepare()  # a child process starts planning's set-up now
+            self._resumer_prepared = True
         phase = reference.phase_at(t)
         if phase is not reference.phases[-1] or t - phase.t_start < RESUME_DELAY:
             return
@@ -404,21 +469,92 @@ class WalkingController:
             return
         assert self._interrupted is not None
         nominal, t_interrupted = self._interrupted
-        self._interrupted = None
+        queued = self._queued_command
+        t_switch = t + RESUME_LATENCY
         try:
-            plan = self._resumed_plan(nominal, t_interrupted, feet, reference.com(t))
+            request = self._resume_request(nominal, t_interrupted, feet)
         except (PlanningError, InvalidParameterError) as exc:
-            # The walk stays standing where the recovery left it (recorded).
+            self._interrupted = None
             self.resume_failures.append(f"t={t:.3f}: {exc}")
             return
-        if plan is None:
+        if request is None:
+            self._interrupted = None
             return
-        self._reference = ResumedWalkReference(plan, t)
+        footstep_plan, timing = request
+        assert self._planner is not None
+        resumer.submit(
+            ResumeRequest(
+                footstep_plan,
+                np.array(reference.com(t_switch), dtype=float),
+                timing,
+                PlacoRobotState.of(self._planner.robot),
+                self.dt,
+            )
+        )
+        self._pending_resume = _PendingResume(reference, t, t_switch, queued)
+
+    def _resumer(self) -> ResumePlanner:
+        """The resume planner (made on first use, of :attr:`resume_planning`)."""
+        if self._resume_planner is None:
+            assert self._planner is not None
+            mode = self.resume_planning
+            if mode == "auto":
+                mode = "inline" if multiprocessing.current_process().daemon else "process"
+            self._resume_planner = (
+                ProcessResumePlanner(PlannerSetup.of(self.robot.spec, self._planner))
+                if mode == "process"
+                else InlineResumePlanner(self._planner)
+            )
+            self._resumer_prepared = False
+        return self._resume_planner
+
+    def _switch(self, t: float, pending: _PendingResume) -> None:
+        """Follow the resumed walk asked for by ``pending`` from ``t`` on (waiting for
+        its plan if it is not there yet), or record why there is none."""
+        resumer = self._resume_planner
+        assert resumer is not None and self.stepping is not None
+        result = resumer.result()
+        wait = resumer.wait
+        if resumer.mode == "process":
+            resumer.release()  # started again at the next recovery
+            self._resumer_prepared = False
+        self._pending_resume = None
+        self._interrupted = None
+        self.resume_log.append(
+            {
+                "t_request": pending.t_request,
+                "t_switch": t,
+                "planning": resumer.mode,
+                "plan_cpu_s": result.cpu_time,
+                "wait_s": wait,
+                "failed": result.error is not None,
+            }
+        )
+        if result.reference is None:
+            # The walk stays standing where the recovery left it (recorded).
+            self.resume_failures.append(f"t={pending.t_request:.3f}: {result.error}")
+            return
+        self._reference = ResumedWalkReference(result.reference, t)
         self._nominal_reference = self._reference
         self._samples = []
-        stepping.recovery_steps = 0
-        stepping.resumed_at.append(t)
+        self.stepping.recovery_steps = 0
+        self.stepping.resumed_at.append(t)
         self.resumed_at.append(t)
+
+    def _cancel_resume(self) -> None:
+        """Drop the resumed walk asked for (a recovery step came first)."""
+        pending, self._pending_resume = self._pending_resume, None
+        if self._resume_planner is not None:
+            self._resume_planner.cancel()
+        if pending is not None and pending.queued is not None and self._queued_command is None:
+            self._queued_command = pending.queued
+
+    def close(self) -> None:
+        """Stop the resume planner's child process, if one runs (also done when the
+        controller is garbage-collected, and at exit)."""
+        if self._resume_planner is not None:
+            self._resume_planner.close()
+            self._resumer_prepared = False
 
     def _resumed_plan(
         self,
@@ -427,9 +563,20 @@ class WalkingController:
         feet: dict[Any, Footstep],
         p_world_com: NDArray[np.float64],
     ) -> WalkReference | None:
-        """The rest of ``nominal`` from the landed ``feet`` (None: nothing left)."""
-        planner = self._planner
-        assert planner is not None
+        """The rest of ``nominal`` from the landed ``feet`` (None: nothing left),
+        planned here (PlaCo's plan, not sampled)."""
+        request = self._resume_request(nominal, t_interrupted, feet)
+        if request is None:
+            return None
+        assert self._planner is not None
+        footstep_plan, timing = request
+        return self._planner.plan_along(footstep_plan, p_world_com=p_world_com, timing=timing)
+
+    def _resume_request(
+        self, nominal: WalkReference, t_interrupted: float, feet: dict[Any, Footstep]
+    ) -> tuple[FootstepPlan, WalkTiming | None] | None:
+        """The footsteps and timing of the rest of ``nominal`` from the landed
+        ``feet`` (None: nothing left); takes the queued command."""
         plan = nominal.footstep_plan.footsteps
         phase = nominal.phase_at(t_interrupted)
         if phase.is_double:
@@ -465,9 +612,7 @@ class WalkingController:
                 first_swing=rest[0].side,
                 steps=len(rest),
             )
-            return planner.plan_along(
-                commanded.plan, p_world_com=p_world_com, timing=commanded.timing
-            )
+            return commanded.plan, commanded.timing
         # The landing's offset from the footstep it replaced: its forward part (in
         # that footstep's axes) fades out over the rest (weight 1 - (k + 1) / (n - 1)
         # on the k-th of n, none on the final pair), so the walk covers its planned
@@ -495,10 +640,9 @@ class WalkingController:
         first = rest[0].side
         other = "left" if first == "right" else "right"
         initial = (feet[first], feet[other], *moved)
-        return planner.plan_along(
+        return (
             FootstepPlan(initial, nominal.footstep_plan.step_length),
-            p_world_com=p_world_com,
-            timing=self._rest_timing(index - 1),
+            self._rest_timing(index - 1),
         )
 
     def _rest_timing(self, first: int) -> WalkTiming | None:
@@ -546,9 +690,12 @@ class WalkingController:
             self._id = self._make_inverse_dynamics()
         self._used = False
         self._interrupted = None
+        if self._pending_resume is not None:
+            self._cancel_resume()
         self._queued_command = None
         self.resumed_at = []
         self.resume_failures = []
+        self.resume_log = []
         if self.stepping is not None:
             self.stepping.reset(q)
             if self._first_reference is not None:
