@@ -56,6 +56,9 @@ SOLE_FRAMES = ("left_foot", "right_foot")
 #: The contact forces and CoPs, not modelled (shape (2, 3), read-only: one for all truths).
 _UNKNOWN = np.full((2, 3), np.nan)
 _UNKNOWN.flags.writeable = False
+#: No push (read-only: one for all truths).
+_NO_PUSH = np.zeros(3)
+_NO_PUSH.flags.writeable = False
 
 
 def base_tilt(quaternion_xyzw: NDArray[np.float64]) -> float:
@@ -111,7 +114,7 @@ class KinematicPlant(Plant):
         self.lipm = LipmPlant(params, c[:2], (0.0, 0.0), dt=dt, pushes=self.pushes)
         self._q, self._v = q, v
         self._polygon: SupportPolygon | None = None
-        self._polygon_key: list[tuple[float, ...]] = []
+        self._polygon_key: list[float] = []
         self._truth: PlantTruth | None = self._make_truth(
             c, np.zeros(3), soles, touching, c[:2], np.zeros(3)
         )
@@ -148,25 +151,18 @@ class KinematicPlant(Plant):
         contact = [k for k, on in enumerate(touching) if on]
         if not contact:
             return None
-        key: list[tuple[float, ...]] = [
-            (
-                float(k),
-                soles.item(k, 0, 3),
-                soles.item(k, 1, 3),
-                soles.item(k, 0, 0),
-                soles.item(k, 1, 0),
-            )
-            for k in contact
-        ]
+        # Each sole on the floor: its index, position (x, y) and x axis (x, y).
+        frames = soles[:, :2, ::3].tolist()  # [[T00, T03], [T10, T13]] a sole
+        key: list[float] = []
+        for k in contact:
+            (r00, x), (r10, y) = frames[k]
+            key += (float(k), x, y, r00, r10)
         old = self._polygon_key
         moved = len(old) != len(key)
         if not moved:
-            for new, previous in zip(key, old, strict=True):
-                for a, b in zip(new, previous, strict=True):
-                    if abs(a - b) >= 1e-6:
-                        moved = True
-                        break
-                if moved:
+            for a, b in zip(key, old, strict=True):
+                if abs(a - b) >= 1e-6:
+                    moved = True
                     break
         if moved:
             self._polygon = SupportPolygon.of_soles(
@@ -218,7 +214,11 @@ class KinematicPlant(Plant):
         R_world_base = pin.Quaternion(q[3:7]).toRotationMatrix()
         v[0:3] += R_world_base.T @ np.array([vx - vx_d, vy - vy_d, 0.0])
         self._q, self._v = q, v
-        soles[:, :3, 3] += (sx, sy, 0.0)
+        # soles[:, :3, 3] += (sx, sy, 0.0), element by element.
+        for k in range(len(soles)):
+            soles[k, 0, 3] += sx
+            soles[k, 1, 3] += sy
+            soles[k, 2, 3] += 0.0
         self._truth = None
         self._last = (cx, cy, cz_d, vx, vy, vz_d, soles, touching, t0, p)
 
@@ -239,7 +239,7 @@ class KinematicPlant(Plant):
             v_world_com=v_world_com,
             push_force_in_world=np.asarray(push, dtype=float),
             feet_in_contact=np.array(touching),
-            T_world_soles=np.asarray(soles),
+            T_world_soles=soles,
             foot_force_in_world=_UNKNOWN,  # forces and CoPs are not modelled
             cop_in_world=_UNKNOWN,
             p_world_zmp=np.asarray(zmp, dtype=float),
@@ -262,6 +262,6 @@ class KinematicPlant(Plant):
                 soles,
                 touching,
                 zmp,
-                pushes.force_at(t0) if pushes.pushes else np.zeros(3),
+                pushes.force_at(t0) if pushes.pushes else _NO_PUSH,
             )
         return self._truth

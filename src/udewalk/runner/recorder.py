@@ -30,6 +30,23 @@ _SCALARS: tuple[tuple[str, float], ...] = (
     ("min_leg_distance", math.nan),
     ("self_penetration", 0.0),
 )
+#: The per-tick vectors (float), each a block of columns of one array written
+#: once a tick (in this order), its width and the value of a row before it is written.
+_VECTORS: tuple[tuple[str, int, float], ...] = (
+    ("com", 3, 0.0),
+    ("com_ref", 3, 0.0),
+    ("com_wholebody", 3, math.nan),
+    ("zmp", 2, 0.0),
+    ("zmp_cmd", 2, 0.0),
+    ("zmp_ref", 2, 0.0),
+    ("zmp_contact", 2, math.nan),
+    ("d", 2, 0.0),
+    ("d_hat", 2, 0.0),
+    ("a_commanded", 2, 0.0),
+    ("a_achieved", 2, 0.0),
+    ("push_force", 3, 0.0),
+    ("p_world_com_true", 3, 0.0),
+)
 
 
 class Recorder:
@@ -62,6 +79,20 @@ class Recorder:
     dcm_margin: NDArray[np.float64]
     min_leg_distance: NDArray[np.float64]
     self_penetration: NDArray[np.float64]
+    # Column blocks of the per-tick vectors (_VECTORS), set in __init__.
+    com: NDArray[np.float64]
+    com_ref: NDArray[np.float64]
+    com_wholebody: NDArray[np.float64]
+    zmp: NDArray[np.float64]
+    zmp_cmd: NDArray[np.float64]
+    zmp_ref: NDArray[np.float64]
+    zmp_contact: NDArray[np.float64]
+    d: NDArray[np.float64]
+    d_hat: NDArray[np.float64]
+    a_commanded: NDArray[np.float64]
+    a_achieved: NDArray[np.float64]
+    push_force: NDArray[np.float64]
+    p_world_com_true: NDArray[np.float64]
 
     def __init__(self, capacity: int, nq: int, nu: int = 0) -> None:
         self.n = 0
@@ -72,31 +103,26 @@ class Recorder:
             column = self._scalars[:, i]
             column[:] = initial
             setattr(self, name, column)
+        # The vectors of a tick in one row (one write a tick); each is a block view.
+        self._vectors = np.empty((n, sum(width for _, width, _ in _VECTORS)))
+        start = 0
+        for name, width, initial in _VECTORS:
+            block = self._vectors[:, start : start + width]
+            block[:] = initial
+            setattr(self, name, block)
+            start += width
         self.q = np.zeros((n, nq))
-        self.com = np.zeros((n, 3))
-        self.com_ref = np.zeros((n, 3))
-        self.com_wholebody = np.full((n, 3), np.nan)
-        self.zmp = np.zeros((n, 2))
-        self.zmp_cmd = np.zeros((n, 2))
-        self.zmp_ref = np.zeros((n, 2))
-        self.zmp_contact = np.full((n, 2), np.nan)
         self.support = np.zeros(n, dtype=np.int8)
         self.feet_in_contact = np.zeros((n, 2), dtype=bool)
         self.T_world_soles = np.zeros((n, 2, 4, 4))  # true sole frames, for slip and tilt
-        self.d = np.zeros((n, 2))
-        self.d_hat = np.zeros((n, 2))
-        self.a_commanded = np.zeros((n, 2))
-        self.a_achieved = np.zeros((n, 2))
         self.clamped = np.zeros(n, dtype=bool)
         self.nu = nu
         self.tau = np.zeros((n, nu))
         self.contact_force = np.full((n, 2, 3), np.nan)
         self.cop_in_world = np.full((n, 2, 3), np.nan)  # cop_in_sole is derived in arrays()
         self._T_world_soles_start = np.full((2, 4, 4), np.nan)  # before the first tick
-        self.push_force = np.zeros((n, 3))
         self.non_foot_contact = np.zeros(n, dtype=bool)
         self.leg_contact = np.zeros(n, dtype=bool)
-        self.p_world_com_true = np.zeros((n, 3))
 
     def add(
         self,
@@ -135,24 +161,32 @@ class Recorder:
             after.self_penetration if nu else 0.0,
         )
         self.q[k] = q
-        self.com[k] = com
         sample = status.sample
-        self.com_ref[k] = sample.p_world_com
-        self.com_wholebody[k] = status.p_world_com
         zmp = after.p_world_zmp
-        # A plant that knows its ZMP (kinematic) gives it; else the whole-body layer's.
-        self.zmp[k] = zmp if nu == 0 and np.isfinite(zmp).all() else status.zmp_applied
-        self.zmp_contact[k] = zmp
-        self.zmp_cmd[k] = status.zmp_commanded
-        self.zmp_ref[k] = sample.p_world_zmp
+        push = after.push_force_in_world
+        # The row of _VECTORS, in its order. A plant that knows its ZMP (kinematic)
+        # gives it; else the whole-body layer's.
+        np.concatenate(
+            (
+                com,
+                sample.p_world_com,
+                status.p_world_com,
+                zmp if nu == 0 and np.isfinite(zmp).all() else status.zmp_applied,
+                status.zmp_commanded,
+                sample.p_world_zmp,
+                zmp,
+                push[:2] / mass,
+                status.d_hat,
+                status.a_commanded,
+                status.a_achieved,
+                push,
+                after.p_world_com,
+            ),
+            out=self._vectors[k],
+        )
         self.support[k] = STANCE_CODES[sample.phase.stance]
         self.feet_in_contact[k] = after.feet_in_contact
         self.T_world_soles[k] = after.T_world_soles
-        push = after.push_force_in_world
-        self.d[k] = push[:2] / mass
-        self.d_hat[k] = status.d_hat
-        self.a_commanded[k] = status.a_commanded
-        self.a_achieved[k] = status.a_achieved
         self.clamped[k] = status.clamped
         if nu:  # a plant with forces (and torques)
             if command.tau is not None:
@@ -162,9 +196,7 @@ class Recorder:
             if k == 0:
                 self._T_world_soles_start[:] = before.T_world_soles
             self.leg_contact[k] = after.leg_contact
-        self.push_force[k] = push
         self.non_foot_contact[k] = after.non_foot_contact
-        self.p_world_com_true[k] = after.p_world_com
         self.n = k + 1
 
     def cop_in_sole(self) -> NDArray[np.float64]:
