@@ -20,7 +20,8 @@ def serve(requests: Connection, results: Connection) -> None:
     from udewalk.walking.resume_planning import ResumeResult, plan_resumed
 
     try:
-        setup, folder = requests.recv()
+        setup = requests.recv()
+        folder = requests.recv()
     except EOFError:
         return
     planner, failure = None, None

@@ -284,6 +284,13 @@ class ProcessResumePlanner:
         #: How long the last result() waited for the child [s] (wall time).
         self.wait = 0.0
         self._waiting: int | None = None  # the request whose answer is wanted
+        # Made once here, not in the tick that starts the child.
+        package_root = str(Path(__file__).resolve().parents[2])
+        self._env = dict(os.environ)
+        self._env["PYTHONPATH"] = os.pathsep.join(
+            p for p in (package_root, self._env.get("PYTHONPATH", "")) if p
+        )
+        self._setup_bytes = pickle.dumps(setup)
 
     def __getstate__(self) -> dict[str, Any]:
         # A copy (a pickled controller) starts a child of its own when it needs one.
@@ -305,11 +312,6 @@ class ProcessResumePlanner:
         self._folder = _shared_folder()
         request_read, request_write = os.pipe()
         result_read, result_write = os.pipe()
-        package_root = str(Path(__file__).resolve().parents[2])
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(
-            p for p in (package_root, env.get("PYTHONPATH", "")) if p
-        )
         try:
             process = subprocess.Popen(
                 [
@@ -322,7 +324,7 @@ class ProcessResumePlanner:
                 pass_fds=(request_read, result_write),
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,  # PlaCo's prints would mix into a --json output
-                env=env,
+                env=self._env,
             )
         finally:
             os.close(request_read)
@@ -333,7 +335,8 @@ class ProcessResumePlanner:
         self._finalizer = weakref.finalize(
             self, _stop, process, [self._requests, self._results], self._folder
         )
-        self._requests.send((self.setup, self._folder))
+        self._requests.send_bytes(self._setup_bytes)
+        self._requests.send(self._folder)
 
     def submit(self, request: ResumeRequest) -> None:
         """Send ``request`` to the child (started if it is not)."""

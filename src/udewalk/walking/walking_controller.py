@@ -106,6 +106,7 @@ class _PendingResume:
     t_request: float
     t_switch: float
     queued: VelocityCommand | None  # the command the plan took (given back if cancelled)
+    request: ResumeRequest | None  # until sent, in the tick after the one that asks
 
 
 class WalkingController:
@@ -245,8 +246,11 @@ class WalkingController:
         self._pending_resume: _PendingResume | None = None
         self._resume_planner: ResumePlanner | None = None
         self._resumer_prepared = False
+        self._release_due = False
         self.resume_planning = resume_planning
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
+        if self._planner is not None and self.stepping is not None:
+            self._resumer()  # its set-up here, not in a tick (no process yet)
 
     def _footsteps(
         self,
@@ -446,10 +450,14 @@ class WalkingController:
         pending = self._pending_resume
         if pending is not None:
             if pending.recovery is reference:
+                resumer = self._resumer()
+                if pending.request is not None:  # its own tick: the request's pickling
+                    resumer.submit(pending.request)
+                    pending.request = None
                 if t >= pending.t_switch - 1e-9:
                     self._switch(t, pending)
                 else:
-                    self._resume_planner.advance()  # type: ignore[union-attr]
+                    resumer.advance()
                 return
             self._cancel_resume()
         resumer = self._resumer()
@@ -474,24 +482,22 @@ class WalkingController:
         try:
             request = self._resume_request(nominal, t_interrupted, feet)
         except (PlanningError, InvalidParameterError) as exc:
-            self._interrupted = None
+            request = None
             self.resume_failures.append(f"t={t:.3f}: {exc}")
-            return
-        if request is None:
+        if request is None:  # the walk stays standing where the recovery left it
             self._interrupted = None
+            self._release_resumer()
             return
         footstep_plan, timing = request
         assert self._planner is not None
-        resumer.submit(
-            ResumeRequest(
-                footstep_plan,
-                np.array(reference.com(t_switch), dtype=float),
-                timing,
-                PlacoRobotState.of(self._planner.robot),
-                self.dt,
-            )
+        asked = ResumeRequest(
+            footstep_plan,
+            np.array(reference.com(t_switch), dtype=float),
+            timing,
+            PlacoRobotState.of(self._planner.robot),
+            self.dt,
         )
-        self._pending_resume = _PendingResume(reference, t, t_switch, queued)
+        self._pending_resume = _PendingResume(reference, t, t_switch, queued, asked)
 
     def _resumer(self) -> ResumePlanner:
         """The resume planner (made on first use, of :attr:`resume_planning`)."""
@@ -515,9 +521,7 @@ class WalkingController:
         assert resumer is not None and self.stepping is not None
         result = resumer.result()
         wait = resumer.wait
-        if resumer.mode == "process":
-            resumer.release()  # started again at the next recovery
-            self._resumer_prepared = False
+        self._release_due = True  # in the next tick (closing its pipes and folder)
         self._pending_resume = None
         self._interrupted = None
         self.resume_log.append(
@@ -540,6 +544,13 @@ class WalkingController:
         self.stepping.recovery_steps = 0
         self.stepping.resumed_at.append(t)
         self.resumed_at.append(t)
+
+    def _release_resumer(self) -> None:
+        """Let the resume planner's child process go (started again at the next
+        recovery; it exits by itself, no wait)."""
+        if self._resume_planner is not None and self._resumer_prepared:
+            self._resume_planner.release()
+            self._resumer_prepared = False
 
     def _cancel_resume(self) -> None:
         """Drop the resumed walk asked for (a recovery step came first)."""
@@ -738,6 +749,9 @@ class WalkingController:
         if self._failed is not None:
             return self._failed
         self._used = True
+        if self._release_due:
+            self._release_due = False
+            self._release_resumer()
         if self.stepping is not None:
             d_hat = self._status.d_hat if self._status is not None else np.zeros(2)
             replanned = self.stepping.check(
