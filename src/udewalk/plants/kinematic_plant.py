@@ -56,6 +56,11 @@ SOLE_FRAMES = ("left_foot", "right_foot")
 #: The contact forces and CoPs, not modelled (shape (2, 3), read-only: one for all truths).
 _UNKNOWN = np.full((2, 3), np.nan)
 _UNKNOWN.flags.writeable = False
+#: ``feet_in_contact`` of each contact pattern of the two soles (read-only).
+_FEET_IN_CONTACT: dict[tuple[bool, ...], NDArray[np.bool_]] = {}
+for _pattern in ((False, False), (False, True), (True, False), (True, True)):
+    _FEET_IN_CONTACT[_pattern] = np.array(_pattern)
+    _FEET_IN_CONTACT[_pattern].flags.writeable = False
 #: No push (read-only: one for all truths).
 _NO_PUSH = np.zeros(3)
 _NO_PUSH.flags.writeable = False
@@ -231,20 +236,23 @@ class KinematicPlant(Plant):
         zmp: NDArray[np.float64],
         push: NDArray[np.float64],
     ) -> PlantTruth:
-        x, y, z, w = self._q[3:7].tolist()
+        base_z, x, y, z, w = self._q[2:7].tolist()
+        feet = _FEET_IN_CONTACT.get(tuple(touching))
+        if feet is None:
+            feet = np.array(touching)
         return unchecked(
             PlantTruth,
             t=self.t,
             p_world_com=p_world_com,
             v_world_com=v_world_com,
             push_force_in_world=np.asarray(push, dtype=float),
-            feet_in_contact=np.array(touching),
+            feet_in_contact=feet,
             T_world_soles=soles,
             foot_force_in_world=_UNKNOWN,  # forces and CoPs are not modelled
             cop_in_world=_UNKNOWN,
             p_world_zmp=np.asarray(zmp, dtype=float),
             non_foot_contact=False,
-            base_height=float(self._q[2]) - self.floor_height,
+            base_height=base_z - self.floor_height,
             base_tilt=_tilt(x, y, z, w),
             min_leg_distance=math.nan,
             self_penetration=0.0,

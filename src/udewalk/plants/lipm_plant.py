@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -155,19 +156,22 @@ class LipmPlant(Plant):
         t0 = self.t
         t1 = (self._ticks + 1) * self._dt
         pushes = self.pushes.pushes
-        times = [t0, t1]
-        for push in pushes:
-            times += [b for b in (push.start, push.end) if t0 < b < t1]
-        times.sort()
         w = self.params.omega
-        mw2 = self.params.mass * w * w
         # Per axis on Python floats: the same operations, in the same order, as on
         # numpy's (2,) arrays (elementwise IEEE arithmetic), without their overhead.
         cx, cy, vx, vy = self._state
         px, py = p.tolist()
         ix = iy = 0.0  # integral of F_xy over the tick [N s]
         fx = fy = 0.0  # the force without pushes (PushSchedule.force_at's zeros)
-        for a, b in zip(times[:-1], times[1:], strict=True):
+        pieces: Iterable[tuple[float, float]] = ((t0, t1),)
+        if pushes:  # the tick split at the pushes' starts and ends
+            times = [t0, t1]
+            for push in pushes:
+                times += [b for b in (push.start, push.end) if t0 < b < t1]
+            times.sort()
+            pieces = zip(times[:-1], times[1:], strict=True)
+        mw2 = self.params.mass * w * w
+        for a, b in pieces:
             h = b - a
             if h <= 0.0:
                 continue
