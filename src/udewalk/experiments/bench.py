@@ -7,9 +7,11 @@
   simulator step (``mujoco.mj_step``, or ``mj_step1`` + ``mj_step2``) and the
   whole-body QP (``placo.DynamicsSolver.solve``), timed by wrapping them during
   that same run: their sum per tick is the *native floor*;
-- the kinematic walk (inverse kinematics on the kinematic plant), and PlaCo's
-  own walk loop on the same robot, plan and rate (``WalkTasks`` updated from
-  the trajectory, ``KinematicsSolver.solve``, ``update_kinematics``);
+- the kinematic walk (inverse kinematics on the kinematic plant) with its IK
+  QP (``placo.KinematicsSolver.solve``, timed by wrapping it in that run), and
+  PlaCo's own walk loop on the same robot, plan and rate (``WalkTasks`` updated
+  from the trajectory, ``KinematicsSolver.solve``, ``update_kinematics``; no
+  posture task, so its QP is smaller than the walk's);
 - the start-up (robot, plan, controller and plant built, up to the first
   tick), the memory a 60 s walk's recorder takes, and the peak resident size
   of the process;
@@ -237,6 +239,8 @@ def bench_ratios(figures: dict[str, Any]) -> dict[str, float]:
 
     - ``mujoco_tick_over_floor``: MuJoCo walk mean tick / native floor (goal <= 1.3);
     - ``kinematic_tick_over_placo_loop``: kinematic walk tick / PlaCo's loop (goal <= 2);
+    - ``kinematic_tick_over_ik_solve``: kinematic walk tick / its IK QP solve (what
+      the tick costs around its own native QP);
     - ``mujoco_real_time_factor``: simulated time per wall time (goal >= 2.5 idle);
     - ``mujoco_tick_median_over_floor_median``: median tick / (median ``mj_step`` +
       median QP solve), the comparison that holds on a loaded machine.
@@ -251,6 +255,7 @@ def bench_ratios(figures: dict[str, Any]) -> dict[str, float]:
     return {
         "mujoco_tick_over_floor": ratio(mj["tick_ms_mean"], mj["floor_ms"]),
         "kinematic_tick_over_placo_loop": ratio(kin["tick_ms_mean"], kin["placo_loop_tick_ms"]),
+        "kinematic_tick_over_ik_solve": ratio(kin["tick_ms_mean"], kin.get("ik_solve_ms_mean")),
         "mujoco_real_time_factor": ratio(mj["dt_ms"], mj["tick_ms_mean"]),
         "mujoco_tick_median_over_floor_median": ratio(
             mj.get("tick_ms_median"), mj.get("floor_ms_median")
@@ -449,8 +454,16 @@ def _recorder_mb(capacity: int, nq: int, nu: int) -> float:
 
 
 def bench_kinematic_walk(robot: str, steps: int, step_length: float | None) -> dict[str, Any]:
-    """The kinematic walk's ticks, and PlaCo's own walk loop on the same plan and rate."""
-    out, prepared, _ = _timed_walk(robot, steps, step_length, "lipm")
+    """The kinematic walk's ticks, its IK solves (PlaCo's ``KinematicsSolver.solve``,
+    timed by wrapping it in that run: the native floor of the IK), and PlaCo's own
+    walk loop on the same plan and rate."""
+    import placo
+
+    timer = CallTimer((placo.KinematicsSolver, "solve"))
+    out, prepared, _ = _timed_walk(robot, steps, step_length, "lipm", timer)
+    solves = timer.durations["solve"]
+    out["ik_solve_ms_mean"] = 1e3 * timer.total("solve") / max(out["ticks"], 1)
+    out["ik_solve_ms_median"] = _ms(solves)["median"]
     out["placo_loop_tick_ms"] = placo_walk_loop_ms(prepared.robot, prepared.controller)
     return out
 
@@ -507,7 +520,7 @@ def run_bench(
         ``mujoco_walk`` (``tick_ms_mean``, ``tick_ms_p99``, ``floor_ms``,
         ``real_time_factor``, the controller's ``controller_tick_ms_p99`` and
         ``_max``, the native calls, ``mujoco_settings``), ``kinematic_walk``
-        (``tick_ms_mean``, ``placo_loop_tick_ms``), ``startup_s`` (the MuJoCo
+        (``tick_ms_mean``, ``placo_loop_tick_ms``, ``ik_solve_ms_mean``), ``startup_s`` (the MuJoCo
         walk's, the first in the process), ``import_s``, ``peak_rss_mb``,
         ``recorder_mb_60s``, ``ratios`` (:func:`bench_ratios`) and ``machine``
         (cores, load averages before and after).
