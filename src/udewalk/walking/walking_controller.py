@@ -45,6 +45,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from udewalk._records import unchecked
 from udewalk._validation import finite_array
 from udewalk.control import ComController
 from udewalk.errors import InvalidParameterError, PlanningError, SolverError
@@ -882,7 +883,9 @@ class WalkingController:
         omega2 = id_.lipm_omega2(cmd.p_world_com)
         zmp_applied = cmd.p_world_com[:2] - cmd.a_world_com_achieved[:2] / omega2
         v_next = v + cmd.qdd * self.dt
-        self._status = WalkingStatus(
+        # The per-tick records without their frozen __init__ (every field given).
+        self._status = unchecked(
+            WalkingStatus,
             t=t,
             sample=sample,
             p_world_com=cmd.p_world_com,
@@ -897,13 +900,17 @@ class WalkingController:
             wholebody_com_error=float(np.linalg.norm(cmd.p_world_com - sample.p_world_com)),
             wholebody_solve_time=cmd.solve_time,
         )
-        return JointCommand(
+        return unchecked(
+            JointCommand,
             ok=True,
             tau=cmd.tau,
             q=pin.integrate(model, q, v_next * self.dt),
             v=v_next,
             a=cmd.qdd,
             p_world_zmp=zmp_applied,
+            failure=None,
+            message="",
+            constraint_group=None,
         )
 
     def _step_kinematic(
@@ -922,17 +929,27 @@ class WalkingController:
         clamped = not polygon.contains(com.zmp, tolerance=0.0)
         zmp = polygon.clamp(com.zmp) if clamped else com.zmp
         # The LIPM over the tick with the ZMP held (the motion the IK is asked for).
-        w = self.params.omega
-        ch, sh = math.cosh(w * self.dt), math.sinh(w * self.dt)
-        c_next = zmp + (c[:2] - zmp) * ch + cd[:2] / w * sh
-        cd_next = (c[:2] - zmp) * w * sh + cd[:2] * ch
-        a_applied = (cd_next - cd[:2]) / self.dt
+        # Per axis in Python floats: the same operations in the same order as on the
+        # (2,) arrays, so the same values bit for bit, without numpy's per-call cost.
+        w, dt = self.params.omega, self.dt
+        ch, sh = math.cosh(w * dt), math.sinh(w * dt)
+        (zx, zy), (x, y), (vx, vy) = zmp.tolist(), c[:2].tolist(), cd[:2].tolist()
+        x_next = zx + (x - zx) * ch + vx / w * sh
+        y_next = zy + (y - zy) * ch + vy / w * sh
+        a_applied = np.array(
+            [
+                ((x - zx) * w * sh + vx * ch - vx) / dt,
+                ((y - zy) * w * sh + vy * ch - vy) / dt,
+            ]
+        )
         if self.config.anti_windup:
             self.com_controller.report_applied(a_applied)
         t_next = t + self.dt
         later = self._sample(min(t_next, self.reference.t_end))
-        targets = WholeBodyTargets(
-            p_world_com=np.array([c_next[0], c_next[1], later.p_world_com[2]]),
+        # Without WholeBodyTargets' checks: the plan's samples, checked when it was made.
+        targets = unchecked(
+            WholeBodyTargets,
+            p_world_com=np.array([x_next, y_next, later.p_world_com[2]]),
             T_world_left=later.T_world_left,
             T_world_right=later.T_world_right,
             R_world_trunk=later.R_world_trunk,
@@ -949,7 +966,8 @@ class WalkingController:
                 f"CoM error {solution.com_error:.4f} m, sole error {solution.foot_error:.4f} m "
                 f"(threshold {ik.settings.divergence_threshold} m)"
             )
-        self._status = WalkingStatus(
+        self._status = unchecked(
+            WalkingStatus,
             t=t,
             sample=sample,
             p_world_com=c,
@@ -976,11 +994,15 @@ class WalkingController:
                 message=message,
             )
         mapping = self.configuration_map
-        return JointCommand(
+        return unchecked(
+            JointCommand,
             ok=True,
             tau=None,
             q=mapping.q_from_placo(solution.q),
             v=mapping.v_from_placo(solution.dq),
             a=None,
             p_world_zmp=zmp,
+            failure=None,
+            message="",
+            constraint_group=None,
         )
