@@ -307,3 +307,59 @@ def test_auto_plans_in_the_tick_inside_a_daemonic_worker(walk, monkeypatch) -> N
         walk._resume_planner = None
     with pytest.raises(InvalidParameterError, match="resume_planning"):
         WalkingController(walk.robot, walk.config, resume_planning="thread")
+
+
+def _timeless(x):
+    """A summary without its timings (wall and CPU times, tick-time figures)."""
+    if isinstance(x, dict):
+        return {
+            k: _timeless(v)
+            for k, v in x.items()
+            if not any(s in k for s in ("time", "_ms", "wall", "timing", "files"))
+        }
+    if isinstance(x, list):
+        return [_timeless(v) for v in x]
+    return x
+
+
+@pytest.mark.slow
+def test_a_mujoco_push_resumes_the_same_whether_planned_in_the_tick_or_the_child(
+    monkeypatch,
+) -> None:
+    """Talos in MuJoCo, pushed 300 N at 270 deg for 0.1 s mid-step while walking: it
+    steps, stands, and resumes its walk RESUME_LATENCY after it was found at rest;
+    with the plan made in the tick or in the child process the run is the same to
+    the last bit (every recorded array but the timings, the whole summary but its
+    timings), the child's plan was ready in time and the child is gone."""
+    from udewalk.experiments.push import PushSetup, run_push
+    from udewalk.walking import walking_controller
+
+    built = []
+    original = walking_controller.WalkingController.__init__
+
+    def init(self, *args, **kwargs):
+        kwargs["resume_planning"] = mode
+        original(self, *args, **kwargs)
+        built.append(self)
+
+    monkeypatch.setattr(walking_controller.WalkingController, "__init__", init)
+    setup = PushSetup(
+        robot="talos", force=300.0, direction_deg=270.0, phase="walking", stepping=True
+    )
+    runs = {}
+    for mode in ("inline", "process"):
+        result = run_push(setup, record=True)
+        runs[mode] = (result.to_dict(), result.recording.arrays, built[-1])
+    (inline, a, ci), (process, b, cp) = runs["inline"], runs["process"]
+    assert inline["outcome"] == "recovered"
+    log = cp.resume_log
+    assert len(log) == 1 and log[0]["planning"] == "process" and not log[0]["failed"]
+    assert log[0]["t_switch"] == pytest.approx(
+        log[0]["t_request"] + walking_controller.RESUME_LATENCY, abs=1.5e-3
+    )
+    assert cp.resumed_at == ci.resumed_at == [log[0]["t_switch"]]
+    assert _timeless(inline) == _timeless(process)
+    for name in a:
+        if "time" not in name:
+            np.testing.assert_array_equal(np.asarray(b[name]), np.asarray(a[name]), err_msg=name)
+    assert cp._resume_planner._process is None or cp._resume_planner._process.poll() is not None
