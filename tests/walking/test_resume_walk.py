@@ -256,7 +256,8 @@ def test_the_child_process_plans_the_resumed_walk_bit_for_bit_as_the_tick(walk) 
 def test_a_failed_plan_or_a_dead_child_is_a_result_not_an_exception(walk) -> None:
     """Footsteps PlaCo cannot walk (two on one side) fail the same way in the tick and
     in the child: an error in the result; a child killed before it answers is one
-    too ("exited"), and the next request starts a new child."""
+    too ("exited", marked lost: the controller then makes the plan in the tick), and
+    the next request starts a new child."""
     import dataclasses
 
     from udewalk.planning.footsteps import FootstepPlan
@@ -279,6 +280,7 @@ def test_a_failed_plan_or_a_dead_child_is_a_result_not_an_exception(walk) -> Non
         child._process.kill()
         dead = child.result()
         assert dead.reference is None and "exited" in dead.error
+        assert dead.lost and not there.lost and not here.lost  # a lost child, not a bad plan
         child.submit(good)
         assert child.result().error is None
     finally:
@@ -330,7 +332,8 @@ def test_a_mujoco_push_resumes_the_same_whether_planned_in_the_tick_or_the_child
     steps, stands, and resumes its walk RESUME_LATENCY after it was found at rest;
     with the plan made in the tick or in the child process the run is the same to
     the last bit (every recorded array but the timings, the whole summary but its
-    timings), the child's plan was ready in time and the child is gone."""
+    timings), the child's plan was ready in time and the child is gone. A child
+    killed after the request changes nothing either: the switch tick plans inline."""
     from udewalk.experiments.push import PushSetup, run_push
     from udewalk.walking import walking_controller
 
@@ -350,6 +353,19 @@ def test_a_mujoco_push_resumes_the_same_whether_planned_in_the_tick_or_the_child
     for mode in ("inline", "process"):
         result = run_push(setup, record=True)
         runs[mode] = (result.to_dict(), result.recording.arrays, built[-1])
+    # A child that dies after the request: the plan is made in the switch tick instead.
+    submit = ProcessResumePlanner.submit
+
+    def submit_and_kill(self, request):
+        submit(self, request)
+        self._process.kill()
+
+    monkeypatch.setattr(ProcessResumePlanner, "submit", submit_and_kill)
+    mode = "process"
+    lost = run_push(setup, record=True)
+    assert built[-1].resume_log[0]["fallback"] is not None
+    assert built[-1].resume_log[0]["planning"] == "inline" and built[-1].resume_failures == []
+    assert _timeless(lost.to_dict()) == _timeless(runs["inline"][0])
     (inline, a, ci), (process, b, cp) = runs["inline"], runs["process"]
     assert inline["outcome"] == "recovered"
     log = cp.resume_log

@@ -167,11 +167,14 @@ class ResumeResult:
         reference: The plan from its own ``t = 0``, sampled (None on failure).
         error: What failed (None on success).
         cpu_time: CPU time of planning and sampling, where it ran [s].
+        lost: The child process was lost before it answered (the plan itself did
+            not fail: the caller may make it elsewhere).
     """
 
     reference: SampledWalkReference | None
     error: str | None
     cpu_time: float
+    lost: bool = False
 
 
 def plan_resumed(planner: PlacoWalkPlanner, request: ResumeRequest) -> ResumeResult:
@@ -390,7 +393,10 @@ class ProcessResumePlanner:
             code = None if self._process is None else self._process.poll()
             self.close()
             return ResumeResult(
-                None, f"the resume planning process exited (code {code}): {exc!r}", 0.0
+                None,
+                f"the resume planning process exited (code {code}): {exc!r}",
+                0.0,
+                lost=True,
             )
         result, self._answer, self._waiting = self._answer, None, None
         return result

@@ -107,6 +107,7 @@ class _PendingResume:
     t_request: float
     t_switch: float
     queued: VelocityCommand | None  # the command the plan took (given back if cancelled)
+    asked: ResumeRequest
     request: ResumeRequest | None  # until sent, in the tick after the one that asks
 
 
@@ -248,6 +249,9 @@ class WalkingController:
         self._resume_planner: ResumePlanner | None = None
         self._resumer_prepared = False
         self._release_due = False
+        #: Why resumes are planned in the tick though a child process was asked for
+        #: (it could not be started), else None.
+        self.resume_fallback: str | None = None
         self.resume_planning = resume_planning
         self._samples: list[tuple[float, WalkReference | None, ReferenceSample]] = []
         if self._planner is not None and self.stepping is not None:
@@ -453,7 +457,11 @@ class WalkingController:
             if pending.recovery is reference:
                 resumer = self._resumer()
                 if pending.request is not None:  # its own tick: the request's pickling
-                    resumer.submit(pending.request)
+                    try:
+                        resumer.submit(pending.request)
+                    except OSError as exc:  # no child process here: the same plan inline
+                        resumer = self._fall_back_inline(f"{exc!r}")
+                        resumer.submit(pending.request)
                     pending.request = None
                 if t >= pending.t_switch - 1e-9:
                     self._switch(t, pending)
@@ -463,7 +471,10 @@ class WalkingController:
             self._cancel_resume()
         resumer = self._resumer()
         if not self._resumer_prepared:
-            resumer.prepare()  # a child process starts planning's set-up now
+            try:
+                resumer.prepare()  # a child process starts planning's set-up now
+            except OSError as exc:  # no child process here: the same plans inline
+                self._fall_back_inline(f"{exc!r}")
             self._resumer_prepared = True
         phase = reference.phase_at(t)
         if phase is not reference.phases[-1] or t - phase.t_start < RESUME_DELAY:
@@ -498,7 +509,7 @@ class WalkingController:
             PlacoRobotState.of(self._planner.robot),
             self.dt,
         )
-        self._pending_resume = _PendingResume(reference, t, t_switch, queued, asked)
+        self._pending_resume = _PendingResume(reference, t, t_switch, queued, asked, asked)
 
     def _resumer(self) -> ResumePlanner:
         """The resume planner (made on first use, of :attr:`resume_planning`)."""
@@ -522,6 +533,13 @@ class WalkingController:
         assert resumer is not None and self.stepping is not None
         result = resumer.result()
         wait = resumer.wait
+        fallback = None
+        if result.lost:  # the child died: the same plan made here (the run as inline)
+            fallback = result.error
+            assert self._planner is not None
+            inline = InlineResumePlanner(self._planner)
+            inline.submit(pending.asked)
+            result = inline.result()
         self._release_due = True  # in the next tick (closing its pipes and folder)
         self._pending_resume = None
         self._interrupted = None
@@ -529,10 +547,11 @@ class WalkingController:
             {
                 "t_request": pending.t_request,
                 "t_switch": t,
-                "planning": resumer.mode,
+                "planning": resumer.mode if fallback is None else "inline",
                 "plan_cpu_s": result.cpu_time,
                 "wait_s": wait,
                 "failed": result.error is not None,
+                "fallback": fallback,
             }
         )
         if result.reference is None:
@@ -545,6 +564,17 @@ class WalkingController:
         self.stepping.recovery_steps = 0
         self.stepping.resumed_at.append(t)
         self.resumed_at.append(t)
+
+    def _fall_back_inline(self, reason: str) -> InlineResumePlanner:
+        """Plan resumes in the tick from now on (a child process cannot be started
+        here: ``reason``, kept in :attr:`resume_log`'s next entry)."""
+        assert self._planner is not None
+        if self._resume_planner is not None:
+            self._resume_planner.close()
+        inline = InlineResumePlanner(self._planner)
+        self._resume_planner = inline
+        self.resume_fallback = reason
+        return inline
 
     def _release_resumer(self) -> None:
         """Let the resume planner's child process go (started again at the next
