@@ -27,6 +27,10 @@ TOLERANCE = 1e-3
 
 
 def _adjuster(max_step_length: float = 0.35, **changes: object) -> StepAdjuster:
+    # These cases hold the ZMP at the landed sole after touchdown (the LIPM below): the
+    # reference's convergence to the feet's midpoint with a ratio near 0, so no step
+    # lands outboard of its capture point (tests/planning/test_touchdown_aim.py).
+    changes.setdefault("dcm_convergence_ratio", 0.01)
     config = StepAdjusterConfig.for_robot(max_step_length, FOOT_WIDTH, 0.2, **changes)
     return StepAdjuster(OMEGA, config, FOOT_LENGTH, FOOT_WIDTH)
 

@@ -417,11 +417,18 @@ class StepAdjuster:
             p + (np.asarray(xi_e, dtype=float)[:2] - p) * math.exp(self.omega * duration)
         )
 
+    def sole_room(self, margin: float) -> NDArray[np.float64]:
+        """Half-sizes ``(x, y)`` [m] of the sole less ``margin``, the margin at most
+        half the half-size on each axis: a margin set for a wide sole (Talos' 13.4 cm)
+        leaves a narrow one (G1's 5 cm, 2.5 cm a side: ``zmp_margin`` 3 cm) half its
+        room, not none."""
+        half = np.array([self.foot_length, self.foot_width]) / 2.0
+        return np.asarray(half - np.minimum(margin, half / 2.0))
+
     def capture_region(self) -> NDArray[np.float64]:
         """Half-sizes ``(x, y)`` [m] of the region around a sole centre that holds
-        the capture point (sole half-size less ``capture_margin``, at least 1 mm)."""
-        m = self.config.capture_margin
-        return np.maximum([self.foot_length / 2 - m, self.foot_width / 2 - m], 1e-3)
+        the capture point (:meth:`sole_room` of ``capture_margin``)."""
+        return self.sole_room(self.config.capture_margin)
 
     def needs_step(self, xi_e: ArrayLike, xi_nominal: ArrayLike, R_world_sole: ArrayLike) -> bool:
         """Whether the effective capture point is farther from the plan's (same
@@ -442,8 +449,8 @@ class StepAdjuster:
         self, xi_e: ArrayLike, T_world_stance: ArrayLike, room: ArrayLike | None = None
     ) -> NDArray[np.float64]:
         """The ZMP of a swing on ``T_world_stance`` [m], shape (2,): the point of the
-        sole nearest ``xi_e``, ``zmp_margin`` inside its edges (the ankle holds it
-        there while the capture point runs away from it).
+        sole nearest ``xi_e``, ``zmp_margin`` inside its edges (:meth:`sole_room`; the
+        ankle holds it there while the capture point runs away from it).
 
         Args:
             xi_e: Effective capture point [m], shape (2,).
@@ -454,8 +461,7 @@ class StepAdjuster:
         T = np.asarray(T_world_stance, dtype=float)
         R, p = T[:2, :2], T[:2, 3]
         if room is None:
-            m = self.config.zmp_margin
-            room = np.maximum([self.foot_length / 2 - m, self.foot_width / 2 - m], 0.0)
+            room = self.sole_room(self.config.zmp_margin)
         half = np.asarray(room, dtype=float)
         local = np.clip(R.T @ (np.asarray(xi_e, dtype=float)[:2] - p), -half, half)
         return np.asarray(p + R @ local)
@@ -470,6 +476,46 @@ class StepAdjuster:
         if gap0 == 0.0 or gap1 / gap0 <= 1.0:
             return None
         return math.log(gap1 / gap0) / self.omega
+
+    def _touchdown_aim(
+        self, x: NDArray[np.float64], sign: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The aim of the offset ``b`` where the support after touchdown asks for it,
+        or None (``x = (u, sigma, b)`` a solution in the stance sole frame, the swing
+        foot on the ``sign`` side).
+
+        After touchdown the reference's capture point converges to the feet's
+        midpoint ``g = u / 2`` at ``k = ratio * omega``
+        (:class:`~udewalk.planning.recovery_reference.RecoveryStepReference`), which
+        needs the ZMP ``p = xi + (k / omega) (xi - g)``: with ``xi = u + b`` and
+        ``rho = k / omega``, ``p - u = (1 + rho) b + (rho / 2) u``, beyond the
+        capture point, away from the stance foot. Where that ZMP would leave the
+        landed sole's capture region outward (per axis, ``o`` the axis' direction
+        of the step, ``zeta`` the region's half-size), the foot lands outboard of
+        the capture point instead:
+
+        .. math::
+
+            o\\, b = \\frac{\\zeta - (\\rho / 2)\\, o\\, u}{1 + \\rho}
+            \\quad\\Leftrightarrow\\quad b = \\beta - \\kappa u, \\qquad
+            \\beta = \\frac{o \\zeta}{1 + \\rho}, \\; \\kappa = \\frac{\\rho}{2 (1 + \\rho)},
+
+        and the capture point at touchdown lies inside the double support, not on
+        a sole that cannot hold the ZMP it needs. It binds when the step is wider
+        than ``2 zeta / rho`` (a narrow sole's lateral step: G1's 5 cm sole beyond
+        10 cm, Talos' 13.4 cm sole beyond 38 cm). Returns ``(kappa, beta)`` per axis
+        (0 where the aim does not bind).
+        """
+        rho = self.config.dcm_convergence_ratio
+        u, b = x[:2], x[3:5]
+        o = np.array([1.0 if u[0] >= 0.0 else -1.0, sign])
+        zeta = self._region
+        binds = o * ((1.0 + rho) * b + 0.5 * rho * u) > zeta + 1e-9
+        if not np.any(binds):
+            return None
+        kappa = np.where(binds, rho / (2.0 * (1.0 + rho)), 0.0)
+        beta = np.where(binds, o * zeta / (1.0 + rho), 0.0)
+        return kappa, beta
 
     # ------------------------------------------------------------ the QP
     def adjust(
@@ -571,6 +617,21 @@ class StepAdjuster:
         if z_sol is None and G is not None:
             z_sol = solve_proxqp(P, q, None, None, A, b, lb, ub, self._workspace)
             G = h = None
+        # The QP's last two variables are ``b' = b - beta + kappa u`` (the offset from
+        # the aim, :meth:`_touchdown_aim`); ``b`` itself unless the aim binds.
+        kappa, beta = np.zeros(2), np.zeros(2)
+        if z_sol is not None:
+            aim = self._touchdown_aim(np.asarray(z_sol), sign)
+            if aim is not None:
+                kappa, beta = aim
+                A2, b2, q2 = A.copy(), b - beta, q.copy()
+                A2[[0, 1], [0, 1]] = 1.0 - kappa
+                q2[3:] = np.where(kappa > 0.0, 0.0, q[3:])
+                again = solve_proxqp(P, q2, G, h, A2, b2, lb, ub, self._workspace)
+                if again is not None:
+                    z_sol, A, b, q = again, A2, b2, q2
+                else:
+                    kappa, beta = np.zeros(2), np.zeros(2)
         if z_sol is None:
             status = "failed"
             u = np.clip(u_nom, lb[:2], ub[:2])
@@ -601,7 +662,8 @@ class StepAdjuster:
                 x = np.asarray(again)
                 clamped, timing_clamped, travel, captured = limits(x)
         solve_time = time.perf_counter() - start
-        u, sigma, offset = x[:2], float(x[2]), x[3:]
+        u, sigma = x[:2], float(x[2])
+        offset = x[3:] + beta - kappa * u
         remaining = math.log(max(sigma, 1.0)) / w
         landing = p + R @ u
         return StepAdjustment(

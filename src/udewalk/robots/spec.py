@@ -476,6 +476,34 @@ class GaitOverrides(GaitSpec):
 
 
 @dataclass(frozen=True)
+class SteppingSpec:
+    """The spec's optional ``[stepping]`` table: the robot's own reactive-stepping
+    fields (:func:`udewalk.walking.stepping.default_adjuster_config`).
+
+    Attributes:
+        min_step_duration: Shortest swing of a recovery step [s]; None: the step
+            adjuster's default (0.3 s). While a standing robot's swing foot is in the
+            air the ZMP sits on the stance sole and the capture point runs sideways
+            away from it as ``e^{omega T}``; a short-legged robot can swing faster.
+    """
+
+    min_step_duration: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "min_step_duration", _phase_duration("min_step_duration", self.min_step_duration)
+        )
+
+    def given(self) -> dict[str, float]:
+        """The fields that are set (not None), by name."""
+        return {
+            f.name: value
+            for f in dataclasses.fields(self)
+            if (value := getattr(self, f.name)) is not None
+        }
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     """Everything udewalk needs to know about one humanoid besides its URDF.
 
@@ -493,6 +521,7 @@ class RobotSpec:
             start at 0 (or at the middle of their range if 0 is outside it).
         gait: Gait parameters of the ``[walking]`` table (None fields take the
             walk's defaults).
+        stepping: Reactive-stepping fields of the optional ``[stepping]`` table.
         description: One line for humans.
         source: The spec file, or None for a spec built in code.
         com_height_auto: ``walking.com_height = "auto"``: the loader's
@@ -510,6 +539,7 @@ class RobotSpec:
     max_step_length: float
     initial_posture: tuple[tuple[str, float], ...] = ()
     gait: GaitSpec = GaitSpec()
+    stepping: SteppingSpec = SteppingSpec()
     description: str = ""
     source: Path | None = None
     com_height_auto: bool = False
@@ -609,6 +639,18 @@ class RobotSpec:
         max_step_length = walking.required("max_step_length", (int, float))
         gait = _gait(walking)
         walking.reject_unknown()
+        stepping = SteppingSpec()
+        if "stepping" in fields.data:
+            table = fields.table("stepping")
+            try:
+                stepping = SteppingSpec(
+                    min_step_duration=table.optional("min_step_duration", (int, float))
+                )
+            except InvalidParameterError as exc:
+                raise RobotSpecError(
+                    f"stepping.{exc.name}: {exc.reason}, got {exc.value!r}"
+                ) from None
+            table.reject_unknown()
         posture = fields.optional("initial_posture", dict) or {}
         name = fields.required("name", str)
         description = fields.optional("description", str) or ""
@@ -627,6 +669,7 @@ class RobotSpec:
             com_height_auto=com_height_auto,
             max_step_length=max_step_length,
             gait=gait,
+            stepping=stepping,
             initial_posture=tuple(
                 (joint, _number(f"initial_posture.{joint}", angle))
                 for joint, angle in posture.items()

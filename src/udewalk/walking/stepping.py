@@ -50,7 +50,8 @@ def default_adjuster_config(robot: Any, **changes: object) -> StepAdjusterConfig
     """:meth:`StepAdjusterConfig.for_robot` for ``robot``: its step-length limit, sole
     width, the spacing of its soles and the gap between its legs (:func:`leg_gap`)
     at its initial posture, the swing speed of its gait table (twice the step limit
-    in the fastest single support), with ``changes``."""
+    in the fastest single support), the fields of its spec's ``[stepping]`` table
+    (:class:`~udewalk.robots.spec.SteppingSpec`), with ``changes``."""
     left = np.asarray(robot.frame_placement("left_foot").translation)
     right = np.asarray(robot.frame_placement("right_foot").translation)
     spacing = float(np.linalg.norm((left - right)[:2]))
@@ -61,6 +62,9 @@ def default_adjuster_config(robot: Any, **changes: object) -> StepAdjusterConfig
         # in the spec's fastest single support.
         fastest = min(float(row.single_support_duration) for row in rows)
         fields["max_swing_speed"] = 2.0 * float(robot.spec.max_step_length) / fastest
+    stepping = getattr(robot.spec, "stepping", None)
+    if stepping is not None:
+        fields.update(stepping.given())
     fields.update(changes)
     return StepAdjusterConfig.for_robot(
         robot.spec.max_step_length,
@@ -443,9 +447,7 @@ class Stepping:
             # A walk's ZMP sits near the stance centre: the ankle moves it toward the
             # deviation, within the sole less the margin.
             R = stance.T_world_sole[:2, :2]
-            room = np.maximum(
-                np.array([adjuster.foot_length, adjuster.foot_width]) / 2 - cfg.zmp_margin, 0.0
-            )
+            room = adjuster.sole_room(cfg.zmp_margin)
             p_zmp = p_stance + R @ np.clip(R.T @ (xi_e - xi_ref), -room, room)
         elapsed = t - phase.t_start
         lo = max(cfg.min_remaining, cfg.min_step_duration - elapsed)
@@ -563,8 +565,7 @@ class Stepping:
         cfg = adjuster.config
         R = stance.T_world_sole[:2, :2]
         sign = 1.0 if stance.side == "left" else -1.0
-        m = cfg.unload_zmp_margin
-        room = np.maximum([adjuster.foot_length / 2 - m, adjuster.foot_width / 2 - m], 0.0)
+        room = adjuster.sole_room(cfg.unload_zmp_margin)
         local = R.T @ (xi_e - mid)
         x_stance = float((R.T @ (stance.p_world_sole[:2] - mid))[0])
         if abs(local[0] - x_stance) > room[0]:
