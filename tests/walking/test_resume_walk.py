@@ -287,9 +287,10 @@ def test_a_failed_plan_or_a_dead_child_is_a_result_not_an_exception(walk) -> Non
         child.close()
 
 
-def test_auto_plans_in_the_tick_inside_a_daemonic_worker(walk, monkeypatch) -> None:
-    """``resume_planning="auto"`` plans in a child process, except in a daemonic
-    process (a Dask worker): there in the tick; a bad mode is refused."""
+def test_auto_plans_in_the_tick_inside_a_worker_process(walk, monkeypatch) -> None:
+    """``resume_planning="auto"`` plans in a child process, except in a worker of
+    multiprocessing (a daemonic Dask worker, a ProcessPoolExecutor's): there in the
+    tick; a bad mode is refused."""
     import multiprocessing
 
     from udewalk.errors import InvalidParameterError
@@ -301,12 +302,14 @@ def test_auto_plans_in_the_tick_inside_a_daemonic_worker(walk, monkeypatch) -> N
     class Daemon:
         daemon = True
 
-    walk._resume_planner = None
-    monkeypatch.setattr(multiprocessing, "current_process", lambda: Daemon())
-    try:
-        assert isinstance(walk._resumer(), InlineResumePlanner)
-    finally:
+    for name, value in (("current_process", Daemon()), ("parent_process", object())):
         walk._resume_planner = None
+        with monkeypatch.context() as patch:
+            patch.setattr(multiprocessing, name, lambda value=value: value)
+            try:
+                assert isinstance(walk._resumer(), InlineResumePlanner), name
+            finally:
+                walk._resume_planner = None
     with pytest.raises(InvalidParameterError, match="resume_planning"):
         WalkingController(walk.robot, walk.config, resume_planning="thread")
 

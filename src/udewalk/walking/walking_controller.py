@@ -130,8 +130,9 @@ class WalkingController:
             recovery step, stopped once the walk resumed), ``"inline"`` in the tick
             that asks for it; both give the same plan bit for bit
             (:mod:`udewalk.walking.resume_planning`). ``"auto"``: ``"process"``,
-            except in a daemonic process (a Dask or multiprocessing worker, whose
-            runs are measured by outcome, not by tick time): ``"inline"``.
+            except in a worker process of ``multiprocessing`` (a Dask worker of a
+            sweep, a ``--find-max --jobs`` worker: runs measured by outcome, not by
+            tick time, on cores the other workers use): ``"inline"``.
 
     Raises:
         InvalidParameterError: A step longer than the robot's limit.
@@ -517,7 +518,11 @@ class WalkingController:
             assert self._planner is not None
             mode = self.resume_planning
             if mode == "auto":
-                mode = "inline" if multiprocessing.current_process().daemon else "process"
+                worker = (
+                    multiprocessing.current_process().daemon
+                    or multiprocessing.parent_process() is not None
+                )
+                mode = "inline" if worker else "process"
             self._resume_planner = (
                 ProcessResumePlanner(PlannerSetup.of(self.robot.spec, self._planner))
                 if mode == "process"
