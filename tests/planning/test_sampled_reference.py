@@ -73,3 +73,22 @@ def test_stored_in_a_file_it_pickles_and_maps_back_the_same(plans, tmp_path) -> 
         a, b = sampled.sample(t), back.sample(t)
         for name in FIELDS + POSES:
             np.testing.assert_array_equal(getattr(b, name), getattr(a, name))
+
+
+def test_another_reference_is_held_sample_by_sample(plans) -> None:
+    """A reference that is not PlaCo's own (here the plan seen through
+    ResumedWalkReference; a dynamics filter's CorrectedWalkReference likewise) is
+    held as its samples every dt, CoM included: on the grid they are its samples
+    bit for bit, between grid times interpolated (the CoM within its change over
+    a period's fraction)."""
+    from udewalk.planning.recovery_reference import ResumedWalkReference
+
+    plan, _ = plans
+    other = ResumedWalkReference(plan, 0.0)
+    sampled = SampledWalkReference(other, DT)
+    for k in range(0, sampled.samples, 13):
+        a, b = other.sample(k * DT), sampled.sample(k * DT)
+        for name in FIELDS + POSES:
+            np.testing.assert_array_equal(getattr(b, name), getattr(a, name))
+    t = 0.5 * plan.t_end + 0.5 * DT
+    np.testing.assert_allclose(sampled.com(t), plan.com(t), rtol=0, atol=1e-6)
