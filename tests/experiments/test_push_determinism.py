@@ -32,7 +32,14 @@ FIRST_FORCE = 300.0
 LATER_FORCE = 20.0
 
 #: Summary keys measured on the wall clock (they differ from run to run).
-_WALL_CLOCK_KEYS = ("timing", "solve_time_s", "check_ms", "recovery_tick_ms")
+_WALL_CLOCK_KEYS = (
+    "timing",
+    "solve_time_s",
+    "check_ms",
+    "recovery_tick_ms",
+    "plan_cpu_s",
+    "wait_s",
+)
 
 
 def _without_wall_clock(value: Any) -> Any:

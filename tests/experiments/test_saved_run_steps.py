@@ -183,6 +183,11 @@ def test_a_walk_that_stepped_returns_the_reference_it_followed_last(
     folder, result = turning_push
     stepping = result.summary["stepping"]
     assert stepping["steps_taken"] >= 1 and stepping["walk_resumed_at"]
+    # Each resume asked for its plan a fixed latency before it switched to it.
+    resumes = stepping["resume"]
+    assert [r["t_switch"] for r in resumes] == stepping["walk_resumed_at"]
+    assert all(r["t_request"] < r["t_switch"] and not r["failed"] for r in resumes)
+    assert stepping["resume_failures"] == []
     assert isinstance(result.followed, ResumedWalkReference)
     assert result.followed is not result.reference
     assert "stepping" in result.summary["files"] or (folder / "stepping.png").is_file()

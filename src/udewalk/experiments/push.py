@@ -42,6 +42,7 @@ from udewalk._validation import (
 from udewalk.control import CONTROLLER_KINDS
 from udewalk.errors import InvalidParameterError
 from udewalk.experiments.saved_run import push_records, write_run_folder
+from udewalk.experiments.walk import controller_stepping_summary
 from udewalk.experiments.walk_plots import PLOT_FILES
 from udewalk.io import RunFolder
 from udewalk.metrics.balance import BalanceCriteria, balance_summary, foot_tracks
@@ -51,7 +52,7 @@ from udewalk.plants.mujoco_plant import FallStatus, MujocoPlant, MujocoPlantOpti
 from udewalk.plants.push import Push, PushSchedule
 from udewalk.runner import Progress, RunResult, Scenario, run
 from udewalk.walking import WalkingConfig, WalkingController
-from udewalk.walking.stepping import default_adjuster_config, stepping_summary
+from udewalk.walking.stepping import default_adjuster_config
 from udewalk.wholebody.id import InverseDynamicsGains
 
 #: Push start [s] and CoM settling time [s] of a standing run by default.
@@ -578,7 +579,7 @@ def _run_push(
     )
     return replace(
         pushed,
-        stepping=stepping_summary(controller.stepping, data),
+        stepping=controller_stepping_summary(controller, data),
         balance_figures={**pushed.balance_figures, **limits, **feet},
         recording=recording,
     )

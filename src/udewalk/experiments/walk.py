@@ -322,6 +322,20 @@ def command_gaits(robot: Robot, overrides: GaitOverrides, com_height: float) -> 
     return GaitTable(tuple(row.speed for row in rows), tuple(timings))
 
 
+def controller_stepping_summary(
+    controller: WalkingController, data: dict[str, Any]
+) -> dict[str, Any]:
+    """The run's ``stepping`` block (:func:`~udewalk.walking.stepping.stepping_summary`)
+    with the walk's resumes after a recovery: ``resume``, one entry per resume (when
+    it was asked for and switched to, where it was planned, its CPU and wait times:
+    timings, to drop from a same-summary comparison), and ``resume_failures``."""
+    out = stepping_summary(controller.stepping, data)
+    if out["enabled"]:
+        out["resume"] = [dict(entry) for entry in controller.resume_log]
+        out["resume_failures"] = list(controller.resume_failures)
+    return out
+
+
 def prepare_walk(config: WalkConfig) -> PreparedWalk:
     """Validate ``config`` against the robot, and build the plan, IK and controller.
 
@@ -612,7 +626,7 @@ def _finish(
                 else None,
             )
         )
-    summary["stepping"] = stepping_summary(prepared.controller.stepping, data)
+    summary["stepping"] = controller_stepping_summary(prepared.controller, data)
     footsteps = prepared.controller.command_footsteps
     summary.update(
         walk_velocity(
