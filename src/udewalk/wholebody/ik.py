@@ -190,18 +190,25 @@ class WalkIk(WholeBodySolver):
         q = np.array(robot.state.q)
         p_com = np.asarray(robot.com_world())
         solve_time = time.perf_counter() - start
-        # |x| as np.linalg.norm computes it for a float vector (sqrt of x.dot(x)),
-        # without its Python dispatch.
-        d_left = robot.get_T_world_left()[:3, 3] - targets.T_world_left[:3, 3]
-        d_right = robot.get_T_world_right()[:3, 3] - targets.T_world_right[:3, 3]
+        # The recorded CoM error as np.linalg.norm computes it for a float vector (sqrt
+        # of x.dot(x)), without its Python dispatch; the soles' errors (the divergence
+        # check alone) on floats.
         d_com = p_com - targets.p_world_com
+        foot_error = max(
+            math.dist(
+                robot.get_T_world_left()[:3, 3].tolist(), targets.T_world_left[:3, 3].tolist()
+            ),
+            math.dist(
+                robot.get_T_world_right()[:3, 3].tolist(), targets.T_world_right[:3, 3].tolist()
+            ),
+        )
         return unchecked(
             WholeBodySolution,
             q=q,
             dq=pin.difference(self.model, q_before, q) / self.settings.dt,
             p_world_com=p_com,
             com_error=math.sqrt(d_com.dot(d_com)),
-            foot_error=max(math.sqrt(d_left.dot(d_left)), math.sqrt(d_right.dot(d_right))),
+            foot_error=foot_error,
             solve_time=solve_time,
         )
 
