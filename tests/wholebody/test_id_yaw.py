@@ -74,3 +74,14 @@ def test_a_forward_walking_push_does_not_pivot_the_soles_about_their_corners():
     assert summary["outcome"] == "recovered"
     assert summary["max_foot_slip_m"] < 0.01
     assert summary["max_foot_yaw_slip_rad"] < 0.1
+
+
+def test_the_smallest_yaw_rectangle_is_validated():
+    from udewalk.errors import InvalidParameterError
+    from udewalk.wholebody.id import InverseDynamicsGains
+
+    with pytest.raises(InvalidParameterError, match="yaw_cop_scale_min"):
+        InverseDynamicsGains(yaw_cop_scale_min=0.95)  # beyond cop_scale (0.9)
+    with pytest.raises(InvalidParameterError, match="yaw_cop_scale_min"):
+        InverseDynamicsGains(yaw_cop_scale_min=0.0)
+    assert InverseDynamicsGains().yaw_cop_scale_min <= InverseDynamicsGains().cop_scale

@@ -384,7 +384,12 @@ class InverseDynamicsGains:
             no yaw bound).
         yaw_cop_scale_min: The smallest fraction of the sole rectangle a loaded
             sole's CoP is held to for its yaw moment: a larger demand keeps this
-            much of the ankle's torque and is left partly unmet.
+            much of the ankle's torque and is left partly unmet. Chosen by
+            measurement on Talos, no principle: at 0.5 a 225 N walking push away
+            from the stance foot (stepping off) fell, the shrunk soles short of
+            ankle torque; at 0.7 the 625 N backward standing push (stepping on)
+            fell; at 0.8 the 325 N forward walking push (stepping off) fell, a
+            sole pivoting 0.86 rad; at 0.6 all three recover.
     """
 
     com_height_kp: float = 400.0
@@ -412,7 +417,7 @@ class InverseDynamicsGains:
     joint_limit_overshoot: float = 2e-3
     velocity_limits: bool = True
     yaw_moment_bound: bool = True
-    yaw_cop_scale_min: float = 0.5
+    yaw_cop_scale_min: float = 0.6
 
     def __post_init__(self) -> None:
         for name in (
