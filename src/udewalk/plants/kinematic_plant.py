@@ -101,6 +101,7 @@ class KinematicPlant(Plant):
         self.robot = robot
         model: pin.Model = robot.model
         self.model = model
+        self._q_shape, self._v_shape = (model.nq,), (model.nv,)
         self.data = model.createData()
         self._sole_ids = [model.getFrameId(f) for f in SOLE_FRAMES]
         # Each sole's own rectangle, in the order of SOLE_FRAMES (left, right).
@@ -190,10 +191,10 @@ class KinematicPlant(Plant):
         q_d = np.asarray(command.q, dtype=np.float64)
         v_d = np.asarray(command.v, dtype=np.float64)
         zmp = np.asarray(command.p_world_zmp, dtype=np.float64)
-        if q_d.shape != (model.nq,):
-            raise ShapeError("command.q", (model.nq,), q_d.shape)
-        if v_d.shape != (model.nv,):
-            raise ShapeError("command.v", (model.nv,), v_d.shape)
+        if q_d.shape != self._q_shape:
+            raise ShapeError("command.q", self._q_shape, q_d.shape)
+        if v_d.shape != self._v_shape:
+            raise ShapeError("command.v", self._v_shape, v_d.shape)
         if zmp.shape != (2,):
             raise ShapeError("command.p_world_zmp", (2,), zmp.shape)
         zx, zy = zmp.tolist()
@@ -204,7 +205,7 @@ class KinematicPlant(Plant):
         vx_d, vy_d, vz_d = self.data.vcom[0].tolist()
         soles = self._soles()
         floor, height = self.floor_height, self.contact_height
-        touching = [soles.item(k, 2, 3) - floor <= height for k in range(len(soles))]
+        touching = [z - floor <= height for z in soles[:, 2, 3].tolist()]
         lipm = self.lipm
         lipm.set_support(self._support(soles, touching))
         t0 = lipm.t
