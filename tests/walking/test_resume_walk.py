@@ -314,14 +314,15 @@ def test_auto_plans_in_the_tick_inside_a_worker_process(walk, monkeypatch) -> No
         WalkingController(walk.robot, walk.config, resume_planning="thread")
 
 
+#: Summary keys that differ between runs of one walk: wall and CPU times, tick-time
+#: figures, the output files, and where a resume was planned (``stepping.resume``).
+_RUN_KEYS = ("time", "_ms", "wall", "timing", "files", "cpu", "wait", "planning", "fallback")
+
+
 def _timeless(x):
-    """A summary without its timings (wall and CPU times, tick-time figures)."""
+    """A summary without what differs between runs of one walk (:data:`_RUN_KEYS`)."""
     if isinstance(x, dict):
-        return {
-            k: _timeless(v)
-            for k, v in x.items()
-            if not any(s in k for s in ("time", "_ms", "wall", "timing", "files"))
-        }
+        return {k: _timeless(v) for k, v in x.items() if not any(s in k for s in _RUN_KEYS)}
     if isinstance(x, list):
         return [_timeless(v) for v in x]
     return x
