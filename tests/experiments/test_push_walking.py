@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from udewalk.errors import InvalidParameterError
 from udewalk.experiments.push import PushSetup, run_push
 from udewalk.experiments.walk import WalkConfig, run_walk
 from udewalk.robots import load_robot
@@ -69,3 +70,27 @@ def test_lateral_push_while_walking_is_estimated(small):
     )
     # The walk's loop timing reaches the push result.
     assert result.timing.plant_ms > 0.0 and result.timing.controller_ms > 0.0
+
+
+def test_a_walking_push_walks_with_the_gains_it_is_given(monkeypatch):
+    """PushSetup.gains reach a walking push's inverse dynamics (they used to be dropped
+    for the walk's defaults); None keeps the walking default, WALKING_GAINS."""
+    import udewalk.experiments.walk as walk
+    from udewalk.walking import WALKING_GAINS
+    from udewalk.wholebody.id import InverseDynamicsGains
+
+    used = []
+
+    def prepare_only(config, *args, **kwargs):
+        used.append(walk.prepare_walk(config).controller.config.whole_body_gains())
+        raise RuntimeError("prepared")
+
+    monkeypatch.setattr(walk, "run_walk", prepare_only)
+    given = InverseDynamicsGains(joint_limits=False, torso_posture_kp=123.0)
+    for gains in (given, None):
+        setup = PushSetup(robot="small_humanoid", force=10.0, phase="walking", gains=gains)
+        with pytest.raises(RuntimeError, match="prepared"):
+            run_push(setup)
+    assert used == [given, WALKING_GAINS]
+    with pytest.raises(InvalidParameterError, match="gains"):
+        WalkConfig(robot="small_humanoid", gains="stiff")

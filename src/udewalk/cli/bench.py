@@ -77,7 +77,9 @@ def format_bench(f: dict[str, Any]) -> str:
         *_qp_lines(mj.get("qp_variants")),
         f"kinematic walk ({kin['ticks']} ticks, {kin['outcome']}): tick mean "
         f"{kin['tick_ms_mean']:.3f} ms, p99 {kin['tick_ms_p99']:.3f}; PlaCo's walk loop "
-        f"{kin['placo_loop_tick_ms']:.3f} ms; ratio {r['kinematic_tick_over_placo_loop']:.2f}",
+        f"{kin['placo_loop_tick_ms']:.3f} ms; ratio {r['kinematic_tick_over_placo_loop']:.2f}; "
+        f"its own IK QP solve {kin['ik_solve_ms_mean']:.3f} ms (median "
+        f"{kin['ik_solve_ms_median']:.3f})",
         f"start-up to the first tick {f['startup_s']:.3f} s (+ import {f['import_s']:.3f} s); "
         f"60 s recorder {f['recorder_mb_60s']:.1f} MB; peak RSS {f['peak_rss_mb']:.0f} MB",
     ]

@@ -99,7 +99,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--no-joint-limits",
         action="store_true",
-        help="let the inverse dynamics drive joints into their stops (standing runs)",
+        help="let the inverse dynamics drive joints into their stops",
     )
     _stepping_flags(p)
     p.add_argument(
@@ -223,10 +223,14 @@ def _stepping_flags(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiment; exit 0 when the robot recovered (or with --find-max), else 1."""
+    from dataclasses import replace
+
     from udewalk.experiments.push import PushSetup, run_push
+    from udewalk.walking import WALKING_GAINS
     from udewalk.wholebody.id import InverseDynamicsGains
 
     push = push_arguments(args)
+    phase_gains = WALKING_GAINS if args.phase == "walking" else InverseDynamicsGains()
     setup = PushSetup(
         robot=args.robot,
         controller=args.controller,
@@ -242,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
         settling_time=args.settling_time,
         filter_time_constant=args.filter_time_constant,
         anti_windup=not args.no_anti_windup,
-        gains=InverseDynamicsGains(joint_limits=not args.no_joint_limits),
+        gains=replace(phase_gains, joint_limits=False) if args.no_joint_limits else None,
         stepping=args.stepping == "on",
         use_d_hat=args.step_d_hat == "on",
     )

@@ -117,7 +117,9 @@ class PushSetup:
         damping_ratio: Damping ratio of the CoM tracking error.
         filter_time_constant: UDE filter time constant ``tau`` [s].
         anti_windup: Report the QP's achieved CoM acceleration to the UDE.
-        gains: Whole-body QP gains.
+        gains: Whole-body QP gains; None: the phase's default
+            (``InverseDynamicsGains()`` standing,
+            :data:`~udewalk.walking.WALKING_GAINS` walking).
         stepping: Reactive stepping (:mod:`udewalk.walking.stepping`); False
             leaves the ankle and the upper body alone against the push.
         use_d_hat: The step adjuster predicts with the UDE estimate as a
@@ -139,7 +141,7 @@ class PushSetup:
     damping_ratio: float = 1.0
     filter_time_constant: float = 0.005
     anti_windup: bool = True
-    gains: InverseDynamicsGains = field(default_factory=InverseDynamicsGains)
+    gains: InverseDynamicsGains | None = None
     stepping: bool = True
     use_d_hat: bool = False
 
@@ -742,6 +744,7 @@ def _run_walking_push(
         stepping=setup.stepping,
         use_d_hat=setup.use_d_hat,
         balance=_criteria(setup),
+        gains=setup.gains,
     )
     walk = run_walk(config, progress=progress)
     # The bound of a walk: the stance sole of the planned support at the push.

@@ -73,6 +73,7 @@ from udewalk.runner import FEET, JointPlant, Progress, RunResult, Scenario, run
 from udewalk.viewers.base import Viewer
 from udewalk.walking import WalkingConfig, WalkingController
 from udewalk.walking.stepping import default_adjuster_config, stepping_summary
+from udewalk.wholebody.id import InverseDynamicsGains
 
 #: The plants ``WalkConfig.plant`` accepts: the kinematic plant (IK, the CoM on
 #: the pushed LIPM) and MuJoCo (inverse dynamics, torques).
@@ -135,6 +136,8 @@ class WalkConfig:
         use_d_hat: The step adjuster predicts with the UDE estimate.
         balance: How balance is decided after the walk's end (hold time,
             horizon); None: the defaults (:class:`~udewalk.metrics.balance.BalanceCriteria`).
+        gains: The inverse dynamics' gains (a MuJoCo walk); None:
+            :data:`~udewalk.walking.WALKING_GAINS`.
     """
 
     robot: str
@@ -156,6 +159,7 @@ class WalkConfig:
     stepping: bool = True
     use_d_hat: bool = False
     balance: BalanceCriteria | None = None
+    gains: InverseDynamicsGains | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.robot, os.PathLike):
@@ -166,6 +170,8 @@ class WalkConfig:
             raise InvalidParameterError("gait", self.gait, "must be a GaitOverrides")
         if self.balance is not None and not isinstance(self.balance, BalanceCriteria):
             raise InvalidParameterError("balance", self.balance, "must be a BalanceCriteria")
+        if self.gains is not None and not isinstance(self.gains, InverseDynamicsGains):
+            raise InvalidParameterError("gains", self.gains, "must be an InverseDynamicsGains")
         if self.controller not in CONTROLLER_KINDS:
             raise InvalidParameterError(
                 "controller", self.controller, f"must be one of {list(CONTROLLER_KINDS)}"
@@ -401,6 +407,7 @@ def prepare_walk(config: WalkConfig) -> PreparedWalk:
             damping_ratio=tuning.damping_ratio,
             filter_time_constant=tuning.filter_time_constant,
             dt=config.dt,
+            gains=config.gains,
             stepping=config.stepping,
             step_adjuster=default_adjuster_config(robot, use_d_hat=config.use_d_hat),
         ),
