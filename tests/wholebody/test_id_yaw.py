@@ -85,3 +85,30 @@ def test_the_smallest_yaw_rectangle_is_validated():
     with pytest.raises(InvalidParameterError, match="yaw_cop_scale_min"):
         InverseDynamicsGains(yaw_cop_scale_min=0.0)
     assert InverseDynamicsGains().yaw_cop_scale_min <= InverseDynamicsGains().cop_scale
+
+
+@pytest.mark.slow
+def test_a_lateral_standing_push_below_the_ankle_bound_is_held_by_the_ankle():
+    """Talos standing, 425 N x 0.1 s at 90 deg, stepping off: 0.92 of the exact
+    double-support ankle bound (460.7 N), so the ankle alone holds it. The push loads
+    the near sole alone; its CoP sits at the outer edge. Shrinking that sole's CoP
+    rectangle for the yaw moment (as for two loaded soles) took the lateral ankle
+    torque away: 425-450 N then ended not settled, a sole spinning 0.76-1.8 rad."""
+    from udewalk.experiments.push import PushSetup, run_push
+
+    result = run_push(
+        PushSetup(
+            robot="talos",
+            controller="ude-sfc",
+            force=425.0,
+            direction_deg=90.0,
+            duration=0.1,
+            phase="standing",
+            stepping=False,
+        )
+    )
+    summary = result.to_dict()
+    assert summary["capture_point_bound"]["exact"] > 425.0
+    assert summary["outcome"] == "recovered"
+    assert summary["max_foot_yaw_error_rad"] < 0.2
+    assert summary["min_leg_distance_m"] > 0.0

@@ -1017,7 +1017,8 @@ class InverseDynamicsController:
           (``f_z ~ 0``; Talos, 300 N lateral push: 25 N m asked at ``f_z = 0``, the
           real sole spun 0.45 rad) gets its moments weighted
           :data:`YAW_MOMENT_REWEIGHT` times more;
-        - in double support, a loaded sole gets its CoP rectangle shrunk to
+        - in double support with both soles loaded, a sole gets its CoP rectangle
+          shrunk to
           :func:`yaw_holding_cop_scale` (not below ``yaw_cop_scale_min``), so the
           QP keeps the CoP where the sole can transmit the yaw moment. Unbounded,
           a CoP at a corner (a saturated CoM command clipped onto the edge of the
@@ -1028,28 +1029,40 @@ class InverseDynamicsController:
           instead pulls its CoP to the centre and takes the ankle's whole torque
           away (a 450 N forward push on Talos then fell).
 
-        The lone sole of a single support is left alone: the QP asks it for the
+        The lone loaded sole (of a single support, or of a double support whose
+        other sole is unloaded) is left alone. A single support's: the QP asks it for the
         reaction of a fast recovery swing (Talos, 625 N backward standing push:
         25-110 N m at the whole weight, where the sole transmits at most
         ``mu (X + Y) m g`` = 125 N m with its CoP at the centre), no other contact
         can take it over, and shrinking the rectangle only took the ankle's
-        torque away (that push then fell).
+        torque away (that push then fell). A lateral standing push loads the near
+        sole alone the same way; shrinking it took the lateral ankle torque away
+        (Talos, 90 deg, stepping off: 450 N ended not settled, where the
+        unbounded sole recovered it).
         """
         g = self.gains
         X, Y, mu = 0.5 * self.sole.length, 0.5 * self.sole.width, g.friction
         scales: dict[str, float] = {}
+        sides = _stance_sides(support)
         for _ in range(2):
             light, shrink = [], {}
-            for side in _stance_sides(support):
-                contact = self.contacts[side]
-                wrench = np.asarray(contact.wrench, dtype=float).reshape(6)
+            wrenches = {
+                side: np.asarray(self.contacts[side].wrench, dtype=float).reshape(6)
+                for side in sides
+            }
+            # Both soles loaded: the other one can take over a yaw moment.
+            shared = len(sides) == 2 and all(
+                w[2] >= self._unloaded_force for w in wrenches.values()
+            )
+            for side in sides:
+                contact, wrench = self.contacts[side], wrenches[side]
                 if yaw_moment_excess(wrench, X, Y, mu) <= self._yaw_tolerance:
                     continue
                 if wrench[2] < self._unloaded_force:
                     light.append(contact)
                     continue
-                if support != "double":
-                    continue  # the lone sole: see the docstring
+                if not shared:
+                    continue  # the lone loaded sole: see the docstring
                 now = scales.get(side, g.cop_scale)
                 wanted = max(g.yaw_cop_scale_min, yaw_holding_cop_scale(wrench, X, Y, mu))
                 if wanted < now:
