@@ -334,8 +334,10 @@ def controller_stepping_summary(
     """The run's ``stepping`` block (:func:`~udewalk.walking.stepping.stepping_summary`)
     with the walk's resumes after a recovery: ``resume``, one entry per resume (when
     it was asked for and switched to, where it was planned, its CPU and wait times:
-    timings, to drop from a same-summary comparison), and ``resume_failures``."""
-    out = stepping_summary(controller.stepping, data)
+    timings, to drop from a same-summary comparison), and ``resume_failures``; the
+    resumes' ticks are among ``recovery_tick_ms``'s."""
+    resumes = [(r["t_request"], r["t_switch"]) for r in controller.resume_log]
+    out = stepping_summary(controller.stepping, data, resumes)
     if out["enabled"]:
         out["resume"] = [dict(entry) for entry in controller.resume_log]
         out["resume_failures"] = list(controller.resume_failures)

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -839,13 +840,17 @@ class Stepping:
         return float(self.robot.foot_length), float(self.robot.foot_width)
 
 
-def stepping_summary(stepping: Stepping | None, data: dict[str, Any]) -> dict[str, Any]:
+def stepping_summary(
+    stepping: Stepping | None,
+    data: dict[str, Any],
+    resumes: Sequence[tuple[float, float]] = (),
+) -> dict[str, Any]:
     """JSON-ready stepping figures of a run: ``enabled``, ``use_d_hat``,
     ``steps_taken``, each step (first and last plan, nominal, landed, timing
     change, QP status, travel bound, retargets), the steps by kind, when the walk
     resumed after a recovery (``walk_resumed_at``), the adjuster's own time per
     check and the controller's tick times during recoveries (from the loop's
-    ``ctrl_time``)."""
+    ``ctrl_time``), the resumes' ``(t_request, t_switch)`` windows among them."""
     if stepping is None or stepping.adjuster is None:
         return {"enabled": False, "steps_taken": 0, "steps": []}
     checks = np.asarray(stepping.check_times, dtype=float) * 1e3
@@ -869,16 +874,24 @@ def stepping_summary(stepping: Stepping | None, data: dict[str, Any]) -> dict[st
             "p999": float(np.percentile(checks, 99.9)) if checks.size else None,
             "max": float(checks.max()) if checks.size else None,
         },
-        "recovery_tick_ms": recovery_tick_times(t, ctrl, stepping.log, cfg.double_support_duration),
+        "recovery_tick_ms": recovery_tick_times(
+            t, ctrl, stepping.log, cfg.double_support_duration, resumes
+        ),
     }
 
 
 def recovery_tick_times(
-    t: NDArray[np.float64], ctrl_time: NDArray[np.float64], log: list[dict[str, Any]], after: float
+    t: NDArray[np.float64],
+    ctrl_time: NDArray[np.float64],
+    log: list[dict[str, Any]],
+    after: float,
+    resumes: Sequence[tuple[float, float]] = (),
 ) -> dict[str, Any]:
     """The controller's tick times during recoveries: from each adjustment to
-    ``after`` [s] past its touchdown, and (``outside``) the other ticks of the same
-    run, which saw the same machine load: the like-for-like comparison.
+    ``after`` [s] past its touchdown, and of each resume of the walk from the tick
+    that asks for its plan to ``after`` past the tick that switches to it
+    (``resumes``: ``(t_request, t_switch)``); and (``outside``) the other ticks of
+    the same run, which saw the same machine load: the like-for-like comparison.
 
     Returns:
         ``ticks``, ``p50_ms``, ``p99_ms``, ``p999_ms``, ``max_ms`` (None without
@@ -890,6 +903,8 @@ def recovery_tick_times(
     mask = np.zeros(t.shape, dtype=bool)
     for entry in log:
         mask |= (t >= entry["t"]) & (t <= entry["t_touchdown"] + after)
+    for t_request, t_switch in resumes:
+        mask |= (t >= t_request - 1e-9) & (t <= t_switch + after)
     finite = np.isfinite(ctrl)
     return {
         **_tick_percentiles(ctrl[mask & finite]),
