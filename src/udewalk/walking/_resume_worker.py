@@ -9,6 +9,7 @@ request pipe closes.
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
 import sys
 import traceback
@@ -52,6 +53,10 @@ def serve(requests: Connection, results: Connection) -> None:
 
 def main(argv: list[str]) -> int:
     """Serve on the two file descriptors of ``argv``."""
+    from udewalk.walking.resume_planning import CHILD_NICENESS
+
+    with contextlib.suppress(OSError):  # a planner behind the control loop, never before it
+        os.nice(CHILD_NICENESS)
     requests = Connection(int(argv[0]), writable=False)
     results = Connection(int(argv[1]), readable=False)
     with contextlib.suppress(KeyboardInterrupt):  # Ctrl-C reaches the whole process group

@@ -61,6 +61,12 @@ if TYPE_CHECKING:
 #: How long :meth:`ProcessResumePlanner.close` waits for the child to exit [s].
 CLOSE_TIMEOUT = 5.0
 
+#: Thread-pool sizes set to 1 in the child's environment.
+_SINGLE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+#: The child's niceness above its parent's: the control loop keeps the CPU.
+CHILD_NICENESS = 10
+
 
 @dataclass(frozen=True, eq=False)
 class PlacoRobotState:
@@ -293,6 +299,10 @@ class ProcessResumePlanner:
         self._env["PYTHONPATH"] = os.pathsep.join(
             p for p in (package_root, self._env.get("PYTHONPATH", "")) if p
         )
+        # One thread each for the child's BLAS / OpenMP pools: their worker threads
+        # spin and took the control loop's core (Talos, 2 cores: 4.7 ms ticks).
+        for name in _SINGLE_THREAD:
+            self._env[name] = "1"
         self._setup_bytes = pickle.dumps(setup)
 
     def __getstate__(self) -> dict[str, Any]:
