@@ -50,6 +50,22 @@ def test_the_scale_is_tight_without_tangential_force():
     assert yaw_holding_cop_scale(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]), X, Y, mu) == -np.inf
 
 
+def _talos_push_without_stepping(force: float, direction: float, phase: str) -> dict:
+    """The summary of a 0.1 s trunk push on Talos (UDE+SFC, MuJoCo), stepping off."""
+    from udewalk.experiments.push import PushSetup, run_push
+
+    setup = PushSetup(
+        robot="talos",
+        controller="ude-sfc",
+        force=force,
+        direction_deg=direction,
+        duration=0.1,
+        phase=phase,
+        stepping=False,
+    )
+    return run_push(setup).to_dict()
+
+
 @pytest.mark.slow
 def test_a_forward_walking_push_does_not_pivot_the_soles_about_their_corners():
     """Talos, 300 N x 0.1 s forward at mid single support, stepping off. The saturated
@@ -57,20 +73,7 @@ def test_a_forward_walking_push_does_not_pivot_the_soles_about_their_corners():
     them for 10-20 N m of yaw moment against bounds of 1-8 N m, and they pivoted about
     their corners (0.63 rad; the right sole's centre moved 7.9 cm) and the robot fell.
     A sole held by friction does not move: slip within MuJoCo's soft-contact creep."""
-    from udewalk.experiments.push import PushSetup, run_push
-
-    result = run_push(
-        PushSetup(
-            robot="talos",
-            controller="ude-sfc",
-            force=300.0,
-            direction_deg=0.0,
-            duration=0.1,
-            phase="walking",
-            stepping=False,
-        )
-    )
-    summary = result.to_dict()
+    summary = _talos_push_without_stepping(300.0, 0.0, "walking")
     assert summary["outcome"] == "recovered"
     assert summary["max_foot_slip_m"] < 0.01
     assert summary["max_foot_yaw_slip_rad"] < 0.1
@@ -94,20 +97,7 @@ def test_a_lateral_standing_push_below_the_ankle_bound_is_held_by_the_ankle():
     the near sole alone; its CoP sits at the outer edge. Shrinking that sole's CoP
     rectangle for the yaw moment (as for two loaded soles) took the lateral ankle
     torque away: 425-450 N then ended not settled, a sole spinning 0.76-1.8 rad."""
-    from udewalk.experiments.push import PushSetup, run_push
-
-    result = run_push(
-        PushSetup(
-            robot="talos",
-            controller="ude-sfc",
-            force=425.0,
-            direction_deg=90.0,
-            duration=0.1,
-            phase="standing",
-            stepping=False,
-        )
-    )
-    summary = result.to_dict()
+    summary = _talos_push_without_stepping(425.0, 90.0, "standing")
     assert summary["capture_point_bound"]["exact"] > 425.0
     assert summary["outcome"] == "recovered"
     assert summary["max_foot_yaw_error_rad"] < 0.2
