@@ -73,6 +73,15 @@ from udewalk.errors import InvalidParameterError, MissingOptionalDependencyError
 from udewalk.planning.footsteps import Side
 from udewalk.planning.support_polygon import SupportPolygon
 
+# ProxQP is imported with this module, not in the first StepAdjuster: that is built
+# in the run loop's first tick, where a SIGINT's KeyboardInterrupt could land inside
+# proxsuite 0.8.0's nanobind module set-up, which then aborts the process
+# ("Critical nanobind error", exit -6) instead of leaving a final summary.
+try:
+    from proxsuite import proxqp
+except ImportError:  # pragma: no cover - a declared dependency
+    proxqp = None
+
 #: Gap [m] kept between the soles beyond PlaCo's 1 cm overlap margin on each side
 #: (the minimum step width when the legs' geometry is not known).
 LEG_CLEARANCE = 0.03
@@ -380,10 +389,8 @@ class StepAdjuster:
         foot_length: float,
         foot_width: float,
     ) -> None:
-        try:
-            from proxsuite import proxqp  # noqa: F401
-        except ImportError as exc:  # pragma: no cover - declared dependency
-            raise MissingOptionalDependencyError("proxsuite", "step adjustment") from exc
+        if proxqp is None:  # pragma: no cover - declared dependency
+            raise MissingOptionalDependencyError("proxsuite", "step adjustment")
         self.omega = positive("omega", omega)
         self.config = config
         self.foot_length = positive("foot_length", foot_length)
@@ -752,8 +759,6 @@ def solve_proxqp(
     (``tests/planning/test_step_adjuster.py`` checks it against qpsolvers on random
     feasible problems and on every QP of the tests' cases).
     """
-    from proxsuite import proxqp
-
     n = q.shape[0]
     m = 0 if G is None or h is None else G.shape[0]
     C, lower, upper = (ProxQPWorkspace() if workspace is None else workspace).arrays(n, m)
